@@ -1,0 +1,79 @@
+# Reproduction suite of Lengagne, Mathieu, Kheddar, Yoshida (RSJ 2010).
+# `make help` lists the targets.  Every target bootstraps .venv on first use,
+# so a fresh machine needs only Python >= 3.11 and make.
+#
+# Experiment targets are files (their run.json) whose prerequisites are the
+# experiment script, the library code and the installed environment: a change
+# in the package re-runs what depends on it, and a fresh .venv re-runs all.
+
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+PKG := pyproject.toml $(shell find repro -name '*.py' -not -path '*/__pycache__/*')
+RUN = MPLBACKEND=Agg $(PY)
+
+.DEFAULT_GOAL := help
+.PHONY: help venv all test lint clean check \
+        bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
+        bench-dynamics
+
+help: ## list every target with what it does
+	@grep -E '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
+	  awk 'BEGIN {FS = ":.*## "}; {printf "  \033[36m%-16s\033[0m %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "Python >= 3.11 is required")'
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $@
+
+venv: $(STAMP) ## create .venv with the package and its dev tools
+
+all: bspline-hull taylor-vs-grid models contact-forces ## regenerate every figure and results table (default settings)
+
+test: $(STAMP) ## run the test suite (includes --quick runs of the experiments)
+	MPLBACKEND=Agg $(PY) -m pytest -q
+
+lint: $(STAMP) ## ruff on the package, tests and experiments
+	$(VENV)/bin/ruff check repro tests experiments
+
+clean: ## remove .venv, caches and quick-run outputs (committed results stay)
+	rm -rf $(VENV) .pytest_cache .ruff_cache build *.egg-info
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +
+	rm -rf paper_results/*_quick figures/*_quick.png
+
+# Component 1 (paper §1, first paragraph): B-spline convex-hull limits versus
+# sampled limits.  Figures figures/bspline_hull_*.png, table paper_results/bspline_hull/.
+bspline-hull: paper_results/bspline_hull/run.json ## component 1: convex-hull vs sampled joint limits
+paper_results/bspline_hull/run.json: experiments/bspline_hull.py $(PKG) $(STAMP)
+	$(RUN) experiments/bspline_hull.py
+
+# Component 2 (paper §1, Eqs. 2-5): Taylor-Bernstein bounds versus grid sampling
+# (and Chebyshev, Taylor models).  Figures figures/taylor_vs_grid_*.png.
+taylor-vs-grid: paper_results/taylor_vs_grid/run.json ## component 2: Taylor/Bernstein bounds vs grid sampling
+paper_results/taylor_vs_grid/run.json: experiments/taylor_vs_grid.py $(PKG) $(STAMP)
+	$(RUN) experiments/taylor_vs_grid.py
+
+bench-bounds: $(STAMP) ## benchmark: matched-accuracy cost of grid vs Bernstein bounds, certificates
+	$(RUN) experiments/bench_bounds.py
+
+# Robot models (hrp2 reconstruction, hrp2_2d, talos) in their key postures,
+# with their parameter tables and sources.  Figures figures/models_*.png.
+models: paper_results/models/run.json ## robot models, key postures and parameter tables with sources
+paper_results/models/run.json: experiments/models.py $(PKG) $(STAMP)
+	$(RUN) experiments/models.py
+
+# Component 3 (paper §2, Eqs. 8-15): closed-form contact forces versus QP/SOCP
+# along a flexing-like motion.  Figures figures/contact_forces_*.png.
+contact-forces: paper_results/contact_forces/run.json ## component 3: closed-form forces vs QP/SOCP figures
+paper_results/contact_forces/run.json: experiments/contact_forces.py $(PKG) $(STAMP)
+	$(RUN) experiments/contact_forces.py
+
+bench-contact: $(STAMP) ## benchmark: contact test set (closed form, QP backends, SOCP)
+	$(RUN) experiments/bench_contact.py
+
+bench-dynamics: $(STAMP) ## benchmark: generic/jet RNEA and derivative paths
+	$(RUN) experiments/bench_dynamics.py
