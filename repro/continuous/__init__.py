@@ -1,0 +1,19 @@
+"""Continuous-constraint evaluators (grid, Taylor-Bernstein, Chebyshev-Bernstein, ...).
+
+All share one interface (see :mod:`repro.continuous.evaluators`):
+``bounds(f, duration) -> (lo, hi)`` of shape ``(n_intervals, dim)`` and
+``constraint_values(f, duration, lower, upper) -> g`` (g <= 0), with ``f``
+called once on a batch of times (array ``(m,)`` or time jet ``(m,)``) and
+returning ``(m, dim)`` or ``(m,)``.  ``make_evaluator(method, **params)``
+builds one by name from ``EVALUATORS``; ``register(name, cls)`` adds a method.
+"""
+
+# ruff: noqa: F401
+from repro.continuous.evaluators import (
+    ChebyshevBernstein,
+    Evaluator,
+    GridSampling,
+    TaylorBernstein,
+    make_edges,
+)
+from repro.continuous.registry import EVALUATORS, make_evaluator, register
