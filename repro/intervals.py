@@ -29,9 +29,19 @@ numpy has no directed rounding modes, so results are widened after the fact:
   ``γ_k = k u / (1 - k u)``, ``u = 2^-53`` (Higham, *Accuracy and Stability
   of Numerical Algorithms*, 2nd ed., §4.2); we use the slightly larger
   ``2 n u · fl(Σ|x|)``, rounded up.
-* Float operands (Python floats, numpy arrays) are taken as the exact binary
-  numbers they hold: a literal ``0.1`` is already the double nearest 0.1.  To
-  enclose a decimal constant, build ``Interval(np.nextafter(0.1, 0), np.nextafter(0.1, 1))``.
+* Float operands of ``+`` and ``-`` (Python floats, numpy arrays) and
+  ``Interval(x)`` are taken as the exact binary numbers they hold.  Float
+  *factors and divisors* that are neither integers nor powers of two are
+  taken as ``[x - ulp, x + ulp]``: ``repro.taylor``'s recurrences multiply by
+  rounded reciprocals (``c * (1.0 / k)``, ``a / v`` as ``a * (1.0 / v)``), so
+  such a float is treated as the correctly rounded (error <= ½ ulp) value of
+  a real constant.  Pass ``Interval(x)`` to use a factor exactly.
+* Known limit: ``repro.taylor``'s real-power recurrence (``x ** p`` of a jet,
+  ``p`` not an integer nor 0.5) computes its weights ``(p + 1) j - k`` in
+  float; for non-dyadic ``p`` their rounding is not covered by the rule above
+  (the error can exceed one ulp after cancellation).  Use ``sqrt``, integer
+  powers, dyadic exponents (1.5, 0.25, ...) or ``exp(p * log(x))`` in
+  functions that must be enclosed rigorously.
 
 Domains
 -------
@@ -360,39 +370,63 @@ class Interval:
         return absolute(self)
 
     def __add__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return _add(self, o)
 
     def __radd__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return _add(o, self)
 
     def __sub__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return _sub(self, o)
 
     def __rsub__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return _sub(o, self)
 
     def __mul__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return _mul(self, o)
 
     def __rmul__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return _mul(o, self)
 
     def __truediv__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return _div(self, o)
 
     def __rtruediv__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return _div(o, self)
 
     def __pow__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return power(self, o)
 
     def __rpow__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return power(o, self)
 
     def __matmul__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return matmul(self, o)
 
     def __rmatmul__(self, o: Any) -> Interval:
+        if not _operand_ok(o):
+            return NotImplemented
         return matmul(o, self)
 
     # ----------------------------------------------------------- numpy protocol
@@ -404,6 +438,8 @@ class Interval:
 
     def __array_ufunc__(self, ufunc: np.ufunc, method: str, *inputs: Any, **kwargs: Any) -> Any:
         if kwargs.get("out") is not None or kwargs.get("where", True) is not True:
+            return NotImplemented
+        if not all(_operand_ok(x) for x in inputs):
             return NotImplemented
         if method == "reduce" and ufunc is np.add:
             axis = kwargs.get("axis", 0)
@@ -417,12 +453,19 @@ class Interval:
 
     def __array_function__(self, func: Callable, types: Any, args: Any, kwargs: Any) -> Any:
         impl = ARRAY_FUNCTIONS.get(func)
-        if impl is None:
+        if impl is None or not all(issubclass(t, Interval | np.ndarray) for t in types):
             return NotImplemented
         return impl(*args, **kwargs)
 
 
 # ------------------------------------------------------------------ conversion
+def _operand_ok(x: Any) -> bool:
+    """Operands Interval arithmetic handles itself (others, e.g. a Jet, get NotImplemented)."""
+    if isinstance(x, Interval | numbers.Real | np.generic | list | tuple):
+        return True
+    return isinstance(x, np.ndarray) and x.dtype != object
+
+
 def isinterval(x: Any) -> bool:
     """True if ``x`` is an :class:`Interval`."""
     return isinstance(x, Interval)
@@ -473,10 +516,28 @@ def _mul(a: Any, b: Any) -> Interval:
     return Interval._raw(_down(lo), _up(hi))
 
 
-def _mul_scalar(a: Interval, x: np.ndarray) -> Interval:
-    """Interval times an exact float array (two products instead of four)."""
+def _rounded_constant(x: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Bounds of the real constant a float factor stands for, or None if it is exact.
+
+    Integers and powers of two are taken as exact.  Any other float factor or
+    divisor is taken as the correctly rounded value of a real constant (e.g.
+    the ``1.0 / k`` weights of ``repro.taylor``'s recurrences), i.e. the
+    interval ``[x - ulp, x + ulp]``.
+    """
     if np.isnan(x).any():
-        raise InputError("cannot multiply an Interval by NaN")
+        raise InputError("cannot combine an Interval with NaN")
+    mant, _ = np.frexp(x)
+    exact = (np.abs(mant) == 0.5) | (x == np.round(x)) | ~np.isfinite(x)
+    if exact.all():
+        return None
+    return np.where(exact, x, _down(x)), np.where(exact, x, _up(x))
+
+
+def _mul_scalar(a: Interval, x: np.ndarray) -> Interval:
+    """Interval times a float array (two products instead of four if it is exact)."""
+    rc = _rounded_constant(x)
+    if rc is not None:
+        return _mul(a, Interval._raw(*np.broadcast_arrays(*rc)))
     with np.errstate(invalid="ignore", over="ignore"):
         p1 = a.lo * x
         p2 = a.hi * x
@@ -495,6 +556,9 @@ def _div(a: Any, b: Any) -> Interval:
         x = _f64(b, "divisor")
         if (x == 0).any() or np.isnan(x).any():
             raise DomainError("Interval division by zero")
+        rc = _rounded_constant(x)
+        if rc is not None:
+            return _div(a, Interval._raw(*np.broadcast_arrays(*rc)))
         a = as_interval(a)
         with np.errstate(invalid="ignore", over="ignore"):
             q1 = a.lo / x
