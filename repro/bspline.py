@@ -132,6 +132,7 @@ class BSpline:
         self._knots = knots
         self._basis_cache: OrderedDict = OrderedDict()
         self._deriv_mats: dict[int, sp.csr_array] = {}
+        self._steps: dict[int, sp.csr_array] = {}
         self._gram_cache: dict[int, np.ndarray] = {}
         self._refine_cache: dict[int, tuple[BSpline, sp.csr_array]] = {}
 
@@ -247,20 +248,34 @@ class BSpline:
         r = self._check_derivative(order, "order", at_most_degree=True)
         if r not in self._deriv_mats:
             D = sp.identity(self.n_ctrl, format="csr")
-            t = self._knots
             for j in range(1, r + 1):
-                kj = self.degree - j + 1                # degree before this differentiation
-                m = self.n_ctrl - j                     # number of new control points
-                i = np.arange(m)
-                scale = kj / (t[i + kj + j] - t[i + j])
-                step = sp.csr_array((np.concatenate([-scale, scale]),
-                                     (np.concatenate([i, i]), np.concatenate([i, i + 1]))),
-                                    shape=(m, m + 1))
-                D = step @ D
+                D = self._diff_step(j) @ D
             D = sp.csr_array(D)
             D.sort_indices()
             self._deriv_mats[r] = D
         return self._deriv_mats[r]
+
+    def _diff_step(self, j: int) -> sp.csr_array:
+        """Sparse (n_ctrl - j, n_ctrl - j + 1) map from the control points of the
+        (j-1)-th derivative to those of the j-th."""
+        if j not in self._steps:
+            t = self._knots
+            kj = self.degree - j + 1                # degree before this differentiation
+            m = self.n_ctrl - j                     # number of new control points
+            i = np.arange(m)
+            scale = kj / (t[i + kj + j] - t[i + j])
+            self._steps[j] = sp.csr_array(
+                (np.concatenate([-scale, scale]),
+                 (np.concatenate([i, i]), np.concatenate([i, i + 1]))), shape=(m, m + 1))
+        return self._steps[j]
+
+    def _diff(self, P: np.ndarray, r: int) -> np.ndarray:
+        """Derivative control points by successive scaled differences (exact zeros for
+        constant control points, unlike the composed matrix)."""
+        Q = P
+        for j in range(1, r + 1):
+            Q = self._diff_step(j) @ Q
+        return Q
 
     def derivative_spline(self, order: int = 1) -> BSpline:
         """The B-spline space of d^order q/dt^order: degree ``degree - order``,
@@ -274,7 +289,8 @@ class BSpline:
         The derivative is a B-spline of the space :meth:`derivative_spline`.
         """
         P = self.check_control_points(P)
-        return self.derivative_matrix(order) @ P
+        r = self._check_derivative(order, "order", at_most_degree=True)
+        return self._diff(P, r)
 
     # ------------------------------------------------------------------ basis
     def basis_sparse(self, t, derivative: int = 0) -> sp.csr_array:
@@ -296,6 +312,21 @@ class BSpline:
         if r:
             B = B @ self.derivative_matrix(r)
         return sp.csr_array(B)
+
+    def _reduced_basis(self, t: np.ndarray, r: int) -> np.ndarray:
+        """Cached dense basis of the r-th derivative *spline* (degree - r) at checked times."""
+        key = ("reduced", r, t.size, t.tobytes()) if t.size <= _BASIS_CACHE_MAX_POINTS else None
+        if key is not None and key in self._basis_cache:
+            self._basis_cache.move_to_end(key)
+            return self._basis_cache[key]
+        knots = self._knots[r:self._knots.size - r] if r else self._knots
+        B = _ScipyBSpline.design_matrix(t, knots, self.degree - r, extrapolate=False).toarray()
+        B.flags.writeable = False
+        if key is not None:
+            self._basis_cache[key] = B
+            if len(self._basis_cache) > _BASIS_CACHE_SIZE:
+                self._basis_cache.popitem(last=False)
+        return B
 
     def basis(self, t, derivative: int = 0) -> np.ndarray:
         """Dense basis matrix (len(t), n_ctrl) of d^r B_i/dt^r at times ``t`` [s], in [1/s^r].
@@ -331,7 +362,11 @@ class BSpline:
             derivative: order r >= 0.
         """
         P = self.check_control_points(P)
-        return self.basis(t, derivative) @ P
+        r = self._check_derivative(derivative)
+        t = self.check_times(t)
+        if r > self.degree:
+            return np.zeros((t.size,) + P.shape[1:])
+        return self._reduced_basis(t, r) @ self._diff(P, r)
 
     def taylor_map(self, t0, order: int) -> np.ndarray:
         """Linear map from control points to local Taylor coefficients at ``t0``.
@@ -367,17 +402,12 @@ class BSpline:
         """
         P = self.check_control_points(P)
         r = self._check_derivative(derivative, at_most_degree=True)
-        M = self._span_taylor_maps(r)
-        return np.einsum("sjn,n...->sj...", M, P)
-
-    def _span_taylor_maps(self, r: int) -> np.ndarray:
-        """(n_spans, degree - r + 1, n_ctrl) Taylor map of the r-th derivative at span starts."""
-        starts = self.breakpoints[:-1]
+        starts = np.ascontiguousarray(self.breakpoints[:-1])
         m = self.degree - r
-        M = np.empty((starts.size, m + 1, self.n_ctrl))
+        C = np.empty((starts.size, m + 1) + P.shape[1:])
         for j in range(m + 1):
-            M[:, j, :] = self.basis(starts, r + j) / math.factorial(j)
-        return M
+            C[:, j] = self._reduced_basis(starts, r + j) @ self._diff(P, r + j) / math.factorial(j)
+        return C
 
     # ---------------------------------------------------------------- bounds
     def hull_bounds(self, P, derivative: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -414,42 +444,36 @@ class BSpline:
         """
         P = self.check_control_points(P)
         r = self._check_derivative(derivative, at_most_degree=True)
+        Q = self._diff(P, r)
+        if r == self.degree:            # piecewise constant: the values are the control points
+            return Q.min(axis=0), Q.max(axis=0)
         C = self.span_polynomials(P, r)                       # (S, m+1, ...)
-        squeeze = C.ndim == 2
-        if squeeze:
-            C = C[:, :, None]
-        S, m1, dim = C.shape
+        C2 = C if C.ndim == 3 else C[:, :, None]
+        S, m1, dim = C2.shape
         h = self.span_length
-        Cs = C * (h ** np.arange(m1))[None, :, None]           # coefficients in s ∈ [0, 1]
-        lo = np.full(dim, np.inf)
-        hi = np.full(dim, -np.inf)
-        # Span ends: s = 0 and s = 1 of every span (both one-sided limits at knots).
-        v0 = Cs[:, 0, :]
-        v1 = Cs.sum(axis=1)
-        lo = np.minimum(lo, np.minimum(v0, v1).min(axis=0))
-        hi = np.maximum(hi, np.maximum(v0, v1).max(axis=0))
-        if m1 >= 3:                                              # interior critical points
-            dC = Cs[:, 1:, :] * np.arange(1, m1)[None, :, None]  # derivative coefficients in s
+        starts = self.breakpoints[:-1]
+        Cs = C2 * (h ** np.arange(m1))[None, :, None]         # coefficients in s ∈ [0, 1]
+        cand = [self.breakpoints]                             # continuous for r < degree
+        if m1 >= 3:                                           # interior critical points
+            dC = Cs[:, 1:, :] * np.arange(1, m1)[None, :, None]
             for s_i in range(S):
                 for d in range(dim):
                     c = dC[s_i, :, d]
                     scale = np.abs(c).max()
                     if scale == 0.0:
                         continue
-                    c = c.copy()
-                    c[np.abs(c) <= 1e-14 * scale] = 0.0          # trim negligible leading terms
-                    nz = np.nonzero(c)[0]
+                    nz = np.flatnonzero(np.abs(c) > 1e-14 * scale)  # trim negligible terms
                     top = nz[-1]
                     if top == 0:
                         continue
                     roots = np.roots(c[:top + 1][::-1])
-                    s = np.clip(roots.real, 0.0, 1.0)
-                    vals = np.polynomial.polynomial.polyval(s, Cs[s_i, :, d])
-                    lo[d] = min(lo[d], vals.min())
-                    hi[d] = max(hi[d], vals.max())
-        if squeeze:
-            return lo[0], hi[0]
-        return lo, hi
+                    cand.append(starts[s_i] + h * np.clip(roots.real, 0.0, 1.0))
+        # Every candidate is a time in [0, T]: the curve attains each value, so the
+        # extrema of the candidate values never overestimate the range.  Values are
+        # taken from the B-spline itself (exact at the clamped ends).
+        tc = np.clip(np.unique(np.concatenate(cand)), 0.0, self.duration)
+        V = self._reduced_basis(tc, r) @ Q
+        return V.min(axis=0), V.max(axis=0)
 
     # ----------------------------------------------------------- constraints
     def limit_constraints(self, lower, upper, derivative: int = 0,
@@ -484,7 +508,7 @@ class BSpline:
         sizes = {a.size for a in (lo, up) if a.ndim == 1}
         if len(sizes) > 1:
             raise InputError(f"lower and upper have different lengths: {lo.shape} vs {up.shape}")
-        n_dim = sizes.pop() if sizes else 1
+        n_dim = next(iter(sizes)) if sizes else 1
         if dim is not None:
             d = _check_int(dim, "dim", 1)
             if sizes and d != n_dim:
