@@ -1,0 +1,292 @@
+"""Tests of repro.models: published facts, limit tables, nq == nv, the free-flyer
+cross-check of the composite base, the 2D reduction against the 3D model."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pinocchio as pin
+import pytest
+
+import repro.models as models
+from repro.errors import InputError, NotFoundError
+from repro.models import base as mbase
+from repro.models import hrp2_tables
+
+REFERENCE = Path("/work/shared/reference/hrp2_public_data.md")
+
+# HRP-2 joint order and position limits [rad], copied from the public table
+# (stack-of-tasks/sot-torque-control, python/dynamic_graph/sot/torque_control/
+# tests/robot_data_test.py, as quoted in shared/reference/hrp2_public_data.md).
+PUBLIC_LIMITS = """
+rhy -0.785398 0.523599
+rhr -0.610865 0.349066
+rhp -2.18166 0.733038
+rk -0.0349066 2.61799
+rap -1.309 0.733038
+rar -0.349066 0.610865
+lhy -0.523599 0.785398
+lhr -0.349066 0.610865
+lhp -2.18166 0.733038
+lk -0.0349066 2.61799
+lap -1.309 0.733038
+lar -0.610865 0.349066
+ty -0.785398 0.785398
+tp -0.0872665 1.0472
+hy -0.785398 0.78539
+hp -0.523599 0.785398
+rsp -3.14159 1.0472
+rsr -1.65806 0.174533
+rsy -1.6057 1.6057
+re -2.3911 0.0349066
+rwy -1.6057 1.6057
+rwp -1.6057 1.6057
+rh -1.0 1.0
+lsp -3.14159 1.0472
+lsr -0.174533 1.65806
+lsy -1.6057 1.6057
+le -2.3911 0.0349066
+lwy -1.6057 1.6057
+lwp -1.6057 1.6057
+lh -1.0 1.0
+"""
+
+
+def _public_table() -> list[tuple[str, float, float]]:
+    rows = [ln.split() for ln in PUBLIC_LIMITS.strip().splitlines()]
+    return [(n, float(lo), float(up)) for n, lo, up in rows]
+
+
+@pytest.fixture(scope="module", params=["hrp2", "hrp2_2d", "talos"])
+def robot(request):
+    return models.load(request.param)
+
+
+def test_names_and_unknown_model():
+    assert models.names() == ["hrp2", "hrp2_2d", "talos"]
+    with pytest.raises(NotFoundError) as e:
+        models.load("hrp3")
+    for n in models.names():
+        assert n in str(e.value)
+    assert models.load("hrp2") is models.load("hrp2")  # cached
+
+
+def test_nq_equals_nv(robot):
+    assert robot.model.nq == robot.model.nv == robot.n_base + robot.n_actuated
+    assert robot.freeflyer_model.nq == robot.freeflyer_model.nv + 1
+    assert robot.q0.shape == (robot.nq,)
+    assert robot.in_limits(robot.q0)
+    # composite joint integrates by addition: v is dq/dt
+    rng = np.random.default_rng(3)
+    v = rng.standard_normal(robot.nv)
+    q1 = pin.integrate(robot.model, robot.q0, 1e-3 * v)
+    assert np.allclose(q1, robot.q0 + 1e-3 * v, atol=1e-15)
+
+
+def test_unknown_frame_and_contact(robot):
+    with pytest.raises(NotFoundError) as e:
+        robot.frame_id("no_such_frame")
+    assert robot.model.frames[1].name in str(e.value)
+    with pytest.raises(NotFoundError) as e:
+        robot.contact("no_such_contact")
+    for c in robot.contact_frames:
+        assert c in str(e.value)
+    with pytest.raises(NotFoundError):
+        robot.joint_index("no_such_joint")
+    with pytest.raises(InputError):
+        robot.com(np.zeros(robot.nq + 1))
+    with pytest.raises(InputError):
+        robot.com(np.full(robot.nq, np.nan))
+
+
+def test_hrp2_mass_and_height():
+    r = models.load("hrp2")
+    assert abs(r.total_mass - 58.0) <= 0.005 * 58.0
+    q = r.make_q(np.zeros(r.n_actuated), base=np.zeros(6))
+    top = r.frame_placement(q, "head_top").translation[2]
+    sole = r.frame_placement(q, "r_sole").translation[2]
+    assert abs((top - sole) - 1.54) < 0.01
+    # the public half-sitting base height puts the soles on the floor (z = 0)
+    for s in ("r_sole", "l_sole"):
+        assert abs(r.frame_placement(r.q0, s).translation[2]) < 1e-4
+
+
+def test_hrp2_limit_table_matches_public_data():
+    r = models.load("hrp2")
+    table = _public_table()
+    assert r.joint_names == [n for n, _, _ in table]
+    assert np.array_equal(r.lower, [lo for _, lo, _ in table])
+    assert np.array_equal(r.upper, [up for _, _, up in table])
+    # Pinocchio's model carries the same limits
+    assert np.array_equal(r.model.lowerPositionLimit[6:], r.lower)
+    assert np.array_equal(r.model.effortLimit[6:], r.torque_limit)
+    if REFERENCE.exists():  # the shared reference file, parsed
+        rows = re.findall(r"^\| (\d+) \| (\w+) \| (-?[\d.]+) \| (-?[\d.]+) \|$",
+                          REFERENCE.read_text(), flags=re.M)
+        assert [(n, float(lo), float(up)) for _, n, lo, up in rows] == table
+    csv = pd.read_csv(hrp2_tables.JOINTS_CSV)
+    assert list(csv.columns[:7]) == ["joint", "axis", "lower", "upper", "velocity_limit",
+                                     "torque_limit", "gear_ratio"]
+    assert csv["source"].str.contains("position: public").all()
+    assert csv["source"].str.contains("torque: estimate").all()
+    assert (csv["torque_limit"] > 0).all() and (csv["velocity_limit"] > 0).all()
+
+
+def test_hrp2_tables_regenerate_identically(tmp_path):
+    """The committed CSVs are exactly what the documented estimation method computes."""
+    hrp2_tables.generate(tmp_path)
+    for name in ("hrp2_joints.csv", "hrp2_links.csv", "hrp2_geometry.csv"):
+        assert (tmp_path / name).read_text() == (hrp2_tables.DATA_DIR / name).read_text(), name
+
+
+def test_hrp2_links_sum_to_58_and_follow_jvrc_fractions():
+    lk = pd.read_csv(hrp2_tables.LINKS_CSV)
+    assert lk["mass"].sum() == pytest.approx(58.0, rel=1e-6)
+    jv = hrp2_tables.jvrc_model()
+    jv_mass = sum(I.mass for I in jv.inertias)
+    thigh = jv.inertias[jv.getJointId("R_HIP_Y")].mass
+    assert lk.set_index("body").loc["rhp", "mass"] == pytest.approx(thigh * 58.0 / jv_mass)
+
+
+def test_talos_mass_limits_from_urdf():
+    import example_robot_data as erd
+
+    from repro.models import talos
+
+    r = models.load("talos")
+    assert r.total_mass == pytest.approx(talos.urdf_total_mass(), rel=1e-9)
+    ref = erd.load("talos").model
+    for i, n in enumerate(r.joint_names):
+        iv = ref.joints[ref.getJointId(n)].idx_v
+        assert r.torque_limit[i] == ref.effortLimit[iv]
+        assert r.velocity_limit[i] == ref.velocityLimit[iv]
+        assert r.lower[i] == ref.lowerPositionLimit[ref.joints[ref.getJointId(n)].idx_q]
+    assert "gripper_left_joint" not in r.joint_names and r.n_actuated == 30
+
+
+def _random_state(robot, rng):
+    q = robot.q0.copy()
+    q[robot.n_base:] = rng.uniform(robot.lower, robot.upper)
+    q[: robot.n_base] += 0.3 * rng.standard_normal(robot.n_base)
+    return q, rng.standard_normal(robot.nv), rng.standard_normal(robot.nv)
+
+
+def test_freeflyer_mapping_is_the_time_derivative(robot):
+    """v_ff and a_ff from to_freeflyer equal finite differences of the mapped motion."""
+    rng = np.random.default_rng(11)
+    ff = robot.freeflyer_model
+    for _ in range(5):
+        q, v, a = _random_state(robot, rng)
+        h = 1e-6
+
+        def qff(t, q=q, v=v, a=a):
+            return robot.to_freeflyer(q + t * v + 0.5 * t * t * a)[0]
+
+        def vff(t, q=q, v=v, a=a):
+            return robot.to_freeflyer(q + t * v + 0.5 * t * t * a, v + t * a)[1]
+
+        _, v_ff, a_ff = robot.to_freeflyer(q, v, a)
+        fd_v = pin.difference(ff, qff(-h), qff(h)) / (2 * h)
+        fd_a = (vff(h) - vff(-h)) / (2 * h)
+        assert np.allclose(v_ff, fd_v, atol=1e-7)
+        assert np.allclose(a_ff, fd_a, atol=1e-6)
+
+
+def test_freeflyer_and_composite_give_same_dynamics(robot):
+    """Same joint torques and base spatial force; composite base rows = Jᵀ · wrench."""
+    rng = np.random.default_rng(2026)
+    m, ff = robot.model, robot.freeflyer_model
+    d, dff = m.createData(), ff.createData()
+    nb = robot.n_base
+    for _ in range(20):
+        q, v, a = _random_state(robot, rng)
+        qf, vf, af = robot.to_freeflyer(q, v, a)
+        tau = pin.rnea(m, d, q, v, a)
+        tf = pin.rnea(ff, dff, qf, vf, af)
+        scale = np.abs(tf).max()
+        assert np.allclose(tau[nb:], tf[6:], atol=1e-10 * scale)
+        assert np.allclose(d.f[1].vector, dff.f[1].vector, atol=1e-10 * scale)
+        # power equivalence: v_ff[:6] = J q̇_base  =>  tau_base = Jᵀ f_base
+        if robot.base == "spatial":
+            R = mbase.base_rotation(*q[3:6])
+            E = mbase.angular_rate_matrix(*q[3:6])
+            J = np.block([[R.T, np.zeros((3, 3))], [np.zeros((3, 3)), E]])
+        else:
+            R = mbase.base_rotation(0.0, 0.0, q[2])
+            E = mbase.angular_rate_matrix(0.0, 0.0, q[2])
+            J = np.zeros((6, 3))
+            J[:3, 0], J[:3, 1], J[3:, 2] = R.T[:, 0], R.T[:, 2], E[:, 2]
+        assert np.allclose(tau[:nb], J.T @ tf[:6], atol=1e-10 * scale)
+
+
+def test_euler_angles_roundtrip():
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        yaw, roll, pitch = rng.uniform(-3, 3), rng.uniform(-1.5, 1.5), rng.uniform(-3, 3)
+        R = mbase.base_rotation(yaw, roll, pitch)
+        ref = (pin.SE3(pin.utils.rotate("z", yaw), np.zeros(3))
+               * pin.SE3(pin.utils.rotate("x", roll), np.zeros(3))
+               * pin.SE3(pin.utils.rotate("y", pitch), np.zeros(3))).rotation
+        assert np.allclose(R, ref)
+        assert np.allclose(mbase.base_rotation(*mbase.angles_from_rotation(R)), R)
+        assert abs(np.linalg.det(mbase.angular_rate_matrix(yaw, roll, pitch))
+                   - np.cos(roll)) < 1e-12
+    with pytest.raises(InputError):
+        mbase.angles_from_rotation(mbase.base_rotation(0.3, np.pi / 2, 0.2))
+
+
+def test_hrp2_2d_matches_symmetric_sagittal_3d_motion():
+    """The lumped 2D model equals the 3D model moving symmetrically in the sagittal plane:
+    same CoM (x, z), 2D torque = sum of the left and right 3D torques."""
+    r3, r2 = models.load("hrp2"), models.load("hrp2_2d")
+    assert r2.total_mass == pytest.approx(r3.total_mass, rel=1e-12)
+    pairs = {"hip": ("rhp", "lhp"), "knee": ("rk", "lk"), "ankle": ("rap", "lap"),
+             "chest": ("tp",), "shoulder": ("rsp", "lsp"), "elbow": ("re", "le")}
+    rng = np.random.default_rng(7)
+    d3, d2 = r3.model.createData(), r2.model.createData()
+    for _ in range(10):
+        q2, v2, a2 = _random_state(r2, rng)
+
+        def lift(x2):
+            x3 = np.zeros(r3.nq)
+            x3[[0, 2, 5]] = x2[:3]
+            for k, j in enumerate(r2.joint_names):
+                for j3 in pairs[j]:
+                    x3[r3.q_index(j3)] = x2[3 + k]
+            return x3
+
+        q3, v3, a3 = lift(q2), lift(v2), lift(a2)
+        c3 = r3.com(q3)
+        c2 = r2.com(q2)
+        assert np.allclose(c3[[0, 2]], c2[[0, 2]], atol=1e-12)
+        t3 = pin.rnea(r3.model, d3, q3, v3, a3)
+        t2 = pin.rnea(r2.model, d2, q2, v2, a2)
+        for k, j in enumerate(r2.joint_names):
+            s = sum(t3[r3.q_index(j3)] for j3 in pairs[j])
+            assert t2[3 + k] == pytest.approx(s, abs=1e-9 * np.abs(t3).max())
+        # base rows: planar x, z forces and pitch moment
+        assert np.allclose(t2[:3], t3[[0, 2, 5]], atol=1e-9 * np.abs(t3).max())
+    # limits of the lumped pairs
+    for k, j in enumerate(r2.joint_names):
+        idx = [r3.joint_index(j3) for j3 in pairs[j]]
+        assert r2.torque_limit[k] == pytest.approx(r3.torque_limit[idx].sum())
+        assert r2.lower[k] == max(r3.lower[idx]) and r2.upper[k] == min(r3.upper[idx])
+
+
+def test_contact_frames_and_spheres(robot):
+    for c in robot.contact_frames.values():
+        assert c.points.ndim == 2 and c.points.shape[1] == 3
+        assert np.isclose(np.linalg.norm(c.normal), 1.0)
+        assert robot.model.frames[c.frame_id].name == c.frame
+    for frame, spheres in robot.collision_spheres.items():
+        robot.frame_id(frame)
+        assert all(r > 0 for _, r in spheres)
+    if robot.base == "spatial":
+        # sole rectangles: published sizes
+        pts = robot.contact("r_sole").points
+        size = pts.max(axis=0) - pts.min(axis=0)
+        expected = {"hrp2": (0.2172, 0.138), "talos": (0.21, 0.13)}[robot.name]
+        assert np.allclose(size[:2], expected)
