@@ -32,12 +32,14 @@ against the knot spacing.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 import qpsolvers
 import scipy.sparse as sp
+from qpsolvers.exceptions import QPError
 
 from repro.bspline import BSpline
 from repro.errors import InputError, NotFoundError
@@ -59,6 +61,9 @@ SOLVER_OPTIONS: dict[str, dict] = {
     "highs": {},
     "scs": {"eps_abs": 1e-9, "eps_rel": 1e-9},
 }
+
+#: Solvers that take sparse matrices natively (the others get dense arrays).
+SPARSE_SOLVERS = {"osqp", "clarabel", "scs", "highs"}
 
 
 @dataclass
@@ -197,8 +202,9 @@ def solve_variant(problem: HullProblem, family: str, param: int, solver: str = "
                   repeats: int = 3) -> VariantResult:
     """Build and solve one variant; median build and solve wall times over ``repeats``.
 
-    A QP that qpsolvers reports as not found is returned with ``found=False``,
-    status ``"failed"`` and NaN numbers (never a silent success).
+    A QP that qpsolvers reports as not found (or that the solver refuses, e.g.
+    quadprog on the positive semi-definite cost) is returned with ``found=False``,
+    status ``"failed..."`` and NaN numbers (never a silent success).
     """
     if solver not in qpsolvers.available_solvers:
         raise NotFoundError("QP solver", solver, qpsolvers.available_solvers)
@@ -206,14 +212,20 @@ def solve_variant(problem: HullProblem, family: str, param: int, solver: str = "
     H = problem.cost_matrix()
     q = np.zeros(problem.n_var)
     opts = SOLVER_OPTIONS.get(solver, {})
+    if solver in SPARSE_SOLVERS:
+        H, A = sp.csc_matrix(H), sp.csc_matrix(A)
     builds, solves, sol = [], [], None
     for _ in range(max(1, repeats)):
         t0 = time.perf_counter()
         G, h = problem.limit_rows(family, param)
-        G = G.toarray()
+        G = sp.csc_matrix(G) if solver in SPARSE_SOLVERS else G.toarray()
         t1 = time.perf_counter()
         qp = qpsolvers.Problem(H, q, G, h, A, b)
-        sol = qpsolvers.solve_problem(qp, solver=solver, **opts)
+        try:
+            sol = qpsolvers.solve_problem(qp, solver=solver, **opts)
+            error = None
+        except QPError as exc:          # e.g. a solver that needs a positive definite H
+            sol, error = None, f"{type(exc).__name__}: {exc}"
         t2 = time.perf_counter()
         builds.append(t1 - t0)
         solves.append(t2 - t1)
@@ -222,7 +234,8 @@ def solve_variant(problem: HullProblem, family: str, param: int, solver: str = "
     else:
         name = f"sampled-{param}"
     if sol is None or not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
-        return VariantResult(name, family, param, G.shape[0], False, "failed", None, np.nan,
+        status = "failed" if error is None else f"failed ({error})"
+        return VariantResult(name, family, param, G.shape[0], False, status, None, np.nan,
                              np.nan, np.nan, np.nan, float(np.median(builds)),
                              float(np.median(solves)))
     x = sol.x
@@ -278,6 +291,7 @@ def run(ctx) -> dict:
     gap_splines = 20 if quick else 200
     gap_degrees = [3] if quick else [3, 5]
     slope_min_level = 2
+    sweep_n_ctrl = [12, 14, 18] if quick else [10, 12, 14, 16, 18, 20, 24, 30]
     problem = default_problem()
     s = problem.spline
     ctx.config.update({
@@ -289,6 +303,7 @@ def run(ctx) -> dict:
         "q_end_rad": problem.q_end.tolist(), "solver": solver,
         "solver_options": SOLVER_OPTIONS.get(solver, {}), "sample_counts": Ns,
         "refinement_levels": ref_levels, "timing_repeats": repeats,
+        "n_ctrl_sweep": sweep_n_ctrl,
         "gap_study": {"degrees": gap_degrees, "n_ctrl": 10, "levels": gap_levels,
                       "n_splines": gap_splines, "control_points": "iid N(0,1), 3 joints",
                       "slope_fit_min_level": slope_min_level},
@@ -342,6 +357,39 @@ def run(ctx) -> dict:
                       f"slope of log(mean gap) vs log(knot spacing) over levels >= "
                       f"{slope_min_level} (2 = quadratic in the knot spacing)."))
 
+    sweep_rows = []
+    for n_ctrl in progress(sweep_n_ctrl, desc="n_ctrl sweep", enabled=ctx.show_progress):
+        p = default_problem(n_ctrl=n_ctrl)
+        ref = solve_variant(p, "sampled", max(Ns), solver, 1)
+        for fam, par in [("hull", 0), ("hull", 1), ("hull", 3), ("sampled", max(Ns))]:
+            v = ref if fam == "sampled" else solve_variant(p, fam, par, solver, 1)
+            check = ""
+            if not v.found:             # a failure claim is re-checked by a second solver
+                second = "clarabel" if solver != "clarabel" else "proxqp"
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    w = solve_variant(p, fam, par, second, 1)
+                said = "; ".join(str(c.message) for c in caught)
+                check = f"{second}: {'failed too' if not w.found else 'SOLVED'}"
+                if said and not w.found:
+                    check += f" ({said})"
+            sweep_rows.append({
+                "n_ctrl": n_ctrl, "variant": v.variant, "status": v.status,
+                "second_solver_check": check,
+                "max_pos_violation_rad": v.viol_pos, "max_vel_violation_rad_s": v.viol_vel,
+                "objective_rad2_s3": v.objective,
+                "objective_ratio_to_densest_sampling": v.objective / ref.objective
+                if v.found and ref.found else np.nan})
+    sweep = pd.DataFrame(sweep_rows)
+    write_table(sweep, ctx.results_dir / "n_ctrl_sweep.csv",
+                title="bspline-hull: the same problem with other numbers of control points",
+                note=(f"Hull, refined hull (k = 1, 3) and sampled (N = {max(Ns)}) limits, "
+                      f"solver {solver}; status 'failed' = no solution found, re-checked with a "
+                      "second solver. Where the sampled problem fails too, the via points are "
+                      "out of reach with that few control points; where only the hull fails, "
+                      "the control-point constraints are infeasible although limit-respecting "
+                      "motions exist in the same spline space (the refined hull finds one)."))
+
     _figure_trajectory(ctx, problem, results)
     _figure_violation(ctx, results)
     _figure_refinement(ctx, gap, slopes)
@@ -361,7 +409,18 @@ def run(ctx) -> dict:
         "sampled_max_vel_violation_rad_s": {f"N{N}": pick(f"sampled-{N}").viol_vel for N in Ns},
         "all_hull_variants_solved": all(r.found for r in results if r.family == "hull"),
         "hull_gap_slopes": slopes,
+        "n_ctrl_hull_failed_refined3_solved": _hull_only_failures(sweep),
     }
+
+
+def _hull_only_failures(sweep: pd.DataFrame) -> list[int]:
+    """n_ctrl values where the paper's hull QP fails but the 3-level refined hull solves."""
+    out = []
+    for n, d in sweep.groupby("n_ctrl"):
+        st = dict(zip(d.variant, d.status, strict=True))
+        if st.get("hull") != "optimal" and st.get("hull-refined-3") == "optimal":
+            out.append(int(n))
+    return out
 
 
 def _figure_trajectory(ctx, problem: HullProblem, results: list[VariantResult]) -> None:
