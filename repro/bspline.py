@@ -433,7 +433,10 @@ class BSpline:
         s = τ/h ∈ [0, 1]; every candidate is clipped into the span, so the
         result is always attained by the curve and exact up to rounding).
         For r = degree (piecewise constant) the bounds are the control-point
-        extrema; at discontinuities both one-sided limits count.
+        extrema; at discontinuities both one-sided limits count.  Candidate
+        values are evaluated on the spline itself and intersected with the hull
+        (which contains the true range), so the result always lies inside
+        :meth:`hull_bounds`, also in floating point.
 
         Args:
             P: control points ``(n_ctrl,)`` or ``(n_ctrl, dim)``.
@@ -473,7 +476,10 @@ class BSpline:
         # taken from the B-spline itself (exact at the clamped ends).
         tc = np.clip(np.unique(np.concatenate(cand)), 0.0, self.duration)
         V = self._reduced_basis(tc, r) @ Q
-        return V.min(axis=0), V.max(axis=0)
+        # The true range lies in the hull; clipping removes last-ulp rounding only.
+        lo = np.maximum(V.min(axis=0), Q.min(axis=0))
+        hi = np.minimum(V.max(axis=0), Q.max(axis=0))
+        return lo, hi
 
     # ----------------------------------------------------------- constraints
     def limit_constraints(self, lower, upper, derivative: int = 0,
