@@ -162,7 +162,7 @@ class BSpline:
     @cached_property
     def greville(self) -> np.ndarray:
         """Greville abscissae [s] (knot averages), where control point i is drawn in a
-        control-polygon plot.  Shape ``(n_ctrl,)``; ``(degree 0: span midpoints)``."""
+        control-polygon plot.  Shape ``(n_ctrl,)`` (degree 0: the span midpoints)."""
         k = self.degree
         if k == 0:
             b = self.breakpoints
@@ -392,7 +392,8 @@ class BSpline:
         """Index of the knot span containing each time (the right one at an interior
         knot, the last one at t = duration); integer array like ``t``."""
         t = self.check_times(t)
-        return np.minimum(np.floor(t / self.span_length).astype(int), self.n_spans - 1)
+        idx = np.searchsorted(self.breakpoints, t, side="right") - 1
+        return np.clip(idx, 0, self.n_spans - 1)
 
     def span_polynomials(self, P, derivative: int = 0) -> np.ndarray:
         """Power-basis coefficients of d^r q/dt^r on every knot span in local time.

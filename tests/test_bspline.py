@@ -163,6 +163,20 @@ def test_taylor_map_reproduces_curve_in_span_right_span_at_knots():
     assert b.span_index(b.duration)[0] == b.n_spans - 1
 
 
+@pytest.mark.parametrize("n_ctrl", [4, 7, 13, 50, 101])
+def test_span_index_takes_the_right_span_at_every_knot(n_ctrl):
+    b = BSpline(3, n_ctrl, 0.7)
+    x = b.breakpoints
+    np.testing.assert_array_equal(b.span_index(x[:-1]), np.arange(b.n_spans))
+    assert b.span_index(x[-1])[0] == b.n_spans - 1
+    mid = 0.5 * (x[:-1] + x[1:])
+    np.testing.assert_array_equal(b.span_index(mid), np.arange(b.n_spans))
+    # consistent with the basis: the non-zero columns at a knot are those of the right span
+    B = b.basis(x[:-1], 3)               # third derivative: piecewise constant, jumps at knots
+    for s_i in range(b.n_spans):
+        assert set(np.flatnonzero(B[s_i])) <= set(range(s_i, s_i + 4))
+
+
 @pytest.mark.parametrize("degree", [1, 3, 6])
 def test_span_polynomials_match_scipy_ppoly(degree):
     b, P = random_case(11, degree, degree + 5)
