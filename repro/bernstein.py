@@ -23,16 +23,20 @@ stores its coefficients with the degree on axis 0 (``(n + 1, *shape)``); use
 Numerical stability: ``p = a B^-1`` (Eq. 4) is never computed with an explicit
 inverse of ``B`` (``B`` is triangular with entries growing like binomials and
 powers of dt; its inverse loses digits quickly with the order).  The conversion
-is done in closed form in two steps: the change of variable τ = lo + w u
-(w = hi - lo; a Taylor shift, exact binomial formula) and the classical
+is done in closed form: the change of variable τ = lo + w u (w = hi - lo; a
+Taylor shift, exact binomial formula) followed by the classical
 power-to-Bernstein formula on [0, 1],
 
     p_i = Σ_{j <= i} C(i, j) / C(n, j) b_j,
 
 whose weights are all positive and <= 1.  The inverse (Bernstein -> power on
-[0, 1]) is b_j = C(n, j) Σ_{i <= j} (-1)^(j - i) C(j, i) p_i.  Both are
-applied as a matrix product ``a @ M`` so object arrays (e.g. ``casadi.SX``
-entries) go through unchanged when the interval is a plain float.
+[0, 1]) is b_j = C(n, j) Σ_{i <= j} (-1)^(j - i) C(j, i) p_i.  Writing
+lo = α w, the combined matrix is diag(w^k) N(α) with N(α) a matrix of
+rationals in α, computed once per (order, α) in exact rational arithmetic
+(the Taylor shift alternates in sign for α < 0, e.g. α = -1/2 for a midpoint
+expansion) and rounded once: ``p = a @ M`` is then backward stable.  It is
+applied as a matrix product, so object arrays (e.g. ``casadi.SX`` entries) go
+through unchanged when the interval is a plain float.
 """
 
 from __future__ import annotations
@@ -91,48 +95,51 @@ def _resolve_interval(dt, interval):
     return lo, hi
 
 
-@lru_cache(maxsize=64)
-def _unit_power_to_bernstein(order: int) -> np.ndarray:
-    """T with p = b @ T on [0, 1]: T[j, i] = C(i, j) / C(n, j) for j <= i."""
-    n = order
-    t = np.zeros((n + 1, n + 1))
-    for j in range(n + 1):
-        for i in range(j, n + 1):
-            t[j, i] = comb(i, j) / comb(n, j)
-    t.setflags(write=False)
-    return t
+@lru_cache(maxsize=256)
+def _exact_unit_matrices(order: int, alpha: float) -> tuple[np.ndarray, np.ndarray]:
+    """(N, Ninv) for an interval [lo, hi] with lo = alpha * w, w = hi - lo, in exact arithmetic.
 
-
-@lru_cache(maxsize=64)
-def _unit_bernstein_to_power(order: int) -> np.ndarray:
-    """U with b = p @ U on [0, 1]: U[i, j] = C(n, j) C(j, i) (-1)^(j - i) for i <= j."""
-    n = order
-    u = np.zeros((n + 1, n + 1))
-    for i in range(n + 1):
-        for j in range(i, n + 1):
-            u[i, j] = comb(n, j) * comb(j, i) * (-1.0) ** (j - i)
-    u.setflags(write=False)
-    return u
-
-
-def _shift_matrix(order: int, lo, w, inverse: bool = False) -> np.ndarray:
-    """S with (coefficients in u) = a @ S for τ = lo + w u (batched over lo, w).
-
-    S[k, j] = C(k, j) lo^(k - j) w^j.  The inverse map u = (τ - lo) / w is the same
-    formula with lo -> -lo / w and w -> 1 / w.
+    With K = diag(w^k):  B^-1 = K @ N  and  B = Ninv @ K^-1, where
+    N[k, i] = Σ_j C(k, j) alpha^(k-j) C(i, j) / C(n, j)   (Taylor shift, then [0, 1] formula),
+    Ninv[i, k] = Σ_j U[i, j] C(j, k) (-alpha)^(j-k)        (U: Bernstein -> power on [0, 1]).
+    The sums alternate in sign when alpha < 0 (midpoint expansions); they are evaluated
+    with :class:`fractions.Fraction` (alpha is converted exactly from its float value),
+    so every entry is correctly rounded once.
     """
-    lo = np.asarray(lo, dtype=float)
-    w = np.asarray(w, dtype=float)
-    if inverse:
-        lo, w = -lo / w, 1.0 / w
+    from fractions import Fraction
+
     n = order
-    k = np.arange(n + 1)
-    binom = np.array([[comb(int(kk), int(jj)) if jj <= kk else 0 for jj in k] for kk in k],
-                     dtype=float)
-    expo = (k[:, None] - k[None, :]).clip(min=0)
-    lo_pow = np.power(lo[..., None, None], expo)           # lo^(k-j), 0^0 = 1
-    w_pow = np.power(w[..., None, None], k[None, :])        # w^j
-    return binom * lo_pow * w_pow * (k[:, None] >= k[None, :])
+    al = Fraction(alpha)
+    t = [[Fraction(comb(i, j), comb(n, j)) if j <= i else Fraction(0) for i in range(n + 1)]
+         for j in range(n + 1)]
+    u = [[Fraction(comb(n, j) * comb(j, i) * (-1) ** (j - i)) if i <= j else Fraction(0)
+          for j in range(n + 1)] for i in range(n + 1)]
+    N = np.empty((n + 1, n + 1))
+    Ninv = np.empty((n + 1, n + 1))
+    for k in range(n + 1):
+        for i in range(n + 1):
+            N[k, i] = float(sum(comb(k, j) * al ** (k - j) * t[j][i] for j in range(k + 1)))
+    for i in range(n + 1):
+        for k in range(n + 1):
+            Ninv[i, k] = float(sum(u[i][j] * comb(j, k) * (-al) ** (j - k)
+                                   for j in range(k, n + 1)))
+    N.setflags(write=False)
+    Ninv.setflags(write=False)
+    return N, Ninv
+
+
+def _scaled_matrix(order: int, lo, hi, inverse: bool) -> np.ndarray:
+    """B^-1 (or B with ``inverse``) for intervals [lo, hi] (arrays broadcast: batch)."""
+    lo, hi = np.broadcast_arrays(np.asarray(lo, dtype=float), np.asarray(hi, dtype=float))
+    w = hi - lo
+    alpha = lo / w
+    k = np.arange(order + 1)
+    uniq, inv = np.unique(alpha.reshape(-1), return_inverse=True)
+    mats = np.stack([_exact_unit_matrices(order, float(al))[1 if inverse else 0] for al in uniq])
+    base = mats[inv].reshape(alpha.shape + (order + 1, order + 1))
+    if inverse:
+        return base * np.power(w[..., None, None], -k[None, :])
+    return np.power(w[..., None, None], k[:, None]) * base
 
 
 def conversion_matrix(order: int, dt=None, *, interval=None) -> np.ndarray:
@@ -148,7 +155,7 @@ def conversion_matrix(order: int, dt=None, *, interval=None) -> np.ndarray:
     """
     n = _check_order(order)
     lo, hi = _resolve_interval(dt, interval)
-    return _shift_matrix(n, lo, hi - lo) @ _unit_power_to_bernstein(n)
+    return _scaled_matrix(n, lo, hi, inverse=False)
 
 
 def bernstein_matrix(order: int, dt=None, *, interval=None) -> np.ndarray:
@@ -167,7 +174,7 @@ def bernstein_matrix(order: int, dt=None, *, interval=None) -> np.ndarray:
     """
     n = _check_order(order)
     lo, hi = _resolve_interval(dt, interval)
-    return _unit_bernstein_to_power(n) @ _shift_matrix(n, lo, hi - lo, inverse=True)
+    return _scaled_matrix(n, lo, hi, inverse=True)
 
 
 def _as_coefficients(a, name: str = "a"):
