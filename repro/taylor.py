@@ -26,16 +26,18 @@ Coefficient backends (see CONTRIBUTING.md, "Generic scalars")
 2. numpy object arrays of ``casadi.SX`` scalars (symbolic coefficients whose
    exact Jacobians CasADi computes; see :func:`sx_jet`, :func:`to_casadi`).
    ``casadi.MX`` scalars work too for every operation of this module (tested),
-   but MX graphs of scalar operations are far slower to build and evaluate
-   than SX; use SX.  Object arrays of ``mpmath.mpf`` also work (all
+   but MX graphs of scalar operations are slower to build and evaluate than
+   SX (1.3x on the small chain below, about 12x on a 36-body tree per issue
+   3); use SX.  Object arrays of ``mpmath.mpf`` also work (all
    transcendental functions are dispatched per element), which the tests use
    for high-precision references;
 3. ``repro.intervals.Interval`` arrays (rigorous enclosures).
 
 The coefficient arrays are touched ONLY through
 
-* numpy ufuncs: ``+ - * /``, negation, ``np.sin``, ``np.cos``, ``np.exp``,
-  ``np.log``, ``np.sqrt``, ``np.arctan2`` (for object arrays every
+* numpy ufuncs (:data:`COEFFICIENT_UFUNCS`): ``+ - * /``, negation,
+  ``np.sin``, ``np.cos``, ``np.exp``, ``np.log``, ``np.sqrt``, ``np.arctan2``,
+  ``np.matmul`` (for object arrays every
   transcendental ufunc is dispatched by hand per element through
   ``np.frompyfunc``: CasADi's or mpmath's function for their scalars);
 * the numpy functions listed in :data:`COEFFICIENT_API`;
@@ -65,17 +67,30 @@ pair of degrees for the Cauchy products); there is no Python loop over batch
 elements.
 
 Performance (measured on the development machine, 2 cores, numpy 2.4,
-casadi 3.8; see ``tests/test_taylor.py::test_representative_costs`` for the
-code that measures them and prints the numbers):
+casadi 3.8, with ``python -m repro.taylor``, i.e. :func:`measure_costs`;
+means over 200 calls):
 
-* batched numeric composite: the product of three 3×3 rotation-matrix jets
-  ``Rz(q1) @ Ry(q2) @ Rz(q3)`` with ``q_i(t)`` cubic polynomials in time,
-  batch of 50 intervals, order 4 (jets of shape (50, 3, 3)): about 0.6 ms;
-* CasADi SX: positions of the 5 joints of a planar 5-link chain
-  (cumulative angles, ``x_i = Σ l_j cos(θ_1 + ... + θ_j)``), each joint angle a
-  jet whose 5 coefficients are SX symbols, order 4: about 0.9k SX nodes
-  (instructions of the ``casadi.Function``) and about 10 ms to build the jets
-  and the Function.
+* batched numeric composite: the product ``Rz(q1) @ Ry(q2) @ Rz(q3)`` of three
+  3×3 rotation-matrix jets with ``q_i(t)`` cubic polynomials of time, on 50
+  intervals at once, order 4 (jets of shape (50, 3, 3)), including building
+  the rotation matrices: 0.76 ms per call (≈15 µs per interval); of which the
+  two batched jet matmuls take 0.10 ms, one elementwise (50, 3, 3) jet
+  product 24 µs, one batched ``sincos`` 46 µs.  The cost is dominated by
+  numpy call overhead (one call per degree or pair of degrees), so it grows
+  slowly with the batch: batch the intervals.
+* CasADi: the positions of the 5 joints of a planar 5-link chain
+  (``x_i = Σ_{j<=i} l_j cos(θ_1 + ... + θ_j)``, same for y), every joint angle a
+  jet of order 4 whose 5 coefficients are symbols (25 inputs, 50 output
+  coefficients): 366 SX nodes (416 instructions), 7.5 ms to build the jets
+  and the ``casadi.Function``, 18 µs per numeric evaluation from Python; its
+  full Jacobian function has 2268 nodes.  With MX symbols the same graph has
+  472 nodes, builds in 10 ms and evaluates in 24 µs (1.3× SX here; far worse
+  for large graphs, see issue 3: prefer SX, build one interval and ``map``).
+
+MX: every function of this module works on object arrays of MX scalars
+(tested on the whole workload of ``tests/test_taylor.py``); numpy's
+floating-point warnings from CasADi's MX constant folding are silenced in
+the divisions.
 
 Errors
 ------
@@ -149,12 +164,13 @@ COEFFICIENT_API: tuple[str, ...] = (
     "transpose",
 )
 
-#: numpy ufuncs applied to coefficient arrays.
+#: numpy ufuncs applied to coefficient arrays (``ufunc.__name__``; note that
+#: ``np.true_divide`` is ``np.divide`` and ``np.matmul`` is a ufunc in numpy 2).
 COEFFICIENT_UFUNCS: tuple[str, ...] = (
     "add",
     "subtract",
     "multiply",
-    "true_divide",
+    "divide",
     "negative",
     "sin",
     "cos",
@@ -162,6 +178,7 @@ COEFFICIENT_UFUNCS: tuple[str, ...] = (
     "log",
     "sqrt",
     "arctan2",
+    "matmul",
 )
 
 # --------------------------------------------------------------------------
@@ -329,6 +346,17 @@ def _expand(c: Any, ndim: int) -> Any:
 def _rowdot(p: Any, q: Any) -> Any:
     """Σ_i p_i q_i over axis 0, keeping the axis (a row)."""
     return np.sum(p * q, axis=0, keepdims=True)
+
+
+def _divide(num: Any, den: Any) -> Any:
+    """num / den; for object arrays numpy's floating-point error flags are
+    ignored (CasADi's MX constant folding sets them spuriously)."""
+    if isinstance(num, np.ndarray) and num.dtype == object or (
+        isinstance(den, np.ndarray) and den.dtype == object
+    ):
+        with np.errstate(all="ignore"):
+            return num / den
+    return num / den
 
 
 def _weights(values: Sequence[float], ndim: int) -> np.ndarray:
@@ -829,7 +857,7 @@ def _reciprocal_coeffs(cb: Any, ca: Any | None = None) -> Any:
         if k > 0:
             conv = _rowdot(cb[1 : k + 1], np.concatenate(rows[::-1], axis=0))
             num = -conv if num is None else num - conv
-        rows.append(num / b0)
+        rows.append(_divide(num, b0))
     return np.concatenate(rows, axis=0)
 
 
@@ -854,7 +882,7 @@ def _div(a: Any, b: Any) -> Jet:
 def _divide_by_value(a: Jet, v: Any) -> Jet:
     c = _expand(a._c, len(_shape(v)))
     try:
-        return Jet._wrap(c / v)
+        return Jet._wrap(_divide(c, v))
     except ValueError as err:
         raise InputError(f"shapes {a.shape} and {_shape(v)} do not broadcast ({err})") from err
 
@@ -919,7 +947,7 @@ def _jet_log(x: Jet) -> Jet:
         num = c[k : k + 1] * float(k)
         if k > 1:
             num = num - _rowdot(np.concatenate(dl, axis=0), c[k - 1 : 0 : -1])
-        lk = num / (a0 * float(k))
+        lk = _divide(num, a0 * float(k))
         rows.append(lk)
         dl.append(lk * float(k))
     return Jet._wrap(np.concatenate(rows, axis=0))
@@ -943,7 +971,7 @@ def _jet_sqrt(x: Jet) -> Jet:
             if k > 1:
                 s = np.concatenate(rows[1:k], axis=0)
                 num = num - _rowdot(s, s[::-1])
-            rows.append(num / two_s0)
+            rows.append(_divide(num, two_s0))
     return Jet._wrap(np.concatenate(rows, axis=0))
 
 
@@ -968,7 +996,7 @@ def _jet_rpow(x: Jet, p: Any) -> Jet:
     for k in range(1, n + 1):
         w = (pv + 1.0) * j[:k] - float(k)  # (p + 1) j - k, j = 1..k
         ys = np.concatenate(rows[::-1], axis=0)  # y_{k-1}, ..., y_0
-        rows.append(_rowdot(c[1 : k + 1] * w, ys) / (a0 * float(k)))
+        rows.append(_divide(_rowdot(c[1 : k + 1] * w, ys), a0 * float(k)))
     return Jet._wrap(np.concatenate(rows, axis=0))
 
 
@@ -1554,3 +1582,89 @@ _FUNCTION_DISPATCH = {
     "zeros_like": lambda a, *args, **kw: zeros_like(a),
     "ones_like": lambda a, *args, **kw: ones_like(a),
 }
+
+
+# --------------------------------------------------------------------------
+# representative costs (``python -m repro.taylor`` prints them)
+# --------------------------------------------------------------------------
+
+
+def _rotation(axis: str, q: Any) -> Any:
+    """Elementary rotation matrix about x, y or z by angle q [rad] (generic)."""
+    s, c = sincos(q)
+    one, zero = ones_like(q), zeros_like(q)
+    rows = {
+        "x": [[one, zero, zero], [zero, c, -s], [zero, s, c]],
+        "y": [[c, zero, s], [zero, one, zero], [-s, zero, c]],
+        "z": [[c, -s, zero], [s, c, zero], [zero, zero, one]],
+    }[axis]
+    return stack([stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def _planar_chain(theta: Any, lengths: Sequence[float]) -> Any:
+    """Joint positions [m] (shape (n_links, 2)) of a planar chain from the
+    relative joint angles theta [rad] (generic)."""
+    x = y = phi = 0.0
+    points = []
+    for i, length in enumerate(lengths):
+        phi = phi + theta[i]
+        s, c = sincos(phi)
+        x = x + length * c
+        y = y + length * s
+        points.append(stack([x, y]))
+    return stack(points)
+
+
+def measure_costs(repeats: int = 200) -> dict[str, float]:
+    """Measure the representative costs quoted in the module docstring.
+
+    Returns:
+        dict with the median-free mean times [s] of the batched numeric
+        rotation composite (batch 50, order 4) and of its parts, and the SX
+        node count, instruction count and build time [s] of the planar 5-link
+        chain at order 4 (plus the MX build time and per-call evaluation
+        times [s] of both).
+    """
+    import time
+
+    import casadi as ca
+
+    rng = np.random.default_rng(0)
+    t = Jet.variable(np.linspace(0.0, 1.0, 50, endpoint=False), 4)
+    a = rng.normal(size=(3, 4))
+
+    def composite() -> Jet:
+        q = [a[i, 0] + a[i, 1] * t + a[i, 2] * t * t + a[i, 3] * t * t * t for i in range(3)]
+        return _rotation("z", q[0]) @ _rotation("y", q[1]) @ _rotation("z", q[2])
+
+    def timed(fn: Any) -> float:
+        fn()
+        start = time.perf_counter()
+        for _ in range(repeats):
+            fn()
+        return (time.perf_counter() - start) / repeats
+
+    q = [a[i, 0] + a[i, 1] * t for i in range(3)]
+    Rs = [_rotation("z", q[0]), _rotation("y", q[1]), _rotation("z", q[2])]
+    out: dict[str, float] = {
+        "rotation_composite_s": timed(composite),
+        "two_matmuls_s": timed(lambda: Rs[0] @ Rs[1] @ Rs[2]),
+        "elementwise_product_s": timed(lambda: Rs[0] * Rs[1]),
+        "sincos_s": timed(lambda: sincos(q[0])),
+    }
+    lengths = (0.3, 0.25, 0.2, 0.15, 0.1)
+    xv = rng.normal(size=25)
+    for kind in ("SX", "MX"):
+        start = time.perf_counter()
+        th = sx_jet("th", 4, (5,), symbol_type=kind)
+        f = ca.Function("chain", [to_casadi(th)], [to_casadi(_planar_chain(th, lengths))])
+        out[f"chain_{kind}_build_s"] = time.perf_counter() - start
+        out[f"chain_{kind}_nodes"] = float(f.n_nodes())
+        out[f"chain_{kind}_instructions"] = float(f.n_instructions())
+        out[f"chain_{kind}_eval_s"] = timed(lambda f=f: f(xv))
+    return out
+
+
+if __name__ == "__main__":  # pragma: no cover
+    for key, val in measure_costs().items():
+        print(f"{key:32s} {val:.6g}")

@@ -537,3 +537,230 @@ def test_full_product_and_integral_of_jets():
         poly_mul(np.zeros((2, 3)), np.zeros((2, 4)))
     with pytest.raises(InputError):
         poly_integral(np.zeros((2, 3)), 0.0, np.ones(4))
+
+
+# --------------------------------------------------------------------------
+# the coefficient protocol: a strict array type that allows only the declared API
+# --------------------------------------------------------------------------
+
+
+class StrictArray(np.lib.mixins.NDArrayOperatorsMixin):
+    """Float array that fails on any numpy ufunc/function outside the
+    declared coefficient protocol (stands in for repro.intervals.Interval)."""
+
+    def __init__(self, a):
+        self.a = np.asarray(a, dtype=float)
+
+    shape = property(lambda self: self.a.shape)
+    ndim = property(lambda self: self.a.ndim)
+
+    def __getitem__(self, idx):
+        return StrictArray(self.a[idx])
+
+    def __array__(self, *args, **kwargs):
+        raise AssertionError("implicit conversion of a coefficient array")
+
+    @staticmethod
+    def _unwrap(x):
+        if isinstance(x, StrictArray):
+            return x.a
+        if isinstance(x, (list, tuple)):
+            return type(x)(StrictArray._unwrap(e) for e in x)
+        return x
+
+    def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
+        if method != "__call__" or ufunc.__name__ not in T.COEFFICIENT_UFUNCS or kwargs:
+            raise AssertionError(f"undeclared ufunc use: {ufunc.__name__}.{method} {kwargs}")
+        return StrictArray(ufunc(*self._unwrap(inputs)))
+
+    def __array_function__(self, func, types, args, kwargs):
+        if func.__name__ not in T.COEFFICIENT_API:
+            raise AssertionError(f"undeclared numpy function: {func.__name__}")
+        allowed = {"axis", "keepdims"}
+        if set(kwargs) - allowed:
+            raise AssertionError(f"undeclared keyword of {func.__name__}: {set(kwargs)}")
+        out = func(*self._unwrap(args), **kwargs)
+        return StrictArray(out)
+
+
+def _protocol_workload(t):
+    R = _rot("z", t) @ _rot("y", 0.5 * t)
+    v = T.stack([t, T.cos(t), 1.0], axis=-1)
+    w = T.matvec(R, v)
+    return T.concatenate([
+        T.stack([
+            T.exp(t) / (2.0 + T.sin(t)),
+            T.log(1.5 + t) * T.sqrt(2.0 + t * t),
+            T.atan2(t + 0.2, 1.0 - t) + T.atan(t) + T.asin(0.3 * t) + T.tanh(t),
+            (1.2 + t) ** 2.5 + (1.0 + t) ** -2 + 2.0 ** t + (1.5 + t) ** (t + 1.0),
+            T.dot(v, T.cross(v, w + 1.0)) + T.sum(R.reshape(2, 9), axis=-1) + T.norm(v),
+        ], axis=-1),
+        w,
+        (R * 2.0 - 1.0).T.transpose()[..., 0, :],
+    ], axis=-1)
+
+
+def test_coefficient_protocol_strict_backend():
+    order = 4
+    t0 = np.array([0.1, 0.4])
+    ref = _protocol_workload(Jet.variable(t0, order))
+    strict = _protocol_workload(Jet.variable(StrictArray(t0), order))
+    assert isinstance(strict.coefficients, StrictArray)
+    np.testing.assert_allclose(strict.coefficients.a, ref.coefficients, rtol=1e-14, atol=1e-15)
+    assert isinstance(strict.evaluate(0.1), StrictArray)
+    np.testing.assert_allclose(strict.evaluate(0.1).a, ref.evaluate(0.1), rtol=1e-14)
+    np.testing.assert_allclose(strict.derivatives().a, ref.derivatives())
+    np.testing.assert_allclose(strict.differentiate().coefficients.a,
+                               ref.differentiate().coefficients)
+    np.testing.assert_allclose(poly_integral(strict.coefficients, 0.0, 0.3).a,
+                               poly_integral(ref.coefficients, 0.0, 0.3))
+    np.testing.assert_allclose(strict.full_product(strict).a, ref.full_product(ref))
+
+
+def test_symbolic_backend_skips_numeric_domain_checks():
+    # log/sqrt/division of symbols: no numeric test is possible, none is made
+    x = T.sx_jet("x", 2)
+    y = T.log(x) + T.sqrt(x) + 1.0 / x + x**0.3
+    f = ca.Function("f", [T.to_casadi(x)], [T.to_casadi(y)])
+    xv = np.array([2.0, 0.5, -0.25])
+    ref = (lambda j: T.log(j) + T.sqrt(j) + 1.0 / j + j**0.3)(Jet(xv))
+    np.testing.assert_allclose(np.asarray(f(xv)).ravel(), ref.coefficients, rtol=1e-13)
+
+
+def test_powers_special_cases():
+    t = Jet.variable(np.array([-0.5, 0.7]), 5)
+    np.testing.assert_allclose((t**0).coefficients, Jet.constant(np.ones(2), 5).coefficients)
+    np.testing.assert_allclose((t**1).coefficients, t.coefficients)
+    np.testing.assert_allclose((t**7).coefficients, (t * t * t * t * t * t * t).coefficients,
+                               rtol=1e-13)
+    np.testing.assert_allclose((t**-2).coefficients, (1.0 / (t * t)).coefficients, rtol=1e-13)
+    u = 1.0 + t * t
+    p = np.array([0.5, -1.3])
+    got = T.power(u, p)
+    for i in range(2):
+        ref = _reference(lambda s, m, i=i: m.power(1 + s * s, float(p[i])), float(t.value[i]), 5)
+        np.testing.assert_allclose(got.coefficients[:, i], ref, rtol=1e-12, atol=1e-15)
+
+
+@settings(max_examples=15, derandomize=True, deadline=None)
+@given(
+    shape_a=st.sampled_from([(), (3,), (2, 1), (2, 3)]),
+    shape_b=st.sampled_from([(), (3,), (1, 3), (2, 3)]),
+    jet_b=st.booleans(),
+)
+def test_binary_broadcasting_matches_loop(shape_a, shape_b, jet_b):
+    rng = np.random.default_rng(7)
+    order = 3
+    a = T.exp(Jet.variable(rng.uniform(-1, 1, size=shape_a), order))
+    bv = rng.uniform(1, 2, size=shape_b)
+    b = T.sin(Jet.variable(bv, order)) + 2.0 if jet_b else bv
+    out_shape = np.broadcast_shapes(shape_a, shape_b)
+    for op in (lambda x, y: x + y, lambda x, y: x - y, lambda x, y: x * y,
+               lambda x, y: x / y, lambda x, y: T.atan2(x, y)):
+        r = op(a, b)
+        assert r.shape == out_shape
+        for idx in np.ndindex(*out_shape):
+            ia = idx[len(idx) - len(shape_a):]
+            ia = tuple(0 if s == 1 else i for i, s in zip(ia, shape_a, strict=True))
+            ib = idx[len(idx) - len(shape_b):]
+            ib = tuple(0 if s == 1 else i for i, s in zip(ib, shape_b, strict=True))
+            single = op(a[ia], b[ib] if jet_b else float(bv[ib]))
+            np.testing.assert_allclose(r[idx].coefficients, single.coefficients, rtol=1e-14)
+
+
+def _chain_positions(th, lengths):
+    """Planar chain: joint positions [m] from relative joint angles [rad]."""
+    x = y = phi = 0.0
+    pts = []
+    for i, length in enumerate(lengths):
+        phi = phi + th[i]
+        s, c = T.sincos(phi)
+        x = x + length * c
+        y = y + length * s
+        pts.append(T.stack([x, y]))
+    return T.stack(pts)
+
+
+def test_planar_chain_casadi_against_mpmath(capsys):
+    """The representative composite of the module docstring: a planar 5-link
+    chain at order 4 with SX coefficients; values vs mpmath derivatives of the
+    closed form, exact Jacobian vs finite differences; prints graph size/time."""
+    import time
+
+    order, lengths = 4, (0.3, 0.25, 0.2, 0.15, 0.1)
+    t_build = time.perf_counter()
+    th = T.sx_jet("th", order, (5,))
+    pos = _chain_positions(th, lengths)
+    x = T.to_casadi(th)
+    f = ca.Function("chain", [x], [T.to_casadi(pos)])
+    t_build = time.perf_counter() - t_build
+    assert pos.shape == (5, 2)
+    rng = np.random.default_rng(11)
+    xv = rng.uniform(-1, 1, size=(order + 1) * 5)
+    got = np.asarray(f(xv)).reshape(order + 1, 5, 2)
+    # reference: joint angles are the polynomials θ_i(τ) = Σ_k x[k, i] τ^k
+    X = xv.reshape(order + 1, 5)
+
+    def pos_ref(tau, joint, coord):
+        phi = mpmath.mpf(0)
+        acc = mpmath.mpf(0)
+        for i in range(joint + 1):
+            phi += mpmath.polyval(list(X[:, i]), tau, asc=True)
+            acc += lengths[i] * (mpmath.cos(phi) if coord == 0 else mpmath.sin(phi))
+        return acc
+
+    for joint in (0, 2, 4):
+        for coord in (0, 1):
+            series = mpmath.taylor(lambda s, j=joint, c=coord: pos_ref(s, j, c), 0, order)
+            ref = [float(c) for c in series]
+            np.testing.assert_allclose(got[:, joint, coord], ref, rtol=1e-11, atol=1e-13)
+    J = np.asarray(ca.Function("J", [x], [ca.jacobian(T.to_casadi(pos), x)])(xv))
+    h = 1e-6
+    for i in (0, 7, 24):
+        e = np.zeros_like(xv)
+        e[i] = h
+        fd = (np.asarray(f(xv + e)) - np.asarray(f(xv - e))).ravel() / (2 * h)
+        np.testing.assert_allclose(J[:, i], fd, rtol=1e-6, atol=1e-8)
+    with capsys.disabled():
+        print(f"\n[taylor] planar 5-link chain, order {order}: {f.n_nodes()} SX nodes, "
+              f"{f.n_instructions()} instructions, build {t_build * 1e3:.1f} ms")
+
+
+def test_interval_backend_encloses_exact_coefficients():
+    from repro.intervals import Interval
+
+    order = 5
+
+    def f(t, m):
+        return m.sin(m.exp(t)) / (2.0 + m.cos(t)) + m.atan2(t, 1.5) + m.sqrt(1.0 + t * t)
+
+    t0 = np.array([0.25, -0.5])
+    # point intervals: the enclosure contains the exact (30-digit) coefficients
+    jet = f(Jet.variable(Interval.point(t0), order), T)
+    assert isinstance(jet.coefficients, Interval)
+    lo, hi = jet.coefficients.lo, jet.coefficients.hi
+    for i, p in enumerate(t0):
+        ref = mpmath.taylor(lambda s: f(s, MP), mpmath.mpf(float(p)), order)
+        for k in range(order + 1):
+            assert mpmath.mpf(lo[k, i]) <= ref[k] <= mpmath.mpf(hi[k, i])
+    assert np.max(hi - lo) < 1e-12
+    # a wide constant term: coefficients over [t0, t0 + h] enclose every point's coefficients
+    h = 0.1
+    wide = _protocol_workload(Jet.variable(Interval(t0, t0 + h), order))
+    for s in np.linspace(0.0, h, 9):
+        point = _protocol_workload(Jet.variable(t0 + s, order))
+        assert np.all(wide.coefficients.contains(point.coefficients))
+
+
+@pytest.mark.parametrize("kind", ["SX", "MX"])
+def test_casadi_backends_on_the_full_workload(kind):
+    """Every function of the protocol workload runs on SX and on MX
+    coefficients and agrees with the numpy backend."""
+    order = 3
+    t0 = getattr(ca, kind).sym("t0", 2)
+    jet = _protocol_workload(Jet.variable(T._as_value(t0), order))
+    f = ca.Function("w", [t0], [T.to_casadi(jet)])
+    for tv in ([0.1, 0.4], [-0.3, 0.2]):
+        ref = _protocol_workload(Jet.variable(np.array(tv), order))
+        got = np.asarray(f(tv)).reshape(ref.coefficients.shape)
+        np.testing.assert_allclose(got, ref.coefficients, rtol=1e-12, atol=1e-13)
