@@ -302,18 +302,23 @@ def _as_value(x: Any) -> Any:
     if isinstance(x, np.ndarray):
         if x.dtype.kind in "biu":
             return x.astype(float)
+        if x.dtype.kind == "f" and not np.all(np.isfinite(x)):
+            raise InputError("operand: contains NaN or inf")
         return x
     if isinstance(x, numbers.Number) and not isinstance(x, (complex, np.complexfloating)):
         if _mpmath_types() and isinstance(x, _mpmath_types()):
             return _object_array([x], ())
-        return np.asarray(x, dtype=float)
+        v = np.asarray(x, dtype=float)
+        if not np.isfinite(v):
+            raise InputError(f"operand: {x!r} is not finite")
+        return v
     mt = _mpmath_types()
     if mt and isinstance(x, mt):
         return _object_array([x], ())
     if isinstance(x, (list, tuple)):
         arr = np.asarray(x)
         if arr.dtype.kind in "biuf":
-            return arr.astype(float)
+            return _as_value(arr.astype(float))
         raise InputError(f"cannot use {type(x).__name__} {x!r} as a jet operand")
     if hasattr(x, "__array_function__") and hasattr(x, "shape"):
         return x  # another array type (repro.intervals.Interval)
@@ -544,6 +549,21 @@ class Jet:
             raise InputError(f"axes: {axes} is not a permutation of the {nd} value axes")
         perm = (0, *(_norm_axis(a, nd, "axes") + 1 for a in axes))
         return Jet._wrap(np.transpose(self._c, perm))
+
+    @property
+    def mT(self) -> Jet:  # noqa: N802 (numpy name)
+        """Matrix transpose: the last two value axes swapped (like ``ndarray.mT``)."""
+        if self.ndim < 2:
+            raise InputError("mT: needs at least two value dimensions")
+        return self.swapaxes(-1, -2)
+
+    def swapaxes(self, axis1: int, axis2: int) -> Jet:
+        """Interchange two value axes."""
+        nd = self.ndim
+        perm = list(range(nd))
+        i, j = _norm_axis(axis1, nd, "axis1"), _norm_axis(axis2, nd, "axis2")
+        perm[i], perm[j] = perm[j], perm[i]
+        return self.transpose(*perm)
 
     def reshape(self, *shape: Any) -> Jet:
         """Reshape the value (the degree axis is kept; ``-1`` allowed)."""
@@ -1236,6 +1256,8 @@ def power(x: Any, p: Any) -> Any:
         order = order_of([x, p])
         return _jet_exp(_mul(asjet(p, order), _jet_log(asjet(x, order))))
     assert xj is not None
+    if isinstance(p, np.ndarray) and p.ndim == 0 and p.dtype.kind in "biuf":
+        p = float(p)
     if isinstance(p, numbers.Integral) and not isinstance(p, bool):
         return _ipow(xj, int(p))
     if isinstance(p, numbers.Real) and float(p).is_integer() and abs(p) < 2**31:
@@ -1271,7 +1293,15 @@ def stack(seq: Sequence[Any], axis: int = 0) -> Any:
         raise InputError("seq: need at least one array to stack")
     order = order_of(seq)
     if order is None:
-        return np.stack([_as_value(s) for s in seq], axis=axis)
+        values = [_as_value(s) for s in seq]
+        shapes = [_shape(v) for v in values]
+        if len(set(shapes)) > 1:
+            try:
+                common = np.broadcast_shapes(*shapes)
+            except ValueError as err:
+                raise InputError(f"seq: entry shapes {shapes} do not broadcast") from err
+            values = [np.broadcast_to(v, common) for v in values]
+        return np.stack(values, axis=axis)
     coeffs = _broadcast_coeffs([asjet(s, order)._c for s in seq])
     nd = len(coeffs[0].shape) - 1
     if not isinstance(axis, numbers.Integral) or not -(nd + 1) <= axis <= nd:

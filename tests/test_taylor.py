@@ -281,6 +281,10 @@ def test_matmul_stack_cross_against_full_products():
     assert T.stack([v, w], axis=1).shape == (7, 2, 3)
     assert R.reshape(7, 9).shape == (7, 9) and R.T.shape == (3, 3, 7)
     assert len(R) == 7 and R.size == 63 and R.ndim == 3
+    np.testing.assert_allclose(R.mT.coefficients, np.swapaxes(R.coefficients, -1, -2))
+    np.testing.assert_allclose(R.swapaxes(0, 1).coefficients, np.swapaxes(R.coefficients, 1, 2))
+    np.testing.assert_allclose(R.transpose(2, 0, 1).coefficients,
+                               np.transpose(R.coefficients, (0, 3, 1, 2)))
 
 
 def test_value_level_functions_accept_floats_and_arrays():
@@ -290,6 +294,10 @@ def test_value_level_functions_accept_floats_and_arrays():
     np.testing.assert_allclose(T.power(x, 1.5), x**1.5)
     np.testing.assert_allclose(T.matmul(np.eye(2), x), x)
     assert T.order_of(x) is None and T.order_of([x, Jet.variable(0.0, 3)]) == 3
+    # stack broadcasts on every backend (a scalar beside a batch)
+    np.testing.assert_allclose(T.stack([x, 1.0], axis=-1), [[0.3, 1.0], [1.2, 1.0]])
+    with pytest.raises(InputError):
+        T.stack([x, np.zeros(3)])
     # a list mixing jets and floats is stacked
     t = Jet.variable(0.5, 2)
     s = T.sin([t, 0.3])
@@ -365,6 +373,20 @@ def test_bad_input():
         x.taylor_derivative(3)
     with pytest.raises(InputError):
         Jet.constant(1.0, 0).differentiate()
+    with pytest.raises(InputError, match="NaN"):
+        x + np.array([1.0, np.nan, 0.0])
+    with pytest.raises(InputError):
+        x * float("inf")
+    with pytest.raises(InputError):
+        x.evaluate(np.nan)
+    with pytest.raises(InputError):
+        x + "a"
+    with pytest.raises(InputError):
+        T.power(Jet.variable(1.0, 2), np.array([np.nan]))
+    with pytest.raises(InputError):
+        Jet.variable(np.zeros((2, 2)), 2).mT.swapaxes(0, 2)
+    with pytest.raises(InputError):
+        _ = x.mT
     with pytest.raises(TypeError):
         np.asarray(x)
     with pytest.raises(TypeError):
@@ -634,6 +656,8 @@ def test_powers_special_cases():
     np.testing.assert_allclose((t**7).coefficients, (t * t * t * t * t * t * t).coefficients,
                                rtol=1e-13)
     np.testing.assert_allclose((t**-2).coefficients, (1.0 / (t * t)).coefficients, rtol=1e-13)
+    # a 0-d integer-valued array exponent is an integer power (negative base allowed)
+    np.testing.assert_allclose((t ** np.array(3.0)).coefficients, (t**3).coefficients)
     u = 1.0 + t * t
     p = np.array([0.5, -1.3])
     got = T.power(u, p)
