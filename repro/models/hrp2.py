@@ -178,6 +178,16 @@ def collision_spheres() -> dict[str, list[tuple[np.ndarray, float]]]:
     return s
 
 
+def collision_pairs() -> list[tuple[str, str]]:
+    """Arm segments (upper arm, forearm, hand) against trunk and legs, both sides."""
+    pairs = []
+    for s in ("r", "l"):
+        for arm in (f"{s}sy_link", f"{s}e_link", f"{s}wp_link"):
+            for body in ("waist", "chest", "rhp_link", "lhp_link", "rk_link", "lk_link"):
+                pairs.append((arm, body))
+    return pairs
+
+
 def half_sitting(model_joint_names: list[str], n_base: int = 6) -> np.ndarray:
     """Half-sitting configuration (public) in the composite layout [m, rad]."""
     q = np.zeros(n_base + len(model_joint_names))
@@ -264,5 +274,5 @@ def load() -> RobotModel:
         velocity_limit=jt["velocity_limit"].to_numpy(float),
         torque_limit=jt["torque_limit"].to_numpy(float), joint_names=names,
         contact_frames=contacts, collision_spheres=collision_spheres(), sources=sources,
-        parameters=parameters_table(jt, lk, geo), mu=MU,
+        parameters=parameters_table(jt, lk, geo), mu=MU, collision_pairs=collision_pairs(),
     )

@@ -66,6 +66,9 @@ class RobotModel:
         sources: quantity -> where its value came from.
         parameters: tidy table of every parameter with its source column.
         mu: friction coefficient of the robot's published setup (or None).
+        collision_pairs: pairs of ``collision_spheres`` frames whose spheres must
+            not intersect (arms against torso and legs), for self-collision
+            distances.
     """
 
     name: str
@@ -83,6 +86,7 @@ class RobotModel:
     sources: dict[str, str]
     parameters: pd.DataFrame = field(default_factory=pd.DataFrame)
     mu: float | None = None
+    collision_pairs: list[tuple[str, str]] = field(default_factory=list)
 
     def __post_init__(self):
         for a in ("q0", "lower", "upper", "velocity_limit", "torque_limit"):
@@ -97,6 +101,22 @@ class RobotModel:
         for a in ("lower", "upper", "velocity_limit", "torque_limit"):
             if getattr(self, a).shape != (n,):
                 raise InputError(f"{a}: expected shape ({n},)")
+        for a, b in self.collision_pairs:
+            for f in (a, b):
+                if f not in self.collision_spheres:
+                    raise InputError(f"collision_pairs: {f!r} has no collision spheres")
+
+    def sphere_centers(self, q) -> list[tuple[str, np.ndarray, float]]:
+        """World centres [m] and radii [m] of every collision sphere at q:
+        a list of (frame, center, radius)."""
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, self._check_q(q, "q"))
+        out = []
+        for f, spheres in self.collision_spheres.items():
+            M = data.oMf[self.frame_id(f)]
+            for c, r in spheres:
+                out.append((f, M.act(np.asarray(c, dtype=float)), float(r)))
+        return out
 
     # ------------------------------------------------------------------ sizes
     @property

@@ -111,6 +111,17 @@ def collision_spheres() -> dict[str, list[tuple[np.ndarray, float]]]:
     return s
 
 
+def collision_pairs() -> list[tuple[str, str]]:
+    """Arm segments (upper arm, forearm, gripper) against trunk and legs, both sides."""
+    pairs = []
+    for side in ("left", "right"):
+        for arm in (f"arm_{side}_3_link", f"arm_{side}_4_link", f"arm_{side}_7_link"):
+            for body in ("base_link", "torso_2_link", "leg_left_3_link", "leg_right_3_link",
+                         "leg_left_4_link", "leg_right_4_link"):
+                pairs.append((arm, body))
+    return pairs
+
+
 def load() -> RobotModel:
     """The ``talos`` :class:`RobotModel` (composite base; free-flyer twin attached)."""
     model = build_model("spatial")
@@ -165,5 +176,5 @@ def load() -> RobotModel:
         name="talos", model=model, freeflyer_model=ff, base="spatial", q0=q0,
         lower=lower, upper=upper, velocity_limit=vel, torque_limit=tau, joint_names=names,
         contact_frames=contacts, collision_spheres=collision_spheres(), sources=sources,
-        parameters=params, mu=MU,
+        parameters=params, mu=MU, collision_pairs=collision_pairs(),
     )

@@ -1,0 +1,686 @@
+"""Key postures: inverse kinematics plus static balance, through Pinocchio.
+
+A posture is the solution of
+
+    min_q  Σ_i w_i (q_i - q_ref,i)²
+    s.t.   contact targets reached exactly (feet / seat: full placement of the
+           contact frame; hands: position of the contact point),
+           hand contact normals within ``max_tilt`` of the surface normal,
+           joint position limits,
+           CoM projection inside the support polygon with a margin [m],
+           self-collision spheres of ``robot.collision_pairs`` apart (3D),
+
+solved with SciPy's SLSQP on Pinocchio's analytic Jacobians (the composite
+base makes ∂/∂q equal Pinocchio's ∂/∂v), then polished by Gauss–Newton steps
+on the equality residuals so that every target is reached to ~1e-12 m.
+Every returned :class:`Posture` has been checked: targets within 1e-6 m,
+limits, CoM margin, and static balance by an independent friction-cone LP
+(HiGHS): some contact forces inside the (inner-pyramid, hence exact) cones
+with μ = ``robot.mu`` (0.3 for HRP-2) balance the weight.  When
+``repro.contact`` is importable the paper's closed-form forces (Eq. 9,
+β = α = 1) are computed too and their cone violation reported (3D only).
+
+Available postures (``names()``; ``get(name, robot, **params)``):
+``half_sitting``, ``hands_on_table``, ``hands_on_wall``, ``sitting_on_chair`` (2D).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from scipy.optimize import linprog, minimize
+from scipy.spatial import ConvexHull
+
+from repro.errors import InputError, NotFoundError, SolverError
+from repro.models import RobotModel, load
+from repro.models.base import base_rotation
+
+G = 9.81                 # [m/s²]
+TARGET_TOL = 1e-6        # [m] every posture reaches its targets within this distance
+DEFAULT_MU = 0.3         # friction coefficient when the robot states none [-]
+FMIN = 1e-3              # [N] minimum normal force (public HRP-2 setup)
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass
+class Target:
+    """A contact target.
+
+    Attributes:
+        contact: contact name of the robot (``robot.contact_frames``).
+        position: (3,) world position [m] of the frame origin (placement
+            targets) or of the contact point (point targets).
+        rotation: (3, 3) world orientation of the contact frame (placement
+            target), or None (point target: position only).
+        normal: (3,) world surface normal, pointing out of the surface into the
+            robot (used for the tilt constraint and the force check).
+        max_tilt: [rad] maximum angle between the frame's contact normal and
+            ``normal`` (point targets only).
+    """
+
+    contact: str
+    position: np.ndarray
+    rotation: np.ndarray | None = None
+    normal: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    max_tilt: float = np.pi / 4
+
+
+@dataclass
+class Posture:
+    """A solved posture and the checks it passed.
+
+    Attributes:
+        name: posture name; robot: robot name; params: the parameters it was built with.
+        q: configuration (robot's layout) [m, rad].
+        targets: contact name -> (k, 3) target positions of its points [m].
+        reached: contact name -> (k, 3) positions reached [m].
+        normals: contact name -> (3,) world surface normal.
+        residual: max distance between reached and target points [m].
+        com: (3,) centre of mass [m].
+        support_polygon: (m, 2) vertices (x, y) of the support polygon [m]
+            (2D robots: the two ends of the support interval, y = 0).
+        com_margin: signed distance of the CoM projection to the polygon
+            boundary, positive inside [m].
+        force_margin: optimal value of the balance LP: the largest s such that
+            forces with every normal component >= s and every pyramid facet
+            slack >= s balance the weight [N]; > 0 means strictly balanced.
+        lp_forces: contact name -> (k, 3) world forces of the LP solution [N].
+        closed_form_forces: contact name -> (k, 3) local (t1, t2, n) forces of
+            the paper's closed form, or None when ``repro.contact`` is missing.
+        closed_form_cone_violation: max over points of (‖F_t‖ - μ F_n)⁺ and
+            (-F_n)⁺ for the closed form [N], or None.
+        min_collision_distance: smallest sphere-pair distance [m] (None in 2D).
+        mu: friction coefficient used [-].
+        iterations: SLSQP iterations; status: solver message.
+    """
+
+    name: str
+    robot: str
+    params: dict[str, Any]
+    q: np.ndarray
+    targets: dict[str, np.ndarray]
+    reached: dict[str, np.ndarray]
+    normals: dict[str, np.ndarray]
+    residual: float
+    com: np.ndarray
+    support_polygon: np.ndarray
+    com_margin: float
+    force_margin: float
+    lp_forces: dict[str, np.ndarray]
+    closed_form_forces: dict[str, np.ndarray] | None
+    closed_form_cone_violation: float | None
+    min_collision_distance: float | None
+    mu: float
+    iterations: int
+    status: str
+
+    @property
+    def balanced(self) -> bool:
+        """CoM strictly inside the support polygon and the balance LP strictly feasible."""
+        return self.com_margin > 0 and self.force_margin > 0
+
+
+# ------------------------------------------------------------------ helpers
+def _robot(robot) -> RobotModel:
+    if isinstance(robot, RobotModel):
+        return robot
+    if isinstance(robot, str):
+        return load(robot)
+    raise InputError(f"robot: expected a RobotModel or a model name, got {type(robot).__name__}")
+
+
+def _planar(robot: RobotModel) -> bool:
+    return robot.base == "planar"
+
+
+def _rot_y(a: float) -> np.ndarray:
+    return base_rotation(0.0, 0.0, a)
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _frame_from_normal(n: np.ndarray) -> np.ndarray:
+    """Rotation with columns (t1, t2, n)."""
+    n = n / np.linalg.norm(n)
+    a = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0])
+    t1 = np.cross(a, n)
+    t1 /= np.linalg.norm(t1)
+    return np.column_stack([t1, np.cross(n, t1), n])
+
+
+class _Kin:
+    """Kinematic quantities at one q, computed once (SLSQP asks fun and jac separately)."""
+
+    def __init__(self, robot: RobotModel):
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.key = None
+
+    def at(self, q: np.ndarray) -> _Kin:
+        k = q.tobytes()
+        if k != self.key:
+            pin.computeJointJacobians(self.model, self.data, q)
+            pin.updateFramePlacements(self.model, self.data)
+            self.com = pin.centerOfMass(self.model, self.data, q, False).copy()
+            self.Jcom = pin.jacobianCenterOfMass(self.model, self.data, q, False).copy()
+            self._J = {}
+            self.key = k
+        return self
+
+    def frame(self, name: str) -> tuple[pin.SE3, np.ndarray]:
+        fid = self.robot.frame_id(name)
+        if fid not in self._J:
+            self._J[fid] = pin.getFrameJacobian(self.model, self.data, fid, _LWA)
+        return self.data.oMf[fid], self._J[fid]
+
+    def point(self, name: str, p_local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        M, J = self.frame(name)
+        r = M.rotation @ p_local
+        return M.translation + r, J[:3] - _skew(r) @ J[3:]
+
+
+# --------------------------------------------------------------- the solver
+class _Problem:
+    def __init__(self, robot: RobotModel, targets: list[Target], q_ref: np.ndarray,
+                 weights: np.ndarray, margin: float, clearance: float,
+                 com_x: float | None):
+        self.robot, self.targets, self.q_ref, self.w = robot, targets, q_ref, weights
+        self.kin = _Kin(robot)
+        self.planar = _planar(robot)
+        self.margin, self.clearance, self.com_x = margin, clearance, com_x
+        pts = []
+        for t in targets:
+            c = robot.contact(t.contact)
+            if abs(t.normal[2]) > 0.99:  # horizontal surfaces support the weight vertically
+                pts.append(self.target_points(t, c.points))
+        if not pts:
+            raise InputError("targets: no contact on a horizontal surface; no support polygon")
+        self.polygon, self.A, self.b = _support_polygon(np.vstack(pts), self.planar)
+        self.pairs = [] if self.planar else list(robot.collision_pairs)
+
+    @staticmethod
+    def target_points(t: Target, local: np.ndarray) -> np.ndarray:
+        if t.rotation is None:
+            return np.atleast_2d(t.position)
+        return local @ t.rotation.T + t.position
+
+    # equality residuals and Jacobian
+    def eq(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = self.kin.at(q)
+        rs, Js = [], []
+        for t in self.targets:
+            c = self.robot.contact(t.contact)
+            if t.rotation is not None:
+                M, J = k.frame(c.frame)
+                if self.planar:
+                    R = M.rotation
+                    pitch = np.arctan2(R[0, 2], R[0, 0])
+                    pitch_t = np.arctan2(t.rotation[0, 2], t.rotation[0, 0])
+                    dp = M.translation - t.position
+                    rs.append([dp[0], dp[2], np.arctan2(np.sin(pitch - pitch_t),
+                                                        np.cos(pitch - pitch_t))])
+                    Js.append(J[[0, 2, 4]])
+                else:
+                    Re = M.rotation @ t.rotation.T
+                    e = pin.log3(Re)
+                    rs.append(np.concatenate([M.translation - t.position, e]))
+                    Jr = pin.Jlog3(Re) @ Re.T @ J[3:]
+                    Js.append(np.vstack([J[:3], Jr]))
+            else:
+                p, Jp = k.point(c.frame, c.points[0])
+                d = p - t.position
+                if self.planar:
+                    rs.append(d[[0, 2]])
+                    Js.append(Jp[[0, 2]])
+                else:
+                    rs.append(d)
+                    Js.append(Jp)
+        if self.com_x is not None:
+            rs.append([k.com[0] - self.com_x])
+            Js.append(k.Jcom[:1])
+        return np.concatenate([np.atleast_1d(r) for r in rs]), np.vstack(Js)
+
+    # inequality constraints g(q) >= 0 and Jacobian
+    def ineq(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = self.kin.at(q)
+        gs, Js = [], []
+        # CoM in the support polygon: b - A c_xy - margin >= 0
+        cxy = k.com[[0, 1]]
+        gs.append(self.b - self.A @ cxy - self.margin)
+        Js.append(-self.A @ k.Jcom[[0, 1]])
+        # hand normals within max_tilt of the surface normal
+        for t in self.targets:
+            if t.rotation is None:
+                c = self.robot.contact(t.contact)
+                M, J = k.frame(c.frame)
+                nz = M.rotation @ c.normal
+                gs.append([nz @ t.normal - np.cos(t.max_tilt)])
+                Js.append(np.cross(nz, t.normal)[None, :] @ J[3:])
+        # sphere clearances
+        if self.pairs:
+            centres = {}
+            for f, spheres in self.robot.collision_spheres.items():
+                centres[f] = [(*k.point(f, np.asarray(c, float)), r) for c, r in spheres]
+            for a, b in self.pairs:
+                for ca, Ja, ra in centres[a]:
+                    for cb, Jb, rb in centres[b]:
+                        d = ca - cb
+                        nd = np.linalg.norm(d)
+                        u = d / nd
+                        gs.append([nd - ra - rb - self.clearance])
+                        Js.append(u[None, :] @ (Ja - Jb))
+        return np.concatenate([np.atleast_1d(g) for g in gs]), np.vstack(Js)
+
+    def cost(self, q):
+        d = q - self.q_ref
+        return float(np.sum(self.w * d * d)), 2.0 * self.w * d
+
+    def bounds(self):
+        r = self.robot
+        nb = r.n_base
+        lo = np.concatenate([np.full(nb, -np.inf), r.lower])
+        up = np.concatenate([np.full(nb, np.inf), r.upper])
+        if not self.planar:  # keep the base angles away from the roll singularity
+            lo[4], up[4] = -1.2, 1.2
+        return lo, up
+
+
+def _support_polygon(points: np.ndarray, planar: bool):
+    """(vertices, A, b) with A the unit outward edge normals: inside <=> A c <= b."""
+    if planar:
+        xmin, xmax = points[:, 0].min(), points[:, 0].max()
+        if xmax - xmin < 1e-9:
+            raise InputError("targets: support interval has zero length")
+        A = np.array([[1.0, 0.0], [-1.0, 0.0]])
+        b = np.array([xmax, -xmin])
+        return np.array([[xmin, 0.0], [xmax, 0.0]]), A, b
+    xy = points[:, :2]
+    hull = ConvexHull(xy)
+    eq = hull.equations  # a x + b y + c <= 0 inside, (a, b) unit
+    return xy[hull.vertices], eq[:, :2], -eq[:, 2]
+
+
+def _polish(prob: _Problem, q: np.ndarray, lo: np.ndarray, up: np.ndarray,
+            iters: int = 20) -> np.ndarray:
+    """Gauss–Newton on the equality residuals, free variables only."""
+    for _ in range(iters):
+        r, J = prob.eq(q)
+        if np.abs(r).max() < 1e-13:
+            break
+        free = (q > lo + 1e-12) & (q < up - 1e-12)
+        dq = np.zeros_like(q)
+        dq[free] = -np.linalg.lstsq(J[:, free], r, rcond=None)[0]
+        q = np.clip(q + dq, lo, up)
+    return q
+
+
+def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=None,
+          margin: float = 0.02, clearance: float = 0.005, com_x: float | None = None,
+          name: str = "custom", params: dict | None = None, maxiter: int = 300) -> Posture:
+    """Solve a posture for ``targets`` (see the module docstring).
+
+    Args:
+        robot: a RobotModel or a model name.
+        targets: the contact targets.
+        q_ref: reference posture the cost pulls towards (default ``robot.q0``).
+        weights: (nq,) cost weights (default 1, base translations 10).
+        margin: required distance of the CoM projection inside the polygon [m].
+        clearance: required distance between collision spheres [m] (3D).
+        com_x: optional equality on the CoM x coordinate [m].
+        name, params: recorded in the result.
+        maxiter: SLSQP iteration limit.
+
+    Raises:
+        SolverError: SLSQP fails, or the checked result misses a target by more
+            than 1e-6 m, leaves the limits, the polygon margin or static balance.
+    """
+    robot = _robot(robot)
+    if not targets:
+        raise InputError("targets: at least one contact target is needed")
+    for t in targets:
+        robot.contact(t.contact)  # NotFoundError listing the valid contacts
+    q_ref = robot.q0.copy() if q_ref is None else np.asarray(q_ref, dtype=float)
+    if weights is None:
+        weights = np.ones(robot.nq)
+        weights[: (2 if _planar(robot) else 3)] = 10.0
+    prob = _Problem(robot, targets, q_ref, np.asarray(weights, float), margin, clearance, com_x)
+    lo, up = prob.bounds()
+    x0 = np.clip(q_ref, lo, up)
+    cons = [
+        {"type": "eq", "fun": lambda q: prob.eq(q)[0], "jac": lambda q: prob.eq(q)[1]},
+        {"type": "ineq", "fun": lambda q: prob.ineq(q)[0], "jac": lambda q: prob.ineq(q)[1]},
+    ]
+    res = minimize(lambda q: prob.cost(q), x0, jac=True, method="SLSQP",
+                   bounds=list(zip(lo, up, strict=True)), constraints=cons,
+                   options={"maxiter": maxiter, "ftol": 1e-12})
+    q = _polish(prob, np.clip(res.x, lo, up), lo, up)
+    posture = _evaluate(robot, prob, q, name, params or {}, res.nit, str(res.message))
+    g, _ = prob.ineq(q)
+    problems = []
+    if not res.success and posture.residual > TARGET_TOL:
+        problems.append(f"SLSQP: {res.message}")
+    if posture.residual > TARGET_TOL:
+        problems.append(f"target residual {posture.residual:.3g} m > {TARGET_TOL:g} m")
+    if g.min() < -1e-7:
+        problems.append(f"inequality violated by {-g.min():.3g}")
+    if not robot.in_limits(q, tol=1e-12):
+        problems.append("joint limits violated")
+    if posture.force_margin <= 0:
+        problems.append(f"no balancing forces inside the friction cones "
+                        f"(LP margin {posture.force_margin:.3g} N)")
+    if problems:
+        raise SolverError(f"posture {name!r} on {robot.name}: " + "; ".join(problems),
+                          status=str(res.message))
+    return posture
+
+
+# ----------------------------------------------------------- static balance
+def balance_lp(points: np.ndarray, normals: np.ndarray, com: np.ndarray, mass: float,
+               mu: float, planar: bool = False) -> tuple[float, np.ndarray]:
+    """Largest s such that forces inside inner friction pyramids balance the weight.
+
+    Variables: one world force per point (3D) or (f_x, f_z) per point (2D).
+    Constraints: Σ f_i = m g ẑ, Σ p_i × f_i = c × m g ẑ; per point
+    n·f >= s and (μ/√2) n·f ± t_k·f >= s (4-facet inner pyramid: inside it
+    means inside the exact Coulomb cone); s <= m g.
+
+    Args:
+        points: (k, 3) contact points [m]; normals: (k, 3) unit surface normals.
+        com: (3,) [m]; mass: [kg]; mu: friction coefficient.
+        planar: sagittal problem (forces and moments in the x-z plane).
+
+    Returns:
+        (s [N], forces (k, 3) [N] world).  s <= 0: not strictly balanceable.
+
+    Raises:
+        SolverError: the LP solver fails (not for infeasibility: s is returned).
+    """
+    k = len(points)
+    dims = [0, 2] if planar else [0, 1, 2]
+    nd = len(dims)
+    nvar = k * nd + 1
+    W = mass * G
+    Aeq, beq = [], []
+    for ax in dims:  # force balance
+        row = np.zeros(nvar)
+        row[[i * nd + dims.index(ax) for i in range(k)]] = 1.0
+        Aeq.append(row)
+        beq.append(W if ax == 2 else 0.0)
+    moment_axes = [1] if planar else [0, 1, 2]
+    m_w = np.cross(com, [0.0, 0.0, W])
+    for ax in moment_axes:
+        row = np.zeros(nvar)
+        for i, p in enumerate(points):
+            S = _skew(p)[ax]  # (p × f)_ax = S · f
+            row[i * nd:(i + 1) * nd] = S[dims]
+        Aeq.append(row)
+        beq.append(m_w[ax])
+    Aub, bub = [], []
+    c = mu / np.sqrt(2.0) if not planar else mu
+    for i, n in enumerate(normals):
+        R = _frame_from_normal(np.asarray(n, float))
+        n_ = R[:, 2][dims]
+        tangents = [R[:, 0], R[:, 1]] if not planar else [np.cross([0.0, 1.0, 0.0], R[:, 2])]
+        rows = [n_] + [c * n_ + sgn * t[dims] for t in tangents for sgn in (1.0, -1.0)]
+        for r in rows:  # -(r·f) + s <= 0
+            a = np.zeros(nvar)
+            a[i * nd:(i + 1) * nd] = -r
+            a[-1] = 1.0
+            Aub.append(a)
+            bub.append(0.0)
+    cost = np.zeros(nvar)
+    cost[-1] = -1.0
+    bounds = [(None, None)] * (nvar - 1) + [(None, W)]
+    res = linprog(cost, A_ub=np.array(Aub), b_ub=np.array(bub), A_eq=np.array(Aeq),
+                  b_eq=np.array(beq), bounds=bounds, method="highs")
+    if res.status == 2:  # infeasible even with s free: cannot happen (s -> -inf) but be safe
+        return -np.inf, np.zeros((k, 3))
+    if res.status != 0:
+        raise SolverError("balance LP failed", status=res.message)
+    f = np.zeros((k, 3))
+    f[:, dims] = res.x[:-1].reshape(k, nd)
+    return float(res.x[-1]), f
+
+
+def _closed_form(points, normals, com, mass, mu):
+    """Paper's closed-form forces (β = α = 1) and their cone violation, if available."""
+    try:
+        from repro.contact import Contact, closed_form, weight_wrench
+    except ImportError:
+        return None, None
+    contacts = [Contact(position=np.asarray(p, float), rotation=_frame_from_normal(n), mu=mu)
+                for p, n in zip(points, normals, strict=True)]
+    F = np.asarray(closed_form(contacts, weight_wrench(mass, com, G)))
+    viol = np.maximum(np.linalg.norm(F[:, :2], axis=1) - mu * F[:, 2], 0.0)
+    viol = np.maximum(viol, -F[:, 2])
+    return F, float(viol.max())
+
+
+def _evaluate(robot: RobotModel, prob: _Problem, q: np.ndarray, name: str, params: dict,
+              nit: int, status: str) -> Posture:
+    targets, reached, normals = {}, {}, {}
+    for t in prob.targets:
+        c = robot.contact(t.contact)
+        pts = c.points if t.rotation is not None else c.points[:1]
+        targets[t.contact] = prob.target_points(t, c.points) if t.rotation is not None \
+            else np.atleast_2d(t.position)
+        reached[t.contact] = robot.contact_points(q, t.contact)[: len(pts)]
+        normals[t.contact] = np.asarray(t.normal, float)
+    residual = max(float(np.linalg.norm(reached[k] - targets[k], axis=1).max()) for k in targets)
+    com = robot.com(q)
+    cxy = com[[0, 1]]
+    margin = float((prob.b - prob.A @ cxy).min())
+    mu = robot.mu if robot.mu is not None else DEFAULT_MU
+    pts = np.vstack([reached[k] for k in reached])
+    nrm = np.vstack([np.repeat(normals[k][None], len(reached[k]), 0) for k in reached])
+    s, f = balance_lp(pts, nrm, com, robot.total_mass, mu, planar=prob.planar)
+    split = np.cumsum([len(reached[k]) for k in reached])[:-1]
+    lp_forces = dict(zip(reached, np.split(f, split), strict=True))
+    cf, cv = (None, None) if prob.planar else _closed_form(pts, nrm, com, robot.total_mass, mu)
+    cff = None if cf is None else dict(zip(reached, np.split(cf, split), strict=True))
+    dmin = None
+    if prob.pairs:
+        g, _ = prob.ineq(q)
+        dmin = float(g[-sum(len(robot.collision_spheres[a]) * len(robot.collision_spheres[b])
+                            for a, b in prob.pairs):].min() + prob.clearance)
+    return Posture(name=name, robot=robot.name, params=params, q=q.copy(), targets=targets,
+                   reached=reached, normals=normals, residual=residual, com=com,
+                   support_polygon=prob.polygon, com_margin=margin, force_margin=s,
+                   lp_forces=lp_forces, closed_form_forces=cff, closed_form_cone_violation=cv,
+                   min_collision_distance=dmin, mu=mu, iterations=int(nit), status=status)
+
+
+# ----------------------------------------------------------------- postures
+def _feet_targets(robot: RobotModel, q: np.ndarray) -> list[Target]:
+    """Feet flat on the floor (z = 0) where they are in ``q`` (x, y and yaw kept)."""
+    out = []
+    for name in (("sole",) if _planar(robot) else ("r_sole", "l_sole")):
+        c = robot.contact(name)
+        M = robot.frame_placement(q, c.frame)
+        if _planar(robot):
+            R = np.eye(3)
+        else:
+            yaw = np.arctan2(M.rotation[1, 0], M.rotation[0, 0])
+            R = base_rotation(yaw, 0.0, 0.0)
+        out.append(Target(name, np.array([M.translation[0], M.translation[1], 0.0]), R))
+    return out
+
+
+def _feet_center(targets: list[Target]) -> np.ndarray:
+    return np.mean([t.position for t in targets], axis=0)
+
+
+def half_sitting(robot: RobotModel | str, margin: float = 0.02) -> Posture:
+    """The published reference posture with both feet flat on the floor (z = 0).
+
+    The joint angles stay those of ``robot.q0`` up to the least change that
+    puts the soles exactly on the floor (for ``hrp2`` the public base height
+    0.648702 m leaves the soles 4 µm above it).
+    """
+    robot = _robot(robot)
+    feet = _feet_targets(robot, robot.q0)
+    return solve(robot, feet, margin=margin, name="half_sitting", params={"margin": margin})
+
+
+#: Default table / wall parameters per robot [m] (stated choices, not public data).
+TABLE_DEFAULTS = {"hrp2": (0.60, 0.45), "hrp2_2d": (0.60, 0.45), "talos": (0.68, 0.51)}
+
+#: Shoulder-pitch and elbow joints per robot, for the arm-forward reference of hands_on_wall.
+_ARM_JOINTS = {"hrp2": (("rsp", "lsp"), ("re", "le")),
+               "hrp2_2d": (("shoulder",), ("elbow",)),
+               "talos": ((), ("arm_right_4_joint", "arm_left_4_joint"))}
+
+#: Default wall (distance from the soles' midpoint, hand height) per robot [m] (stated choices).
+WALL_DEFAULTS = {"hrp2": (0.45, 1.0), "hrp2_2d": (0.45, 1.0), "talos": (0.50, 1.1)}
+
+
+def hands_on_table(robot: RobotModel | str, height: float | None = None,
+                   distance: float | None = None, hand_width: float | None = None,
+                   margin: float = 0.02, com_x: float | None = None,
+                   max_tilt: float = np.pi / 4) -> Posture:
+    """Feet at their half-sitting places, both hands on a horizontal table in front.
+
+    Args:
+        robot: RobotModel or name.
+        height: table surface height above the floor [m] (default per robot,
+            :data:`TABLE_DEFAULTS`).
+        distance: x of the hand contact points from the midpoint of the soles [m].
+        hand_width: y distance between the two hand points [m] (default: their
+            distance in half-sitting; ignored in 2D).
+        margin: CoM margin inside the support polygon (feet + hands) [m].
+        com_x: optional CoM x position to impose [m] (e.g. to lean on the hands).
+        max_tilt: max angle between hand normal and table normal [rad].
+    """
+    robot = _robot(robot)
+    dh, dd = TABLE_DEFAULTS.get(robot.name, (0.45 * 1.54, 0.4))
+    height = dh if height is None else float(height)
+    distance = dd if distance is None else float(distance)
+    if not (0.0 < height < 2.0):
+        raise InputError(f"height: table height {height} m out of (0, 2)")
+    if distance <= 0.0:
+        raise InputError(f"distance: must be > 0, got {distance}")
+    hs = half_sitting(robot)
+    feet = _feet_targets(robot, hs.q)
+    c = _feet_center(feet)
+    up = np.array([0.0, 0.0, 1.0])
+    if _planar(robot):
+        hands = [Target("hand", np.array([c[0] + distance, 0.0, height]), None, up, max_tilt)]
+    else:
+        if hand_width is None:
+            pr = robot.contact_points(hs.q, "r_hand")[0]
+            pl = robot.contact_points(hs.q, "l_hand")[0]
+            hand_width = float(pl[1] - pr[1])
+        hands = [Target(n, np.array([c[0] + distance, c[1] + s * hand_width / 2, height]),
+                        None, up, max_tilt) for n, s in (("r_hand", -1.0), ("l_hand", 1.0))]
+    params = {"height": height, "distance": distance, "hand_width": hand_width,
+              "margin": margin, "com_x": com_x, "max_tilt": max_tilt}
+    return solve(robot, feet + hands, q_ref=hs.q, margin=margin, com_x=com_x,
+                 name="hands_on_table", params=params)
+
+
+def hands_on_wall(robot: RobotModel | str, distance: float | None = None,
+                  height: float | None = None,
+                  hand_width: float | None = None, margin: float = 0.02,
+                  max_tilt: float = np.pi / 4) -> Posture:
+    """Feet at their half-sitting places, both hands on a vertical wall in front.
+
+    Args:
+        distance: wall plane x from the midpoint of the soles [m] (default per
+            robot, :data:`WALL_DEFAULTS`).
+        height: hand contact height [m] (default per robot).
+        hand_width: y distance between the hand points [m] (3D; default half-sitting's).
+        margin: CoM margin inside the feet polygon [m] (the robot can stand
+            without pushing; the wall forces are checked by the balance LP).
+    """
+    robot = _robot(robot)
+    dd, dh = WALL_DEFAULTS.get(robot.name, (0.45, 1.0))
+    distance = dd if distance is None else float(distance)
+    height = dh if height is None else float(height)
+    if distance <= 0.0 or height <= 0.0:
+        raise InputError(f"distance, height: must be > 0, got {distance}, {height}")
+    hs = half_sitting(robot)
+    feet = _feet_targets(robot, hs.q)
+    c = _feet_center(feet)
+    n = np.array([-1.0, 0.0, 0.0])
+    if _planar(robot):
+        hands = [Target("hand", np.array([c[0] + distance, 0.0, height]), None, n, max_tilt)]
+    else:
+        if hand_width is None:
+            pr = robot.contact_points(hs.q, "r_hand")[0]
+            pl = robot.contact_points(hs.q, "l_hand")[0]
+            hand_width = float(pl[1] - pr[1])
+        hands = [Target(k, np.array([c[0] + distance, c[1] + s * hand_width / 2, height]),
+                        None, n, max_tilt) for k, s in (("r_hand", -1.0), ("l_hand", 1.0))]
+    params = {"distance": distance, "height": height, "hand_width": hand_width,
+              "margin": margin, "max_tilt": max_tilt}
+    # reference: half-sitting with the arms raised forward (a wall push, not a crouch)
+    q_ref = hs.q.copy()
+    if robot.name in _ARM_JOINTS:
+        sh, el = _ARM_JOINTS[robot.name]
+        for j in sh:
+            q_ref[robot.q_index(j)] = -1.3
+        for j in el:
+            q_ref[robot.q_index(j)] = -0.6 if robot.name != "talos" else -1.2
+    return solve(robot, feet + hands, q_ref=q_ref, margin=margin, name="hands_on_wall",
+                 params=params)
+
+
+def sitting_on_chair(robot: RobotModel | str = "hrp2_2d", seat_height: float = 0.32,
+                     seat_x: float = -0.30, feet_x: float = 0.0,
+                     margin: float = 0.02) -> Posture:
+    """2D: pelvis on a seat, feet flat on the floor.
+
+    Args:
+        robot: a planar model (``hrp2_2d``).
+        seat_height: seat surface height [m].
+        seat_x: x of the seat frame (the waist frame: hip axis above the seat
+            contact points) [m].
+        feet_x: x of the sole frame (below the ankle) [m].
+        margin: CoM margin inside the support interval (heel to seat rear) [m].
+    """
+    robot = _robot(robot)
+    if not _planar(robot):
+        raise InputError(f"robot: sitting_on_chair is a 2D posture; {robot.name!r} is 3D")
+    if not (0.05 < seat_height < 1.0):
+        raise InputError(f"seat_height: {seat_height} m out of (0.05, 1)")
+    q_ref = robot.q0.copy()
+    # a sitting-like reference: hips and knees flexed, base lowered
+    q_ref[robot.q_index("hip")] = -1.45
+    q_ref[robot.q_index("knee")] = 1.45
+    q_ref[0] = seat_x
+    # the seat frame is the waist (hip axis); its contact points lie below it
+    seat_pts = robot.contact("seat").points
+    frame_z = seat_height - float(seat_pts[:, 2].mean())
+    q_ref[1] = frame_z
+    targets = [Target("sole", np.array([feet_x, 0.0, 0.0]), np.eye(3)),
+               Target("seat", np.array([seat_x, 0.0, frame_z]), np.eye(3))]
+    params = {"seat_height": seat_height, "seat_x": seat_x, "feet_x": feet_x, "margin": margin}
+    return solve(robot, targets, q_ref=q_ref, margin=margin, name="sitting_on_chair",
+                 params=params)
+
+
+_POSTURES: dict[str, Callable[..., Posture]] = {
+    "half_sitting": half_sitting,
+    "hands_on_table": hands_on_table,
+    "hands_on_wall": hands_on_wall,
+    "sitting_on_chair": sitting_on_chair,
+}
+
+
+def names() -> list[str]:
+    """Names of the available postures."""
+    return sorted(_POSTURES)
+
+
+def get(name: str, robot: RobotModel | str, **params) -> Posture:
+    """Posture ``name`` for ``robot`` with ``params``; NotFoundError lists the valid names."""
+    if name not in _POSTURES:
+        raise NotFoundError("posture", name, _POSTURES)
+    return _POSTURES[name](robot, **params)
