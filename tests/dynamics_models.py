@@ -47,7 +47,7 @@ def custom_model(seed: int = 0) -> pin.Model:
         lambda: pin.JointModelPX(), lambda: pin.JointModelPY(), lambda: pin.JointModelPZ(),
         lambda: pin.JointModelPrismaticUnaligned(_unit(rng)),
     ]
-    parents = [root]
+    path = [root]  # depth-first order (contiguous subtrees, as the URDF parser builds)
     for k in range(12):
         if k == 8:
             jm = pin.JointModelComposite()
@@ -57,7 +57,9 @@ def custom_model(seed: int = 0) -> pin.Model:
                         pin.SE3(pin.exp3(rng.standard_normal(3)), rng.uniform(-0.1, 0.1, 3)))
         else:
             jm = makers[k % len(makers)]()
-        parent = parents[int(rng.integers(len(parents)))]
+        cut = int(rng.integers(1, len(path) + 1))
+        path = path[:cut]
+        parent = path[-1]
         placement = pin.SE3(pin.exp3(rng.standard_normal(3)), rng.uniform(-0.3, 0.3, 3))
         if k % 3 == 0:
             placement = pin.SE3(np.eye(3), rng.uniform(-0.3, 0.3, 3))
@@ -66,7 +68,7 @@ def custom_model(seed: int = 0) -> pin.Model:
         m.addFrame(pin.Frame(f"f{k}", jid, 0, pin.SE3(pin.exp3(rng.standard_normal(3)),
                                                        rng.uniform(-0.2, 0.2, 3)),
                              pin.FrameType.OP_FRAME))
-        parents.append(jid)
+        path.append(jid)
     m.lowerPositionLimit[:] = -1.5
     m.upperPositionLimit[:] = 1.5
     return m

@@ -231,3 +231,53 @@ def compiled(model) -> Compiled:
     c = compile_model(pmodel, n_base)
     _CACHE[key] = (pmodel, c)  # type: ignore[index]
     return c
+
+
+def _pin_joint(e: Elem):
+    if e.kind == "R":
+        cls = {"x": pin.JointModelRX, "y": pin.JointModelRY, "z": pin.JointModelRZ}.get(
+            e.axis_kind)
+        return cls() if cls else pin.JointModelRevoluteUnaligned(e.axis)
+    if e.kind == "P":
+        cls = {"x": pin.JointModelPX, "y": pin.JointModelPY, "z": pin.JointModelPZ}.get(
+            e.axis_kind)
+        return cls() if cls else pin.JointModelPrismaticUnaligned(e.axis)
+    if e.kind == "T":
+        return pin.JointModelTranslation()
+    if e.kind == "F":
+        return pin.JointModelFreeFlyer()
+    return pin.JointModelSpherical()
+
+
+_EXPANDED: dict[int, tuple[pin.Model, pin.Model]] = {}
+
+
+def expanded_model(model) -> pin.Model:
+    """The same multibody with every composite joint split into elementary joints.
+
+    Massless intermediate bodies carry the sub-joints; q and v are ordered as in
+    the original model, and ``pin.rnea`` gives the same torques.  Why: in
+    Pinocchio 4.1 the derivative algorithms (``computeRNEADerivatives``,
+    ``computeCentroidalDynamicsDerivatives``) return wrong ∂/∂q and ∂/∂v for
+    models with a ``JointModelComposite`` (measured against finite
+    differences: errors of the size of the derivatives themselves), while
+    they are right for the equivalent chain of elementary joints.  Frames are
+    not copied.  Cached per model.
+    """
+    c = compiled(model)
+    hit = _EXPANDED.get(id(c.model))
+    if hit is not None and hit[0] is c.model:
+        return hit[1]
+    m = pin.Model()
+    m.gravity = c.model.gravity
+    ids: list[int] = []
+    for k, e in enumerate(c.elems):
+        pid = 0 if e.parent < 0 else ids[e.parent]
+        jid = m.addJoint(pid, _pin_joint(e), pin.SE3(e.R0, e.p0),
+                         f"{c.model.names[e.joint]}__{k}")
+        m.appendBodyToJoint(jid, pin.Inertia(e.mass, e.lever, e.inertia), pin.SE3.Identity())
+        ids.append(jid)
+    if m.nq != c.nq or m.nv != c.nv:
+        raise InputError("model: expansion changed the configuration size")
+    _EXPANDED[id(c.model)] = (c.model, m)
+    return m

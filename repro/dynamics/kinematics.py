@@ -52,7 +52,14 @@ def _as_points(c: Compiled, points) -> list[tuple[int, int, np.ndarray]]:
     out = []
     if isinstance(points, (ContactPoint, str, int)):
         points = [points]
+    flat = []
     for pt in points:
+        if hasattr(pt, "frame") and hasattr(pt, "points"):  # a RobotModel ContactFrame
+            flat.extend(ContactPoint(pt.frame, np.asarray(x, dtype=float))
+                        for x in np.atleast_2d(pt.points))
+        else:
+            flat.append(pt)
+    for pt in flat:
         if isinstance(pt, ContactPoint):
             fr, off = pt.frame, np.asarray(pt.point, dtype=float)
         elif isinstance(pt, (str, int)):
@@ -177,7 +184,8 @@ def contact_point_positions(model, q, points) -> Any:
         model: ``pinocchio.Model`` or ``RobotModel``.
         q: configuration (..., nq) [m, rad].
         points: sequence of :class:`ContactPoint` or ``(frame, point)`` pairs
-            (point in the frame [m]); a bare frame name means its origin.
+            (point in the frame [m]); a bare frame name means its origin; a
+            ``repro.models`` ``ContactFrame`` stands for all its points.
 
     Returns:
         (..., n_points, 3) [m].

@@ -1,0 +1,303 @@
+"""Dynamics on Taylor jets and the derivative paths, against independent references."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from dynamics_models import custom_model, talos_composite
+
+from repro import models
+from repro.bspline import BSpline
+from repro.dynamics import frame_placement, rnea, split
+from repro.dynamics.compiled import expanded_model
+from repro.dynamics.paths import TorquePolynomials, spline_jets
+from repro.errors import InputError, NotFoundError
+from repro.taylor import Jet
+
+ORDER = 4
+
+
+def _poly_traj(nq: int, seed: int, q0: np.ndarray | None = None):
+    """Cubic polynomial q(t) = Σ_j A_j t^j (coefficients (4, nq)) and its jets at t0."""
+    rng = np.random.default_rng(seed)
+    A = 0.6 * rng.standard_normal((4, nq))
+    if q0 is not None:
+        A[0] = q0
+    return A
+
+
+def _poly_eval(A: np.ndarray, t: float, r: int = 0) -> np.ndarray:
+    out = np.zeros(A.shape[1])
+    for j in range(r, A.shape[0]):
+        out += A[j] * math.factorial(j) / math.factorial(j - r) * t ** (j - r)
+    return out
+
+
+def _poly_jets(A: np.ndarray, t0: float, order: int) -> tuple[Jet, Jet, Jet]:
+    """Exact jets of q, q̇, q̈ of the polynomial at t0 (coefficients d^k/dt^k / k!)."""
+    cs = []
+    for r in range(3):
+        c = np.array([_poly_eval(A, t0, r + k) / math.factorial(k) for k in range(order + 1)])
+        cs.append(Jet(c))
+    return tuple(cs)  # type: ignore[return-value]
+
+
+def _taylor_reference(f, t0: float, order: int, radius: float = 0.04, deg: int = 16):
+    """Taylor coefficients of f (vector-valued, float evaluations) at t0, independently:
+    a degree-``deg`` Chebyshev least-squares fit on [t0 - r, t0 + r] (64 Chebyshev
+    points), converted to the power basis in (t - t0)."""
+    x = np.cos(np.pi * (np.arange(64) + 0.5) / 64)
+    Y = np.array([f(t0 + radius * xi) for xi in x])
+    coefs = []
+    for col in Y.T:
+        ch = np.polynomial.chebyshev.Chebyshev.fit(x, col, deg, domain=[-1, 1])
+        pw = ch.convert(kind=np.polynomial.Polynomial).coef
+        pw = np.pad(pw, (0, max(0, order + 1 - pw.size)))[: order + 1]
+        coefs.append(pw / radius ** np.arange(order + 1))
+    return np.array(coefs).T  # (order + 1, n)
+
+
+@pytest.fixture(scope="module")
+def hrp2():
+    return models.load("hrp2")
+
+
+@pytest.mark.parametrize("which", ["hrp2", "custom"])
+def test_jet_rnea_coefficients_are_time_derivatives(which, hrp2):
+    m = hrp2.model if which == "hrp2" else custom_model(0)
+    d = m.createData()
+    q0 = hrp2.q0 if which == "hrp2" else None
+    A = _poly_traj(m.nq, seed=11, q0=q0)
+    t0 = 0.3
+    qj, vj, aj = _poly_jets(A, t0, ORDER)
+    tau_j = rnea(m, qj, vj, aj)
+    assert isinstance(tau_j, Jet) and tau_j.coefficients.shape == (ORDER + 1, m.nv)
+    ref = _taylor_reference(
+        lambda t: pin.rnea(m, d, _poly_eval(A, t), _poly_eval(A, t, 1), _poly_eval(A, t, 2)),
+        t0, ORDER)
+    C = tau_j.coefficients
+    for k in range(ORDER + 1):
+        scale = np.max(np.abs(ref[k]))
+        assert scale > 0
+        assert np.max(np.abs(C[k] - ref[k])) < 1e-6 * scale, k
+    # order 1 against Pinocchio's analytical derivatives (on the expanded model:
+    # Pinocchio's derivatives are wrong with composite joints, see expanded_model)
+    me = expanded_model(m)
+    de = me.createData()
+    q, v, a = _poly_eval(A, t0), _poly_eval(A, t0, 1), _poly_eval(A, t0, 2)
+    dq, dv, da = pin.computeRNEADerivatives(me, de, q, v, a)
+    c1 = dq @ v + dv @ a + da @ _poly_eval(A, t0, 3)
+    assert np.max(np.abs(C[1] - c1)) < 1e-9 * np.max(np.abs(c1))
+    assert np.max(np.abs(C[0] - pin.rnea(m, d, q, v, a))) < 1e-9 * np.max(np.abs(C[0]))
+
+
+def test_jet_split_wrench_coefficients_are_time_derivatives():
+    m = talos_composite()
+    d = m.createData()
+    A = _poly_traj(m.nq, seed=12)
+    t0 = -0.2
+    g, w = split(m, *_poly_jets(A, t0, ORDER))
+
+    def base_wrench(t):
+        q = _poly_eval(A, t)
+        pin.rnea(m, d, q, _poly_eval(A, t, 1), _poly_eval(A, t, 2))
+        pin.forwardKinematics(m, d, q)
+        f = d.oMi[1].act(d.f[1])
+        return -np.concatenate([f.angular, f.linear])
+
+    ref = _taylor_reference(base_wrench, t0, ORDER)
+    for k in range(ORDER + 1):
+        assert np.max(np.abs(w.coefficients[k] - ref[k])) < 1e-6 * np.max(np.abs(ref[k])), k
+
+
+def test_jet_kinematics_and_batched_jets(hrp2):
+    m = hrp2.model
+    d = m.createData()
+    A = _poly_traj(m.nq, seed=13, q0=hrp2.q0)
+    A[1:] *= 0.3
+    # a batch of 3 expansion times in one jet of shape (3, nq)
+    ts = np.array([0.0, 0.2, 0.5])
+    jets = [_poly_jets(A, t, ORDER) for t in ts]
+    qb = Jet(np.stack([j[0].coefficients for j in jets], axis=1))
+    R, p = frame_placement(hrp2, qb, "r_sole")
+    assert p.coefficients.shape == (ORDER + 1, 3, 3)
+    fid = m.getFrameId("r_sole")
+
+    def pos(t):
+        pin.framesForwardKinematics(m, d, _poly_eval(A, t))
+        return np.concatenate([d.oMf[fid].translation, d.oMf[fid].rotation.ravel()])
+
+    for b, t in enumerate(ts):
+        ref = _taylor_reference(pos, t, ORDER)
+        got = np.concatenate([p.coefficients[:, b], R.coefficients[:, b].reshape(ORDER + 1, 9)],
+                             axis=1)
+        for k in range(ORDER + 1):
+            assert np.max(np.abs(got[k] - ref[k])) < 1e-6 * max(np.max(np.abs(ref[k])), 1e-3)
+
+
+def test_interval_jets_enclose_numpy_jets():
+    from repro.intervals import Interval
+
+    m = custom_model(1)
+    A = _poly_traj(m.nq, seed=14)
+    qj, vj, aj = _poly_jets(A, 0.1, 3)
+    tau = rnea(m, qj, vj, aj)
+    widen = lambda j: Jet(Interval(j.coefficients - 1e-9, j.coefficients + 1e-9))  # noqa: E731
+    tau_i = rnea(m, widen(qj), widen(vj), widen(aj))
+    enc = tau_i.coefficients
+    assert np.all(enc.contains(tau.coefficients))
+    width = np.asarray(enc.hi - enc.lo)
+    assert np.max(width) < 1e-3 * np.max(np.abs(tau.coefficients))  # and not vacuous
+
+
+# ----------------------------------------------------------------------------
+# spline jets and derivative paths
+# ----------------------------------------------------------------------------
+
+
+def _setup(robot, n_ctrl=7, duration=2.0, per_span=2, seed=0, amp=0.15):
+    spline = BSpline(3, n_ctrl, duration)
+    bp = spline.breakpoints
+    edges = np.unique(np.concatenate([np.linspace(bp[i], bp[i + 1], per_span + 1)
+                                      for i in range(len(bp) - 1)]))
+    rng = np.random.default_rng(seed)
+    q0 = robot.q0 if hasattr(robot, "q0") else np.zeros(robot.model.nq)
+    P = q0[None, :] + amp * rng.standard_normal((n_ctrl, q0.size))
+    return spline, edges, P
+
+
+def test_spline_jets_are_exact_on_each_interval(hrp2):
+    spline, edges, P = _setup(hrp2, per_span=3)
+    q, v, a = spline_jets(spline, P, edges, ORDER)
+    rng = np.random.default_rng(1)
+    for i in range(len(edges) - 1):
+        tau = rng.uniform(0, edges[i + 1] - edges[i], 3)
+        for r, j in enumerate((q, v, a)):
+            got = sum(j.coefficients[k, i][None, :] * tau[:, None] ** k for k in range(ORDER + 1))
+            ref = spline.evaluate(P, edges[i] + tau, derivative=r)
+            assert np.allclose(got, ref, rtol=1e-12, atol=1e-10)
+
+
+@pytest.fixture(scope="module")
+def hrp2_paths(hrp2):
+    spline, edges, P = _setup(hrp2, per_span=2)
+    tp = {p: TorquePolynomials(hrp2, spline, edges, ORDER, path=p)
+          for p in ("numpy", "chebyshev")}
+    return spline, edges, P, tp
+
+
+def _fd_check(tp, P, cols, eps=1e-5):
+    vals, J = tp.jacobian(P)
+    Jd = J.toarray()
+    flat = P.reshape(-1)
+    for c in cols:
+        dp = np.zeros_like(flat)
+        dp[c] = eps
+        fd = (tp.values(flat + dp).coefficients - tp.values(flat - dp).coefficients) / (2 * eps)
+        fd = fd.reshape(-1)
+        # per-row scale: rows of degree k carry the 1/h^k of the interpolation
+        scale = np.abs(vals.coefficients).reshape(-1) + np.max(np.abs(fd))
+        assert np.all(np.abs(Jd[:, c] - fd) <= 1e-6 * scale + 1e-6 * np.abs(fd)), c
+    return vals, J
+
+
+def test_chebyshev_path_values_jacobian_and_interpolation(hrp2, hrp2_paths):
+    spline, edges, P, tp = hrp2_paths
+    cheb = tp["chebyshev"]
+    rng = np.random.default_rng(2)
+    cols = rng.choice(cheb.n_params, 12, replace=False)
+    vals, J = _fd_check(cheb, P, cols)
+    assert J.shape == (cheb.n_intervals * (ORDER + 1) * cheb.n_out, cheb.n_params)
+    # interpolation property: at the Chebyshev nodes the polynomials equal the
+    # generic split (independent code: the recursion of repro.dynamics)
+    h = np.diff(edges)
+    t = (edges[:-1, None] + h[:, None] * cheb.cheb_nodes[None, :]).ravel()
+    q, v, a = (spline.evaluate(P, t, r) for r in range(3))
+    g, w = split(hrp2, q, v, a)
+    got = vals.evaluate(edges, t)
+    ref = np.concatenate([g, w], axis=1)
+    assert np.max(np.abs(got - ref)) < 1e-8 * np.max(np.abs(ref))
+    # values-only call equals the values of the Jacobian call
+    diff = np.abs(cheb.values(P).coefficients - vals.coefficients)
+    assert np.max(diff) < 1e-10 * np.max(np.abs(vals.coefficients))
+    # block layout equals the sparse one
+    _, blocks = cheb.jacobian_blocks(P)
+    assert np.array_equal(cheb.blocks_to_csr(blocks).toarray(), J.toarray())
+
+
+def test_chebyshev_and_taylor_approximate_the_true_dynamics(hrp2, hrp2_paths):
+    spline, edges, P, tp = hrp2_paths
+    tv = tp["numpy"].values(P)
+    # exact Taylor coefficient 0 = the dynamics at each interval start
+    q, v, a = (spline.evaluate(P, edges[:-1], r) for r in range(3))
+    g, w = split(hrp2, q, v, a)
+    assert np.allclose(tv.coefficients[:, 0], np.concatenate([g, w], 1), rtol=1e-12, atol=1e-8)
+    # both polynomials approximate the true Γ, D2 inside the intervals, with the
+    # error of an order-4 approximation: O(h^5), measured by halving h
+    rng = np.random.default_rng(3)
+    t = rng.uniform(0, spline.duration, 300)
+    q, v, a = (spline.evaluate(P, t, r) for r in range(3))
+    ref = np.concatenate(split(hrp2, q, v, a), axis=1)
+    fine = np.unique(np.concatenate([edges, 0.5 * (edges[:-1] + edges[1:])]))
+    err = {}
+    for name in ("chebyshev", "numpy"):
+        for e in (edges, fine):
+            tpp = TorquePolynomials(hrp2, spline, e, ORDER, path=name)
+            err[name, e.size] = np.max(np.abs(tpp.values(P).evaluate(e, t) - ref))
+    for name in ("chebyshev", "numpy"):
+        assert err[name, edges.size] / err[name, fine.size] > 16.0  # 2^5 = 32 asymptotically
+    assert err["chebyshev", edges.size] < 1e-3 * np.max(np.abs(ref))
+    # interpolation beats the one-point expansion by a wide margin at equal order
+    assert err["chebyshev", edges.size] < 0.1 * err["numpy", edges.size]
+
+
+def test_casadi_path_equals_numpy_and_its_jacobian_matches_fd():
+    robot = models.load("hrp2_2d")
+    spline, edges, P = _setup(robot, n_ctrl=6, per_span=2, seed=4)
+    cas = TorquePolynomials(robot, spline, edges, ORDER, path="casadi")
+    num = TorquePolynomials(robot, spline, edges, ORDER, path="numpy")
+    vc, vn = cas.values(P), num.values(P)
+    assert np.max(np.abs(vc.coefficients - vn.coefficients)) < 1e-10 * np.max(
+        np.abs(vn.coefficients))
+    rng = np.random.default_rng(5)
+    _fd_check(cas, P, rng.choice(cas.n_params, 10, replace=False))
+    # lazily built CasADi Jacobian of the mapped function gives the same blocks
+    lazy = TorquePolynomials(robot, spline, edges, ORDER, path="casadi",
+                             casadi_jacobian="lazy")
+    assert np.allclose(lazy.jacobian_blocks(P)[1], cas.jacobian_blocks(P)[1],
+                       rtol=1e-10, atol=1e-8)
+    # and Chebyshev's Jacobian approaches the Taylor one as intervals shrink? Not
+    # asserted: they are Jacobians of different approximants.
+
+
+def test_casadi_jets_on_hrp2_equal_numpy_jets(hrp2):
+    spline, edges, P = _setup(hrp2, n_ctrl=4, duration=0.5, per_span=1, seed=6)
+    cas = TorquePolynomials(hrp2, spline, edges, 3, path="casadi")
+    num = TorquePolynomials(hrp2, spline, edges, 3, path="numpy")
+    vc, vn = cas.values(P), num.values(P)
+    assert cas.casadi_nodes > 1000
+    assert np.max(np.abs(vc.coefficients - vn.coefficients)) < 1e-10 * np.max(
+        np.abs(vn.coefficients))
+
+
+def test_path_bad_inputs(hrp2, hrp2_paths):
+    spline, edges, P, tp = hrp2_paths
+    with pytest.raises(NotFoundError, match="chebyshev"):
+        TorquePolynomials(hrp2, spline, edges, ORDER, path="finite-differences")
+    with pytest.raises(InputError, match="edges"):
+        TorquePolynomials(hrp2, spline, np.linspace(0, spline.duration, 3), ORDER)
+    with pytest.raises(InputError, match="edges"):
+        TorquePolynomials(hrp2, spline, edges[::-1], ORDER)
+    with pytest.raises(InputError, match="order"):
+        TorquePolynomials(hrp2, spline, edges, -1)
+    with pytest.raises(InputError, match="P"):
+        tp["chebyshev"].values(P[:-1])
+    bad = P.copy()
+    bad[0, 0] = np.nan
+    with pytest.raises(InputError, match="P"):
+        tp["chebyshev"].jacobian(bad)
+    with pytest.raises(InputError, match="values only"):
+        tp["numpy"].jacobian(P)
