@@ -51,7 +51,10 @@ are numpy float arrays; they meet the coefficients only through the ufuncs
 above (``Interval op ndarray`` must therefore work).  Domain checks (division
 by a zero constant term, log / sqrt / real powers of a non-positive constant
 term, ...) are done only for the numeric float backend; the symbolic and
-interval backends are trusted (or check for themselves).
+interval backends are trusted (or check for themselves).  Every constant
+inside the recurrences is an exact small integer (multiplications by j,
+divisions by k, factorials), so interval coefficients stay rigorous; the
+only other constants are the caller's (a real exponent p, multiplied once).
 
 Internally every recurrence works on "rows" ``c[k:k + 1]`` (degree axis of
 length one kept), never on 0-d slices, so that object arrays of CasADi
@@ -1012,11 +1015,14 @@ def _jet_rpow(x: Jet, p: Any) -> Jet:
     else:
         y0 = _elementwise("exp", _elementwise("log", a0) * pv)
     rows = [y0]
-    j = np.arange(1, n + 1, dtype=float).reshape((n,) + (1,) * nd)
+    ja = c * _weights(range(n + 1), nd)  # j a_j (exact integer weights)
     for k in range(1, n + 1):
-        w = (pv + 1.0) * j[:k] - float(k)  # (p + 1) j - k, j = 1..k
+        # k a0 y_k = p Σ_j j a_j y_{k-j} + Σ_j (j - k) a_j y_{k-j}, j = 1..k: only
+        # exact integer weights and one product with p (rigorous for intervals)
         ys = np.concatenate(rows[::-1], axis=0)  # y_{k-1}, ..., y_0
-        rows.append(_divide(_rowdot(c[1 : k + 1] * w, ys), a0 * float(k)))
+        s1 = _rowdot(ja[1 : k + 1], ys)
+        s2 = _rowdot(c[1 : k + 1] * _weights([j - k for j in range(1, k + 1)], nd), ys)
+        rows.append(_divide(s1 * pv + s2, a0 * float(k)))
     return Jet._wrap(np.concatenate(rows, axis=0))
 
 
@@ -1237,7 +1243,7 @@ def power(x: Any, p: Any) -> Any:
     * integer ``p`` (or an integer-valued float): repeated squaring of the
       truncated series (any sign of the constant term; ``p < 0`` divides);
     * real ``p`` (scalar or array broadcasting with the value): the
-      recurrence ``k a0 y_k = Σ_{j=1..k} ((p + 1) j - k) a_j y_{k-j}``, which
+      recurrence ``k a0 y_k = Σ_{j=1..k} (p j - (k - j)) a_j y_{k-j}``, which
       requires a constant term > 0 (DomainError otherwise, numeric backend);
     * jet ``p``: ``exp(p log x)`` (constant term of ``x`` > 0).
     """

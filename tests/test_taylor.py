@@ -756,7 +756,8 @@ def test_interval_backend_encloses_exact_coefficients():
     order = 5
 
     def f(t, m):
-        return m.sin(m.exp(t)) / (2.0 + m.cos(t)) + m.atan2(t, 1.5) + m.sqrt(1.0 + t * t)
+        return (m.sin(m.exp(t)) / (2.0 + m.cos(t)) + m.atan2(t, 1.5) + m.sqrt(1.0 + t * t)
+                + m.power(1.5 + t * t, 0.3) + m.log(2.0 + t) * t**3)
 
     t0 = np.array([0.25, -0.5])
     # point intervals: the enclosure contains the exact (30-digit) coefficients
@@ -788,3 +789,33 @@ def test_casadi_backends_on_the_full_workload(kind):
         ref = _protocol_workload(Jet.variable(np.array(tv), order))
         got = np.asarray(f(tv)).reshape(ref.coefficients.shape)
         np.testing.assert_allclose(got, ref.coefficients, rtol=1e-12, atol=1e-13)
+
+
+def test_order_zero_and_value_level_agree_with_numpy():
+    x = np.array([0.3, 0.8])
+    j = Jet.variable(x, 0)
+    cases = [
+        (T.sin, np.sin), (T.cos, np.cos), (T.tan, np.tan), (T.exp, np.exp), (T.log, np.log),
+        (T.sqrt, np.sqrt), (T.atan, np.arctan), (T.asin, np.arcsin), (T.acos, np.arccos),
+        (T.sinh, np.sinh), (T.cosh, np.cosh), (T.tanh, np.tanh), (T.square, np.square),
+        (lambda v: T.power(v, 2.5), lambda v: v**2.5), (lambda v: 1.0 / v, lambda v: 1.0 / v),
+        (lambda v: T.atan2(v, v - 0.5), lambda v: np.arctan2(v, v - 0.5)),
+    ]
+    for fj, fn in cases:
+        out = fj(j)
+        assert isinstance(out, Jet) and out.order == 0
+        np.testing.assert_allclose(out.coefficients[0], fn(x), rtol=1e-15)
+        np.testing.assert_allclose(fj(x), fn(x), rtol=1e-15)  # the same code on arrays
+
+
+def test_to_casadi_numeric_and_from_casadi_alias():
+    j = T.exp(Jet.variable(np.array([0.0, 1.0]), 2))
+    v = T.to_casadi(j)
+    assert isinstance(v, ca.SX) and v.shape == (6, 1)
+    np.testing.assert_allclose(np.asarray(ca.DM(v)).ravel(), j.coefficients.reshape(-1))
+    back = Jet.from_casadi(ca.DM(v), 2, (2,))
+    np.testing.assert_allclose(back.coefficients, j.coefficients)
+    with pytest.raises(InputError):
+        T.to_casadi(np.zeros(3))
+    with pytest.raises(InputError):
+        T.sx_jet(3.0, 2)
