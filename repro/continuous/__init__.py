@@ -17,3 +17,14 @@ from repro.continuous.evaluators import (
     make_edges,
 )
 from repro.continuous.registry import EVALUATORS, make_evaluator, register
+from repro.continuous.taylor_model import (
+    TaylorModel,
+    certificate_summary,
+    certified_margin_loop,
+    certify,
+    margin_constraint_values,
+    remainder_margin,
+    tightened_limits,
+)
+
+register("taylor_model", TaylorModel)  # rigorous: Taylor polynomial + Lagrange remainder
