@@ -27,10 +27,10 @@ Coefficient backends (see CONTRIBUTING.md, "Generic scalars")
    exact Jacobians CasADi computes; see :func:`sx_jet`, :func:`to_casadi`).
    ``casadi.MX`` scalars work too for every operation of this module (tested),
    but MX graphs of scalar operations are slower to build and evaluate than
-   SX (1.3x on the small chain below, about 12x on a 36-body tree per issue
-   3); use SX.  Object arrays of ``mpmath.mpf`` also work (all
-   transcendental functions are dispatched per element), which the tests use
-   for high-precision references;
+   SX on large graphs (about 12x on a 36-body tree per issue 3; on the small
+   chain below the difference is within the noise); use SX.  Object arrays
+   of ``mpmath.mpf`` also work (all transcendental functions are dispatched
+   per element), which the tests use for high-precision references;
 3. ``repro.intervals.Interval`` arrays (rigorous enclosures).
 
 The coefficient arrays are touched ONLY through
@@ -69,26 +69,29 @@ operation acts on the whole batch with one numpy operation per degree (or per
 pair of degrees for the Cauchy products); there is no Python loop over batch
 elements.
 
-Performance (measured on the development machine, 2 cores, numpy 2.4,
-casadi 3.8, with ``python -m repro.taylor``, i.e. :func:`measure_costs`;
-means over 200 calls):
+Performance (measured on the development machine, 2 cores shared with other
+jobs, numpy 2.4, casadi 3.8, with ``python -m repro.taylor``, i.e.
+:func:`measure_costs`; means over 200 calls, ranges over three runs):
 
 * batched numeric composite: the product ``Rz(q1) @ Ry(q2) @ Rz(q3)`` of three
   3×3 rotation-matrix jets with ``q_i(t)`` cubic polynomials of time, on 50
   intervals at once, order 4 (jets of shape (50, 3, 3)), including building
-  the rotation matrices: 0.76 ms per call (≈15 µs per interval); of which the
-  two batched jet matmuls take 0.10 ms, one elementwise (50, 3, 3) jet
-  product 24 µs, one batched ``sincos`` 46 µs.  The cost is dominated by
-  numpy call overhead (one call per degree or pair of degrees), so it grows
-  slowly with the batch: batch the intervals.
+  the rotation matrices: 0.66–0.76 ms per call (≈14 µs per interval); of
+  which the two batched jet matmuls take 0.10 ms, one elementwise
+  (50, 3, 3) jet product 25 µs, one batched ``sincos`` 45–65 µs, adding a
+  constant 4 µs.  The cost is dominated by numpy call overhead (one call per
+  degree or pair of degrees), so it grows slowly with the batch: batch the
+  intervals.
 * CasADi: the positions of the 5 joints of a planar 5-link chain
   (``x_i = Σ_{j<=i} l_j cos(θ_1 + ... + θ_j)``, same for y), every joint angle a
   jet of order 4 whose 5 coefficients are symbols (25 inputs, 50 output
-  coefficients): 366 SX nodes (416 instructions), 7.5 ms to build the jets
-  and the ``casadi.Function``, 18 µs per numeric evaluation from Python; its
-  full Jacobian function has 2268 nodes.  With MX symbols the same graph has
-  472 nodes, builds in 10 ms and evaluates in 24 µs (1.3× SX here; far worse
-  for large graphs, see issue 3: prefer SX, build one interval and ``map``).
+  coefficients): 366 SX nodes (416 instructions), 7–20 ms to build the jets
+  and the ``casadi.Function``, 18–47 µs per numeric evaluation from Python
+  (call overhead dominates at this size); its full Jacobian function has
+  2268 nodes.  With MX symbols the same graph has 472 nodes and builds in
+  10–18 ms; at this size MX and SX evaluations cost the same within the
+  noise (issue 3 measured MX about 12× slower than SX for a 36-body tree:
+  prefer SX, build one interval and ``map`` it).
 
 MX: every function of this module works on object arrays of MX scalars
 (tested on the whole workload of ``tests/test_taylor.py``); numpy's
@@ -813,7 +816,33 @@ def _broadcast_error(a: Any, b: Any, err: Exception) -> InputError:
 # --------------------------------------------------------------------------
 
 
+def _shift(j: Jet, v: Any, jet_sign: float, const_first: bool) -> Jet:
+    """``j + v``, ``j - v`` or ``v - j`` for a constant value v: only the
+    constant term changes (no lifting of v to a full jet)."""
+    c = _expand(j._c, len(_shape(v)))
+    head = c[0:1]
+    try:
+        if const_first:
+            row0 = v - head
+        else:
+            row0 = head + v if jet_sign > 0 else head - v
+    except ValueError as err:
+        raise InputError(f"shapes {j.shape} and {_shape(v)} do not broadcast ({err})") from err
+    if c.shape[0] == 1:
+        return Jet._wrap(row0)
+    rest = -c[1:] if const_first else c[1:]
+    shape = tuple(row0.shape[1:])
+    if tuple(rest.shape[1:]) != shape:
+        rest = np.broadcast_to(rest, (rest.shape[0], *shape))
+    return Jet._wrap(np.concatenate([row0, rest], axis=0))
+
+
 def _add(a: Any, b: Any) -> Jet:
+    a, b = _lift_or_keep(a), _lift_or_keep(b)
+    if not isinstance(b, Jet):
+        return _shift(a, _as_value(b), 1.0, False)
+    if not isinstance(a, Jet):
+        return _shift(b, _as_value(a), 1.0, False)
     a, b = _pair(a, b)
     ca, cb = _align_pair(a._c, b._c)
     try:
@@ -823,6 +852,11 @@ def _add(a: Any, b: Any) -> Jet:
 
 
 def _sub(a: Any, b: Any) -> Jet:
+    a, b = _lift_or_keep(a), _lift_or_keep(b)
+    if not isinstance(b, Jet):
+        return _shift(a, _as_value(b), -1.0, False)
+    if not isinstance(a, Jet):
+        return _shift(b, _as_value(a), 1.0, True)
     a, b = _pair(a, b)
     ca, cb = _align_pair(a._c, b._c)
     try:
