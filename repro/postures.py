@@ -42,7 +42,7 @@ from repro.models.base import base_rotation
 G = 9.81                 # [m/s²]
 TARGET_TOL = 1e-6        # [m] every posture reaches its targets within this distance
 DEFAULT_MU = 0.3         # friction coefficient when the robot states none [-]
-FMIN = 1e-3              # [N] minimum normal force (public HRP-2 setup)
+LIMIT_MARGIN = 0.05      # [rad] key postures keep this distance from the joint limits
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -190,8 +190,9 @@ class _Kin:
 class _Problem:
     def __init__(self, robot: RobotModel, targets: list[Target], q_ref: np.ndarray,
                  weights: np.ndarray, margin: float, clearance: float,
-                 com_x: float | None):
+                 com_x: float | None, limit_margin: float = 0.0):
         self.robot, self.targets, self.q_ref, self.w = robot, targets, q_ref, weights
+        self.limit_margin = limit_margin
         self.kin = _Kin(robot)
         self.planar = _planar(robot)
         self.margin, self.clearance, self.com_x = margin, clearance, com_x
@@ -283,10 +284,15 @@ class _Problem:
         return float(np.sum(self.w * d * d)), 2.0 * self.w * d
 
     def bounds(self):
+        """Joint limits shrunk by ``limit_margin`` (never excluding q_ref); base free."""
         r = self.robot
         nb = r.n_base
-        lo = np.concatenate([np.full(nb, -np.inf), r.lower])
-        up = np.concatenate([np.full(nb, np.inf), r.upper])
+        m = self.limit_margin
+        ref = self.q_ref[nb:]
+        lo = np.concatenate([np.full(nb, -np.inf), np.minimum(r.lower + m, ref)])
+        up = np.concatenate([np.full(nb, np.inf), np.maximum(r.upper - m, ref)])
+        lo[nb:] = np.maximum(lo[nb:], r.lower)
+        up[nb:] = np.minimum(up[nb:], r.upper)
         if not self.planar:  # keep the base angles away from the roll singularity
             lo[4], up[4] = -1.2, 1.2
         return lo, up
@@ -323,7 +329,8 @@ def _polish(prob: _Problem, q: np.ndarray, lo: np.ndarray, up: np.ndarray,
 
 def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=None,
           margin: float = 0.02, clearance: float = 0.005, com_x: float | None = None,
-          name: str = "custom", params: dict | None = None, maxiter: int = 300) -> Posture:
+          limit_margin: float = LIMIT_MARGIN, name: str = "custom", params: dict | None = None,
+          maxiter: int = 300) -> Posture:
     """Solve a posture for ``targets`` (see the module docstring).
 
     Args:
@@ -334,6 +341,9 @@ def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=No
         margin: required distance of the CoM projection inside the polygon [m].
         clearance: required distance between collision spheres [m] (3D).
         com_x: optional equality on the CoM x coordinate [m].
+        limit_margin: distance kept from the joint position limits [rad] (a key
+            posture at a limit would leave a motion no room; a bound is never
+            tightened past ``q_ref``).
         name, params: recorded in the result.
         maxiter: SLSQP iteration limit.
 
@@ -350,7 +360,10 @@ def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=No
     if weights is None:
         weights = np.ones(robot.nq)
         weights[: (2 if _planar(robot) else 3)] = 10.0
-    prob = _Problem(robot, targets, q_ref, np.asarray(weights, float), margin, clearance, com_x)
+    if not (0.0 <= limit_margin < 0.5):
+        raise InputError(f"limit_margin: expected in [0, 0.5) rad, got {limit_margin}")
+    prob = _Problem(robot, targets, q_ref, np.asarray(weights, float), margin, clearance, com_x,
+                    limit_margin)
     lo, up = prob.bounds()
     x0 = np.clip(q_ref, lo, up)
     cons = [
@@ -517,6 +530,21 @@ def _feet_center(targets: list[Target]) -> np.ndarray:
     return np.mean([t.position for t in targets], axis=0)
 
 
+#: Shoulder joints (right, left) whose distance is the default hand spacing.
+SHOULDER_JOINTS = {"hrp2": ("rsp", "lsp"), "talos": ("arm_right_2_joint", "arm_left_2_joint")}
+
+
+def _shoulder_width(robot: RobotModel, q: np.ndarray) -> float:
+    """y distance between the shoulder joints at q [m] (hands under the shoulders)."""
+    if robot.name not in SHOULDER_JOINTS:
+        raise InputError(f"hand_width: no default for robot {robot.name!r}; pass it")
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q)
+    r, l = (data.oMi[robot.model.getJointId(j)].translation[1] for j in
+            SHOULDER_JOINTS[robot.name])
+    return float(l - r)
+
+
 def half_sitting(robot: RobotModel | str, margin: float = 0.02) -> Posture:
     """The published reference posture with both feet flat on the floor (z = 0).
 
@@ -552,8 +580,8 @@ def hands_on_table(robot: RobotModel | str, height: float | None = None,
         height: table surface height above the floor [m] (default per robot,
             :data:`TABLE_DEFAULTS`).
         distance: x of the hand contact points from the midpoint of the soles [m].
-        hand_width: y distance between the two hand points [m] (default: their
-            distance in half-sitting; ignored in 2D).
+        hand_width: y distance between the two hand points [m] (default: the
+            distance between the shoulder joints; ignored in 2D).
         margin: CoM margin inside the support polygon (feet + hands) [m].
         com_x: optional CoM x position to impose [m] (e.g. to lean on the hands).
         max_tilt: max angle between hand normal and table normal [rad].
@@ -574,9 +602,7 @@ def hands_on_table(robot: RobotModel | str, height: float | None = None,
         hands = [Target("hand", np.array([c[0] + distance, 0.0, height]), None, up, max_tilt)]
     else:
         if hand_width is None:
-            pr = robot.contact_points(hs.q, "r_hand")[0]
-            pl = robot.contact_points(hs.q, "l_hand")[0]
-            hand_width = float(pl[1] - pr[1])
+            hand_width = _shoulder_width(robot, hs.q)
         hands = [Target(n, np.array([c[0] + distance, c[1] + s * hand_width / 2, height]),
                         None, up, max_tilt) for n, s in (("r_hand", -1.0), ("l_hand", 1.0))]
     params = {"height": height, "distance": distance, "hand_width": hand_width,
@@ -595,7 +621,8 @@ def hands_on_wall(robot: RobotModel | str, distance: float | None = None,
         distance: wall plane x from the midpoint of the soles [m] (default per
             robot, :data:`WALL_DEFAULTS`).
         height: hand contact height [m] (default per robot).
-        hand_width: y distance between the hand points [m] (3D; default half-sitting's).
+        hand_width: y distance between the hand points [m] (3D; default: the
+            distance between the shoulder joints).
         margin: CoM margin inside the feet polygon [m] (the robot can stand
             without pushing; the wall forces are checked by the balance LP).
     """
@@ -613,9 +640,7 @@ def hands_on_wall(robot: RobotModel | str, distance: float | None = None,
         hands = [Target("hand", np.array([c[0] + distance, 0.0, height]), None, n, max_tilt)]
     else:
         if hand_width is None:
-            pr = robot.contact_points(hs.q, "r_hand")[0]
-            pl = robot.contact_points(hs.q, "l_hand")[0]
-            hand_width = float(pl[1] - pr[1])
+            hand_width = _shoulder_width(robot, hs.q)
         hands = [Target(k, np.array([c[0] + distance, c[1] + s * hand_width / 2, height]),
                         None, n, max_tilt) for k, s in (("r_hand", -1.0), ("l_hand", 1.0))]
     params = {"distance": distance, "height": height, "hand_width": hand_width,

@@ -290,3 +290,27 @@ def test_contact_frames_and_spheres(robot):
         size = pts.max(axis=0) - pts.min(axis=0)
         expected = {"hrp2": (0.2172, 0.138), "talos": (0.21, 0.13)}[robot.name]
         assert np.allclose(size[:2], expected)
+
+
+def test_models_experiment_quick(tmp_path):
+    """Quick run of the `models` experiment: tables and figures written, numbers real."""
+    from repro import studies
+
+    summary = studies.run("models", out=tmp_path, quick=True, show_progress=False)
+    res = tmp_path / "paper_results" / "models_quick"
+    df = pd.read_csv(res / "results.csv").set_index("robot")
+    r = models.load("hrp2")
+    assert df.loc["hrp2", "total_mass_kg"] == pytest.approx(r.total_mass)
+    assert df.loc["hrp2", "nq"] == df.loc["hrp2", "nv"] == 36
+    assert df.loc["hrp2_2d", "nq"] == 9
+    assert abs(summary["hrp2"]["height_m"] - 1.54) < 0.01
+    params = pd.read_csv(res / "hrp2_parameters.csv")
+    assert {"kind", "name", "quantity", "value", "unit", "source"} <= set(params.columns)
+    tq = params[(params.quantity == "torque_limit")].set_index("name")["value"]
+    assert np.allclose(tq.loc[r.joint_names].to_numpy(), r.torque_limit)
+    assert params["source"].str.match(r"^(public|estimate)").mean() > 0.9
+    post = pd.read_csv(res / "postures.csv")
+    assert (post["target_residual_m"] < 1e-6).all() and (post["com_margin_m"] > 0).all()
+    assert (post["force_lp_margin_N"] > 0).all()
+    for rob in ("hrp2", "hrp2_2d"):
+        assert (tmp_path / "figures" / f"models_{rob}_quick.png").stat().st_size > 10_000

@@ -40,6 +40,8 @@ def test_posture_reaches_targets_within_limits(solved, case):
     assert p.residual < 1e-6
     a = robot.actuated(p.q)
     assert np.all(a >= robot.lower) and np.all(a <= robot.upper)
+    # key postures keep LIMIT_MARGIN from the limits (the references already do)
+    assert np.min(np.minimum(a - robot.lower, robot.upper - a)) >= postures.LIMIT_MARGIN - 1e-9
     assert p.com_margin >= 0.02 - 1e-7
     assert p.balanced
     # CoM reported equals Pinocchio's

@@ -156,7 +156,7 @@ def load() -> RobotModel:
         "(pin.buildReducedModel)",
         "armature": "not included (0)",
         "collision spheres": "estimate: a few spheres enclosing each segment",
-        "urdf": str(urdf_path()),
+        "urdf": "example-robot-data/robots/talos_data/robots/talos_reduced.urdf (installed)",
     }
     lower = model.lowerPositionLimit[idx]
     upper = model.upperPositionLimit[idx]
