@@ -42,6 +42,7 @@ from repro.models.base import base_rotation
 G = 9.81                 # [m/s²]
 TARGET_TOL = 1e-6        # [m] every posture reaches its targets within this distance
 DEFAULT_MU = 0.3         # friction coefficient when the robot states none [-]
+FMIN = 1e-3              # [N] minimum normal force (public HRP-2 setup, pinocchio_inv_dyn)
 LIMIT_MARGIN = 0.05      # [rad] key postures keep this distance from the joint limits
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -190,7 +191,8 @@ class _Kin:
 class _Problem:
     def __init__(self, robot: RobotModel, targets: list[Target], q_ref: np.ndarray,
                  weights: np.ndarray, margin: float, clearance: float,
-                 com_x: float | None, limit_margin: float = 0.0):
+                 com_x: float | None, limit_margin: float = 0.0,
+                 closed_form_cones: bool = False):
         self.robot, self.targets, self.q_ref, self.w = robot, targets, q_ref, weights
         self.limit_margin = limit_margin
         self.kin = _Kin(robot)
@@ -205,6 +207,56 @@ class _Problem:
             raise InputError("targets: no contact on a horizontal surface; no support polygon")
         self.polygon, self.A, self.b = _support_polygon(np.vstack(pts), self.planar)
         self.pairs = [] if self.planar else list(robot.collision_pairs)
+        self.cf_rows = None
+        if closed_form_cones:
+            self.cf_rows = self._closed_form_rows()
+
+    def stance(self) -> tuple[np.ndarray, np.ndarray]:
+        """Target contact points (k, 3) [m] and their surface normals (k, 3)."""
+        P, N = [], []
+        for t in self.targets:
+            pts = self.target_points(t, self.robot.contact(t.contact).points)
+            P.append(pts)
+            N.append(np.repeat(np.asarray(t.normal, float)[None], len(pts), 0))
+        return np.vstack(P), np.vstack(N)
+
+    def _closed_form_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """(G0, Gc): the closed-form forces' cone slacks are G0 + Gc · c_xy (>= 0 required).
+
+        For a fixed stance the paper's forces are F = K · D2 (K constant) and at
+        rest D2 is the weight's wrench, affine in the CoM: every force component,
+        hence every facet slack of an inner 8-facet pyramid (2D: the exact cone
+        |F_t| <= μ F_n) and F_n - fmin, is affine in the CoM.
+        """
+        P, N = self.stance()
+        W = self.robot.total_mass * G
+        mu = self.robot.mu if self.robot.mu is not None else DEFAULT_MU
+        if self.planar:
+            K = _closed_form_map(P, N, mu, planar=True)            # (2k, 3)
+            # D2 = [My, Fx, Fz] = [W c_x, 0, -W]
+            F0 = (K @ np.array([0.0, 0.0, -W])).reshape(-1, 2)
+            Fc = (K @ np.array([W, 0.0, 0.0])).reshape(-1, 2)   # per unit c_x
+            rows0, rowsc = [], []
+            for f0, fc in zip(F0, Fc, strict=True):
+                rows0 += [f0[1] - FMIN, mu * f0[1] - f0[0], mu * f0[1] + f0[0]]
+                rowsc += [fc[1], mu * fc[1] - fc[0], mu * fc[1] + fc[0]]
+            return np.array(rows0), np.array(rowsc)
+        K = _closed_form_map(P, N, mu, planar=False)               # (3k, 6)
+        # D2 = [c x (-W z); -W z] = [-W c_y, W c_x, 0, 0, 0, -W]
+        F0 = (K @ np.array([0, 0, 0, 0, 0, -W])).reshape(-1, 3)
+        Fcx = (K @ np.array([0, W, 0, 0, 0, 0.0])).reshape(-1, 3)
+        Fcy = (K @ np.array([-W, 0, 0, 0, 0, 0.0])).reshape(-1, 3)
+        ang = np.arange(8) * np.pi / 4
+        dirs = np.column_stack([np.cos(ang), np.sin(ang)])
+        c8 = mu * np.cos(np.pi / 8)  # apothem of the octagon inscribed in the cone
+        rows0, rowsc = [], []
+        for f0, fx, fy in zip(F0, Fcx, Fcy, strict=True):
+            rows0.append(f0[2] - FMIN)
+            rowsc.append([fx[2], fy[2]])
+            for d in dirs:
+                rows0.append(c8 * f0[2] - d @ f0[:2])
+                rowsc.append([c8 * fx[2] - d @ fx[:2], c8 * fy[2] - d @ fy[:2]])
+        return np.array(rows0), np.array(rowsc)
 
     @staticmethod
     def target_points(t: Target, local: np.ndarray) -> np.ndarray:
@@ -256,6 +308,15 @@ class _Problem:
         cxy = k.com[[0, 1]]
         gs.append(self.b - self.A @ cxy - self.margin)
         Js.append(-self.A @ k.Jcom[[0, 1]])
+        # the paper's closed-form static forces inside their friction cones
+        if self.cf_rows is not None:
+            G0, Gc = self.cf_rows
+            if self.planar:
+                gs.append(G0 + Gc * k.com[0])
+                Js.append(Gc[:, None] * k.Jcom[0][None, :])
+            else:
+                gs.append(G0 + Gc @ cxy)
+                Js.append(Gc @ k.Jcom[[0, 1]])
         # hand normals within max_tilt of the surface normal
         for t in self.targets:
             if t.rotation is None:
@@ -329,8 +390,8 @@ def _polish(prob: _Problem, q: np.ndarray, lo: np.ndarray, up: np.ndarray,
 
 def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=None,
           margin: float = 0.02, clearance: float = 0.005, com_x: float | None = None,
-          limit_margin: float = LIMIT_MARGIN, name: str = "custom", params: dict | None = None,
-          maxiter: int = 300) -> Posture:
+          limit_margin: float = LIMIT_MARGIN, closed_form_cones: bool | None = None,
+          name: str = "custom", params: dict | None = None, maxiter: int = 300) -> Posture:
     """Solve a posture for ``targets`` (see the module docstring).
 
     Args:
@@ -344,6 +405,10 @@ def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=No
         limit_margin: distance kept from the joint position limits [rad] (a key
             posture at a limit would leave a motion no room; a bound is never
             tightened past ``q_ref``).
+        closed_form_cones: also require the paper's closed-form static forces
+            (Eq. 9, β = α = 1) inside their friction cones (inner 8-facet pyramid,
+            exact in 2D) with F_n >= 1e-3 N; default: True when ``repro.contact``
+            is available.
         name, params: recorded in the result.
         maxiter: SLSQP iteration limit.
 
@@ -362,8 +427,10 @@ def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=No
         weights[: (2 if _planar(robot) else 3)] = 10.0
     if not (0.0 <= limit_margin < 0.5):
         raise InputError(f"limit_margin: expected in [0, 0.5) rad, got {limit_margin}")
+    if closed_form_cones is None:
+        closed_form_cones = _contact_api() is not None
     prob = _Problem(robot, targets, q_ref, np.asarray(weights, float), margin, clearance, com_x,
-                    limit_margin)
+                    limit_margin, bool(closed_form_cones))
     lo, up = prob.bounds()
     x0 = np.clip(q_ref, lo, up)
     cons = [
@@ -462,15 +529,55 @@ def balance_lp(points: np.ndarray, normals: np.ndarray, com: np.ndarray, mass: f
     return float(res.x[-1]), f
 
 
-def _closed_form(points, normals, com, mass, mu):
-    """Paper's closed-form forces (β = α = 1) and their cone violation, if available."""
+def _contact_api():
+    """repro.contact's closed form, or None if that package is not installed."""
     try:
-        from repro.contact import Contact, closed_form, weight_wrench
+        from repro import contact
+        from repro.contact import planar
     except ImportError:
+        return None
+    return contact, planar
+
+
+def _closed_form_map(points, normals, mu, planar: bool) -> np.ndarray:
+    api = _contact_api()
+    if api is None:
+        raise InputError("closed_form_cones: repro.contact is not available")
+    contact, pl = api
+    if planar:
+        cs = [pl.Contact2D(position=p[[0, 2]], rotation=_frame_2d(n), mu=mu)
+              for p, n in zip(points, normals, strict=True)]
+        return pl.closed_form_map_2d(cs)
+    cs = [contact.Contact(position=np.asarray(p, float),
+                          rotation=contact.frame_from_normal(n), mu=mu)
+          for p, n in zip(points, normals, strict=True)]
+    return contact.closed_form_map(cs)
+
+
+def _frame_2d(n: np.ndarray) -> np.ndarray:
+    """Planar frame (columns t, n) in (x, z) coordinates for a world normal n."""
+    nn = np.array([n[0], n[2]], dtype=float)
+    nn /= np.linalg.norm(nn)
+    t = np.array([nn[1], -nn[0]])  # t = n rotated by -90°: for n = +z, t = +x
+    return np.column_stack([t, nn])
+
+
+def _closed_form(points, normals, com, mass, mu, planar: bool):
+    """Paper's closed-form static forces (β = α = 1) and their cone violation [N].
+
+    Returns ``(forces (k, 3) local (t1, t2, n) — 2D: (t, 0, n) —, violation)``
+    or ``(None, None)`` without ``repro.contact``.
+    """
+    if _contact_api() is None:
         return None, None
-    contacts = [Contact(position=np.asarray(p, float), rotation=_frame_from_normal(n), mu=mu)
-                for p, n in zip(points, normals, strict=True)]
-    F = np.asarray(closed_form(contacts, weight_wrench(mass, com, G)))
+    W = mass * G
+    K = _closed_form_map(points, normals, mu, planar)
+    if planar:
+        F2 = (K @ np.array([W * com[0], 0.0, -W])).reshape(-1, 2)
+        F = np.column_stack([F2[:, 0], np.zeros(len(F2)), F2[:, 1]])
+    else:
+        d2 = np.concatenate([np.cross(com, [0.0, 0.0, -W]), [0.0, 0.0, -W]])
+        F = (K @ d2).reshape(-1, 3)
     viol = np.maximum(np.linalg.norm(F[:, :2], axis=1) - mu * F[:, 2], 0.0)
     viol = np.maximum(viol, -F[:, 2])
     return F, float(viol.max())
@@ -496,7 +603,7 @@ def _evaluate(robot: RobotModel, prob: _Problem, q: np.ndarray, name: str, param
     s, f = balance_lp(pts, nrm, com, robot.total_mass, mu, planar=prob.planar)
     split = np.cumsum([len(reached[k]) for k in reached])[:-1]
     lp_forces = dict(zip(reached, np.split(f, split), strict=True))
-    cf, cv = (None, None) if prob.planar else _closed_form(pts, nrm, com, robot.total_mass, mu)
+    cf, cv = _closed_form(pts, nrm, com, robot.total_mass, mu, prob.planar)
     cff = None if cf is None else dict(zip(reached, np.split(cf, split), strict=True))
     dmin = None
     if prob.pairs:
@@ -508,6 +615,43 @@ def _evaluate(robot: RobotModel, prob: _Problem, q: np.ndarray, name: str, param
                    support_polygon=prob.polygon, com_margin=margin, force_margin=s,
                    lp_forces=lp_forces, closed_form_forces=cff, closed_form_cone_violation=cv,
                    min_collision_distance=dmin, mu=mu, iterations=int(nit), status=status)
+
+
+def closed_form_feasible_com(robot: RobotModel | str, targets: list[Target]) -> float:
+    """Best closed-form cone slack over all CoM positions for the stance of ``targets``.
+
+    Solves max_{c, s} s subject to every facet slack of the closed-form static
+    forces (:meth:`_Problem._closed_form_rows`) >= s, with c_xy free: a
+    negative value [N] means no CoM position lets the paper's closed form (β =
+    α = 1) keep the static forces in their cones for this stance.
+    """
+    robot = _robot(robot)
+    prob = _Problem(robot, targets, robot.q0, np.ones(robot.nq), 0.0, 0.0, None, 0.0, True)
+    G0, Gc = prob.cf_rows
+    Gc = Gc.reshape(len(G0), -1)
+    nc = Gc.shape[1]
+    # variables (c, s): -Gc c + s <= G0; maximise s (bounded by the weight)
+    A = np.hstack([-Gc, np.ones((len(G0), 1))])
+    W = robot.total_mass * G
+    res = linprog(np.r_[np.zeros(nc), -1.0], A_ub=A, b_ub=G0,
+                  bounds=[(-2.0, 2.0)] * nc + [(None, W)], method="highs")
+    if res.status != 0:
+        raise SolverError("closed-form CoM LP failed", status=res.message)
+    return float(res.x[-1])
+
+
+def targets_of(robot: RobotModel | str, posture: Posture) -> list[Target]:
+    """The contact targets a posture reached (placements of multi-point contacts,
+    positions of single-point ones), e.g. to rebuild its stance."""
+    robot = _robot(robot)
+    out = []
+    for k, pts in posture.targets.items():
+        if len(pts) == 1 and len(robot.contact(k).points) == 1:
+            out.append(Target(k, pts[0], None, posture.normals[k]))
+        else:
+            M = robot.frame_placement(posture.q, robot.contact(k).frame)
+            out.append(Target(k, M.translation.copy(), M.rotation.copy(), posture.normals[k]))
+    return out
 
 
 # ----------------------------------------------------------------- postures
@@ -614,7 +758,7 @@ def hands_on_table(robot: RobotModel | str, height: float | None = None,
 def hands_on_wall(robot: RobotModel | str, distance: float | None = None,
                   height: float | None = None,
                   hand_width: float | None = None, margin: float = 0.02,
-                  max_tilt: float = np.pi / 4) -> Posture:
+                  max_tilt: float = np.pi / 4, closed_form_cones: bool = False) -> Posture:
     """Feet at their half-sitting places, both hands on a vertical wall in front.
 
     Args:
@@ -625,6 +769,11 @@ def hands_on_wall(robot: RobotModel | str, distance: float | None = None,
             distance between the shoulder joints).
         margin: CoM margin inside the feet polygon [m] (the robot can stand
             without pushing; the wall forces are checked by the balance LP).
+        closed_form_cones: default False: with β = α = 1 the paper's
+            closed form loads the wall contacts with a share of the weight that
+            is tangential to the wall, outside μ = 0.3 cones for every CoM
+            position (see :func:`closed_form_feasible_com`); the posture is
+            statically balanced (LP) but not with the closed-form forces.
     """
     robot = _robot(robot)
     dd, dh = WALL_DEFAULTS.get(robot.name, (0.45, 1.0))
@@ -654,7 +803,7 @@ def hands_on_wall(robot: RobotModel | str, distance: float | None = None,
         for j in el:
             q_ref[robot.q_index(j)] = -0.6 if robot.name != "talos" else -1.2
     return solve(robot, feet + hands, q_ref=q_ref, margin=margin, name="hands_on_wall",
-                 params=params)
+                 params=params, closed_form_cones=closed_form_cones)
 
 
 def sitting_on_chair(robot: RobotModel | str = "hrp2_2d", seat_height: float = 0.32,

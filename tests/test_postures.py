@@ -124,3 +124,45 @@ def test_unknown_names_list_valid_ones():
         postures.sitting_on_chair("hrp2")
     with pytest.raises(InputError):
         postures.hands_on_table("hrp2", height=-1.0)
+
+
+def _closed_form_violation(points, normals, com, mass, mu):
+    """Independent recomputation through repro.contact's scalar closed form."""
+    from repro.contact import Contact, closed_form, frame_from_normal, weight_wrench
+
+    cs = [Contact(position=p, rotation=frame_from_normal(n), mu=mu)
+          for p, n in zip(points, normals, strict=True)]
+    F = closed_form(cs, weight_wrench(mass, com, postures.G))
+    return max(float(np.max(np.linalg.norm(F[:, :2], axis=1) - mu * F[:, 2])),
+               float(np.max(-F[:, 2])))
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if c[0] != "hands_on_wall"
+                                  and c[1] != "hrp2_2d"], ids=lambda c: f"{c[0]}-{c[1]}")
+def test_closed_form_static_forces_in_cones(solved, case):
+    pytest.importorskip("repro.contact")
+    name, rname, params = case
+    p = solved[(name, rname, tuple(sorted(params.items())))]
+    robot = models.load(rname)
+    pts = np.vstack(list(p.reached.values()))
+    nrm = np.vstack([np.repeat(p.normals[k][None], len(v), 0) for k, v in p.reached.items()])
+    assert _closed_form_violation(pts, nrm, p.com, robot.total_mass, p.mu) <= 1e-9
+    assert p.closed_form_cone_violation <= 1e-9
+
+
+def test_wall_stance_closed_form_never_admissible():
+    """No CoM position lets the closed form (β = α = 1) hold the wall stance: the LP
+    says so, and a grid of CoM positions through the scalar closed form agrees."""
+    pytest.importorskip("repro.contact")
+    robot = models.load("hrp2")
+    p = postures.hands_on_wall(robot)
+    targets = postures.targets_of(robot, p)
+    assert postures.closed_form_feasible_com(robot, targets) < 0
+    pts = np.vstack(list(p.reached.values()))
+    nrm = np.vstack([np.repeat(p.normals[k][None], len(v), 0) for k, v in p.reached.items()])
+    for cx in np.linspace(-0.3, 0.6, 10):
+        for cy in np.linspace(-0.2, 0.2, 5):
+            v = _closed_form_violation(pts, nrm, np.array([cx, cy, 0.8]), robot.total_mass, 0.3)
+            assert v > 0
+    feet = [t for t in targets if "sole" in t.contact]
+    assert postures.closed_form_feasible_com(robot, feet) > 0

@@ -189,6 +189,8 @@ def run(ctx: RunContext) -> dict:
                 "force_lp_margin_N": p.force_margin,
                 "closed_form_cone_violation_N": (np.nan if p.closed_form_cone_violation is None
                                                  else p.closed_form_cone_violation),
+                "closed_form_best_slack_N": postures.closed_form_feasible_com(
+                    robot, postures.targets_of(robot, p)),
                 "min_sphere_distance_m": (np.nan if p.min_collision_distance is None
                                           else p.min_collision_distance),
                 "min_joint_limit_distance_rad": float(np.min(np.minimum(
@@ -231,6 +233,9 @@ def run(ctx: RunContext) -> dict:
                 note="Every posture: targets reached (residual), CoM margin inside the support "
                      "polygon, force_lp_margin > 0 = some forces inside the friction cones "
                      "balance the weight (HiGHS LP); closed_form_cone_violation = the paper's "
-                     "closed-form forces (Eq. 9, beta = alpha = 1) outside their cones [N] "
-                     "(NaN in 2D: not computed).")
+                     "closed-form forces (Eq. 9, beta = alpha = 1) outside their cones [N]; "
+                     "closed_form_best_slack_N = the best cone slack of the closed-form "
+                     "static forces over all CoM positions for the posture's stance "
+                     "(negative: no CoM position makes them admissible; postures require "
+                     "them in the cones except hands_on_wall, where it is impossible).")
     return out
