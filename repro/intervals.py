@@ -508,11 +508,12 @@ def _mul(a: Any, b: Any) -> Interval:
         p2 = a.lo * b.hi
         p3 = a.hi * b.lo
         p4 = a.hi * b.hi
-    if not (np.isfinite(a.lo).all() and np.isfinite(a.hi).all()
-            and np.isfinite(b.lo).all() and np.isfinite(b.hi).all()):
-        p1, p2, p3, p4 = _nan0(p1), _nan0(p2), _nan0(p3), _nan0(p4)
     lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))
     hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
+    if np.isnan(lo).any() or np.isnan(hi).any():  # 0 * inf (np.minimum propagates NaN)
+        p1, p2, p3, p4 = _nan0(p1), _nan0(p2), _nan0(p3), _nan0(p4)
+        lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))
+        hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
     return Interval._raw(_down(lo), _up(hi))
 
 
