@@ -301,3 +301,81 @@ def test_path_bad_inputs(hrp2, hrp2_paths):
         tp["chebyshev"].jacobian(bad)
     with pytest.raises(InputError, match="values only"):
         tp["numpy"].jacobian(P)
+
+
+def _phase_for(robot, spline, P, edges, names, intervals):
+    """A contact phase on the robot's contact frames with the min-norm force map
+    F = -pinv(G) D2 (numpy; positions taken at the first interval's start)."""
+    from repro.dynamics import contact_point_positions
+    from repro.dynamics.paths import ContactPhase
+
+    frames = [robot.contact_frames[n] for n in names]
+    q0 = spline.evaluate(P, edges[intervals[0]:intervals[0] + 1])[0]
+    pos = contact_point_positions(robot, q0, frames)
+    G = np.zeros((6, 3 * len(pos)))
+    for i, p in enumerate(pos):
+        G[:3, 3 * i:3 * i + 3] = np.array([[0, -p[2], p[1]], [p[2], 0, -p[0]],
+                                           [-p[1], p[0], 0]])
+        G[3:, 3 * i:3 * i + 3] = np.eye(3)
+    return ContactPhase(points=frames, force_map=-np.linalg.pinv(G), intervals=intervals)
+
+
+def test_contact_phase_torques_on_all_paths(hrp2):
+    from repro.dynamics import joint_torques
+
+    spline, edges, P = _setup(hrp2, per_span=2, seed=7)
+    N = len(edges) - 1
+    ph = [_phase_for(hrp2, spline, P, edges, ["r_sole", "l_sole"], list(range(0, N // 2))),
+          _phase_for(hrp2, spline, P, edges, ["r_sole", "l_sole", "r_hand", "l_hand"],
+                     list(range(N // 2, N - 1)))]
+    cheb = TorquePolynomials(hrp2, spline, edges, ORDER, path="chebyshev", phases=ph)
+    num = TorquePolynomials(hrp2, spline, edges, ORDER, path="numpy", phases=ph)
+    vals, J = _fd_check(cheb, P, np.random.default_rng(8).choice(cheb.n_params, 10,
+                                                                  replace=False))
+    # at the Chebyshev nodes: Γ = generic joint_torques with F = K D2 (independent code)
+    h = np.diff(edges)
+    for i in (0, N // 2, N - 1):
+        t = edges[i] + h[i] * cheb.cheb_nodes
+        q, v, a = (spline.evaluate(P, t, r) for r in range(3))
+        _, D2 = split(hrp2, q, v, a)
+        p = cheb.interval_phase[i]
+        if p < 0:
+            ref = split(hrp2, q, v, a)[0]
+        else:
+            F = (D2 @ ph[p].force_map.T).reshape(len(t), -1, 3)
+            ref = joint_torques(hrp2, q, v, a, ph[p].points, F)
+            # (the base rows do not vanish here: this random motion moves the
+            # contact points, while K was computed at the phase's first positions)
+        got = vals.evaluate(edges, t)[:, :cheb.n_act]
+        assert np.max(np.abs(got - ref)) < 1e-8 * np.max(np.abs(ref)), i
+    # Taylor path: coefficient 0 is the exact value at each interval start
+    tv = num.values(P)
+    for i in (0, N // 2):
+        q, v, a = (spline.evaluate(P, edges[i:i + 1], r) for r in range(3))
+        _, D2 = split(hrp2, q, v, a)
+        p = num.interval_phase[i]
+        F = (D2 @ ph[p].force_map.T).reshape(1, -1, 3)
+        ref = joint_torques(hrp2, q, v, a, ph[p].points, F)[0]
+        assert np.allclose(tv.gamma[i, 0], ref, rtol=1e-12, atol=1e-9 * np.max(np.abs(ref)))
+    # and the phase changes the torques (the test is not vacuous)
+    free = TorquePolynomials(hrp2, spline, edges, ORDER, path="chebyshev").values(P)
+    assert np.max(np.abs(free.gamma[0] - vals.gamma[0])) > 1.0
+
+
+def test_contact_phase_casadi_equals_numpy():
+    robot = models.load("hrp2_2d")
+    spline, edges, P = _setup(robot, n_ctrl=6, per_span=2, seed=9)
+    ph = [_phase_for(robot, spline, P, edges, ["sole", "hand"], [1, 2, 3])]
+    cas = TorquePolynomials(robot, spline, edges, ORDER, path="casadi", phases=ph)
+    num = TorquePolynomials(robot, spline, edges, ORDER, path="numpy", phases=ph)
+    vc, vn = cas.values(P), num.values(P)
+    assert np.max(np.abs(vc.coefficients - vn.coefficients)) < 1e-10 * np.max(
+        np.abs(vn.coefficients))
+    _fd_check(cas, P, np.random.default_rng(10).choice(cas.n_params, 8, replace=False))
+    with pytest.raises(InputError, match="overlap"):
+        TorquePolynomials(robot, spline, edges, ORDER, path="numpy", phases=ph + ph)
+    with pytest.raises(InputError, match="force_map"):
+        from repro.dynamics.paths import ContactPhase
+
+        TorquePolynomials(robot, spline, edges, ORDER, phases=[
+            ContactPhase(ph[0].points, np.zeros((3, 6)), [0])])

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -151,6 +152,66 @@ def spline_jets(spline, P, edges, order: int):
 
 
 @dataclass
+class ContactPhase:
+    """Contacts held on a set of intervals, with forces linear in D2.
+
+    Attributes:
+        points: the contact points (:class:`~repro.dynamics.ContactPoint`,
+            ``(frame, point_in_frame [m])`` pairs or ``repro.models`` ``ContactFrame``
+            objects, which stand for all their points), n_points in total.
+        force_map: (3 n_points, 6) world-frame map F = force_map · D2: the
+            forces [N] the environment exerts on the robot at the points, e.g.
+            :func:`world_force_map` of the closed form's ``K`` (Eq. 9-15).
+        intervals: indices of the intervals of the phase.
+    """
+
+    points: Sequence[Any]
+    force_map: np.ndarray
+    intervals: Sequence[int]
+
+
+def world_force_map(K: np.ndarray, rotations: np.ndarray) -> np.ndarray:
+    """World-frame force map from a local one.
+
+    Args:
+        K: (3 n, 6) map from D2 to the forces in each contact's frame (t1, t2, n),
+            as ``repro.contact.closed_form_map`` returns.
+        rotations: (n, 3, 3) contact frames (columns t1, t2, n) in the world.
+
+    Returns:
+        (3 n, 6): F_world = blockdiag(A_i) K D2.
+    """
+    K = np.asarray(K, dtype=float)
+    A = np.asarray(rotations, dtype=float)
+    n = A.shape[0]
+    if A.shape != (n, 3, 3) or K.shape != (3 * n, 6):
+        raise InputError(f"K, rotations: expected (3n, 6) and (n, 3, 3), got {K.shape}, "
+                         f"{A.shape}")
+    return np.einsum("nab,nbk->nak", A, K.reshape(n, 3, 6)).reshape(3 * n, 6)
+
+
+def _jet_outputs(robot, qj, vj, aj, phase: ContactPhase | None):
+    """(Γ, D2) jets: Γ_free, or Γ with the phase's contact forces applied."""
+    from repro.dynamics.torques import _gcf
+    from repro.taylor import Jet
+
+    g, w = split(robot, qj, vj, aj)
+    if phase is None:
+        return g, w
+    c = compiled(robot)
+    Kw = np.asarray(phase.force_map, dtype=float)
+    wc = w.coefficients  # (n + 1, ..., 6)
+    Fc = np.matmul(wc, Kw.T)  # (n + 1, ..., 3 n_points)  (object arrays too)
+    Fj = Jet(Fc.reshape(*Fc.shape[:-1], Kw.shape[0] // 3, 3))
+    ext = _gcf(c, qj, phase.points, Fj)[c.n_base:]
+    from repro.dynamics import spatial as sp
+    from repro.dynamics._backend import stack
+
+    comps = [g[..., r] for r in range(g.shape[-1])]
+    return stack([sp.sub(a, b) for a, b in zip(comps, ext, strict=True)], comps[0]), w
+
+
+@dataclass
 class PolyValues:
     """Per-interval power-basis coefficients of [Γ_free ; D2].
 
@@ -184,7 +245,14 @@ class PolyValues:
 
 
 class TorquePolynomials:
-    """Γ_free and D2 polynomials per interval and their Jacobian w.r.t. control points.
+    """Γ and D2 polynomials per interval and their Jacobian w.r.t. the control points.
+
+    Γ is Γ_free (the actuated rows of :func:`~repro.dynamics.split`) on intervals
+    without a contact phase, and Γ with the phase's contact forces applied,
+    Γ = Γ_free - [Σ_i J_i(q)ᵀ F_i]_actuated with F = force_map · D2 (Eq. 7, first
+    row, forces of the environment on the robot), on the intervals of a
+    :class:`ContactPhase`.  Γ depends on q through J_i, so it is *not* a linear
+    function of the Γ_free and D2 polynomials; it is computed on every path.
 
     Args:
         robot: ``pinocchio.Model`` or ``RobotModel`` with nq == nv (composite base).
@@ -192,6 +260,7 @@ class TorquePolynomials:
         edges: interval edges (N + 1,) [s] refining the knot spans.
         order: polynomial order n (n + 1 coefficients per interval).
         path: ``"chebyshev"`` (default), ``"casadi"`` or ``"numpy"``.
+        phases: optional contact phases (disjoint sets of intervals).
         casadi_parallel: ``Function.map`` parallelisation (``"serial"``, ``"thread"``).
         casadi_jacobian: ``"symbolic"`` (SX jacobian of one interval, mapped) or
             ``"lazy"`` (CasADi's own Jacobian of the mapped MX function, built by
@@ -201,14 +270,16 @@ class TorquePolynomials:
         build_time: seconds spent in the constructor [s].
         n_intervals, order, n_act, n_out, n_params: sizes.
         first_ctrl: (N,) first control point of each interval's window.
+        interval_phase: (N,) index of each interval's phase, -1 for none.
     """
 
     def __init__(self, robot, spline, edges, order: int = 4, path: str = "chebyshev",
+                 phases: Sequence[ContactPhase] | None = None,
                  casadi_parallel: str = "serial", casadi_jacobian: str = "symbolic"):
         t0 = time.perf_counter()
         if path not in PATHS:
             raise NotFoundError("derivative path", path, PATHS)
-        if not isinstance(order, (int, np.integer)) or order < 0:
+        if not isinstance(order, (int, np.integer)) or isinstance(order, bool) or order < 0:
             raise InputError(f"order: expected an integer >= 0, got {order!r}")
         self.robot = robot
         self.c = compiled(robot)
@@ -225,14 +296,44 @@ class TorquePolynomials:
         self.nq = self.c.nq
         self.n_params = spline.n_ctrl * self.nq
         self.degree = spline.degree
+        self.phases = list(phases or [])
+        self.interval_phase = self._check_phases()
+        self._groups = [(None if p < 0 else self.phases[p],
+                         np.flatnonzero(self.interval_phase == p))
+                        for p in range(-1, len(self.phases))]
+        self._groups = [(ph, idx) for ph, idx in self._groups if idx.size]
         self._csr_pattern: tuple[Any, np.ndarray] | None = None
         if path == "chebyshev":
             self._init_chebyshev()
         elif path == "casadi":
             self._init_casadi(casadi_parallel, casadi_jacobian)
+        if path != "numpy":  # sparsity pattern of the Jacobian, once
+            self.blocks_to_csr(np.zeros((self.n_intervals, self.order + 1, self.n_out,
+                                         self.degree + 1, self.nq)))
         self.build_time = time.perf_counter() - t0
 
     # -------------------------------------------------------------- common
+    def _check_phases(self) -> np.ndarray:
+        from repro.dynamics.kinematics import _as_points
+
+        owner = np.full(self.n_intervals, -1, dtype=int)
+        for p, ph in enumerate(self.phases):
+            if not isinstance(ph, ContactPhase):
+                raise InputError(f"phases[{p}]: expected a ContactPhase, got {type(ph).__name__}")
+            pts = _as_points(self.c, ph.points)
+            K = np.asarray(ph.force_map, dtype=float)
+            if K.shape != (3 * len(pts), 6) or not np.all(np.isfinite(K)):
+                raise InputError(f"phases[{p}].force_map: expected finite ({3 * len(pts)}, 6),"
+                                 f" got {K.shape}")
+            idx = np.asarray(ph.intervals, dtype=int).ravel()
+            if idx.size == 0 or idx.min() < 0 or idx.max() >= self.n_intervals:
+                raise InputError(f"phases[{p}].intervals: indices must be in [0, "
+                                 f"{self.n_intervals})")
+            if np.any(owner[idx] >= 0):
+                raise InputError(f"phases[{p}].intervals: overlap another phase")
+            owner[idx] = p
+        return owner
+
     def _check_P(self, P) -> np.ndarray:
         P = np.asarray(P, dtype=float)
         if P.shape == (self.n_params,):
@@ -250,7 +351,7 @@ class TorquePolynomials:
         return P[self.first_ctrl[:, None] + np.arange(d + 1)[None, :]]  # (N, d+1, nq)
 
     def values(self, P) -> PolyValues:
-        """Per-interval coefficients of [Γ_free ; D2] for control points ``P`` (n_ctrl, nq)."""
+        """Per-interval coefficients of [Γ ; D2] for control points ``P`` (n_ctrl, nq)."""
         P = self._check_P(P)
         if self.path == "numpy":
             return self._values_numpy(P)
@@ -291,12 +392,18 @@ class TorquePolynomials:
     # --------------------------------------------------------------- numpy
     def _values_numpy(self, P: np.ndarray) -> PolyValues:
         qj, vj, aj = spline_jets(self.spline, P, self.edges, self.order)
-        g, w = split(self.robot, qj, vj, aj)
-        C = np.concatenate([np.asarray(g.coefficients), np.asarray(w.coefficients)], axis=-1)
-        return PolyValues(np.moveaxis(C, 0, 1).copy(), self.n_act)
+        C = np.empty((self.n_intervals, self.order + 1, self.n_out))
+        for ph, idx in self._groups:
+            sub = (qj, vj, aj) if idx.size == self.n_intervals else (qj[idx], vj[idx], aj[idx])
+            g, w = _jet_outputs(self.robot, *sub, ph)
+            Cg = np.concatenate([np.asarray(g.coefficients), np.asarray(w.coefficients)], -1)
+            C[idx] = np.moveaxis(Cg, 0, 1)
+        return PolyValues(C, self.n_act)
 
     # ----------------------------------------------------------- chebyshev
     def _init_chebyshev(self) -> None:
+        from repro.dynamics.kinematics import _as_points
+
         n = self.order
         self.pin_model = expanded_model(self.robot)
         self.pin_data = self.pin_model.createData()
@@ -318,6 +425,14 @@ class TorquePolynomials:
         self._cheb_B_stack = np.stack(self.cheb_B)  # (3, N, n+1, d+1)
         self.mass = self.c.total_mass
         self.g = self.c.gravity
+        # contact points of each phase on the expanded model: (joint id, point in joint frame)
+        self._cheb_points = []
+        for ph in self.phases:
+            pts = _as_points(self.c, ph.points)
+            if any(e < 0 for _, e, _ in pts):
+                raise InputError("phases: a contact point is attached to the world frame")
+            self._cheb_points.append([(e + 1, pj) for _, e, pj in pts])
+        self._node_phase = np.repeat(self.interval_phase, n + 1)
 
     def _cheb_states(self, P):
         W = self._windows(P)  # (N, d+1, nq)
@@ -334,15 +449,54 @@ class TorquePolynomials:
         out[3:] = -F
         return F
 
+    def _contact_terms(self, p: int, D2: np.ndarray, with_derivative: bool):
+        """At the current node (pin data up to date): G = Σ J_iᵀ K_i (nv, 6), forces,
+        and (if asked) the local external forces for Pinocchio and the rotation term."""
+        m, d = self.pin_model, self.pin_data
+        Kw = np.asarray(self.phases[p].force_map, dtype=float)
+        F = (Kw @ D2).reshape(-1, 3)
+        nv = self.c.nv
+        G = np.zeros((nv, 6))
+        fext = pin.StdVec_Force()
+        if with_derivative:
+            for _ in range(m.njoints):
+                fext.append(pin.Force.Zero())
+        rot = np.zeros((nv, nv))
+        cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        for i, (jid, pj) in enumerate(self._cheb_points[p]):
+            if jid not in cache:
+                cache[jid] = (pin.getJointJacobian(m, d, jid, pin.LOCAL_WORLD_ALIGNED),
+                              pin.getJointJacobian(m, d, jid, pin.LOCAL) if with_derivative
+                              else None)
+            Jw, Jl = cache[jid]
+            R = d.oMi[jid].rotation
+            r = R @ pj
+            Jp = Jw[:3] - np.cross(r, Jw[3:].T).T  # point velocity Jacobian, world
+            G += Jp.T @ Kw[3 * i:3 * i + 3]
+            if with_derivative:
+                fl = R.T @ F[i]
+                fext[jid] = fext[jid] + pin.Force(fl, np.cross(pj, fl))
+                # d(R^T F)/dq = [fl]x J_ang_local ; d(p x fl)/dq = [p]x d fl/dq
+                dfl = _skew(fl) @ Jl[3:]
+                df = np.concatenate([dfl, _skew(pj) @ dfl])
+                rot -= Jl.T @ df
+        return G, fext, rot
+
     def _values_chebyshev(self, P: np.ndarray) -> PolyValues:
         Q, V, A = self._cheb_states(P)
         m, d = self.pin_model, self.pin_data
         nb, na = self.c.n_base, self.n_act
         Y = np.empty((Q.shape[0], self.n_out))
         for j in range(Q.shape[0]):
-            Y[j, :na] = pin.rnea(m, d, Q[j], V[j], A[j])[nb:]
+            tau = pin.rnea(m, d, Q[j], V[j], A[j])
             pin.computeCentroidalMomentumTimeVariation(m, d, Q[j], V[j], A[j])
             self._wrench_from_centroidal(d.dhg.vector, d.com[0], Y[j, na:])
+            p = self._node_phase[j]
+            if p >= 0:
+                pin.computeJointJacobians(m, d, Q[j])
+                G, _, _ = self._contact_terms(p, Y[j, na:], False)
+                tau = tau - G @ Y[j, na:]
+            Y[j, :na] = tau[nb:]
         Y = Y.reshape(self.n_intervals, self.order + 1, self.n_out)
         return PolyValues(np.einsum("ikj,ijr->ikr", self.cheb_W, Y), self.n_act)
 
@@ -360,7 +514,7 @@ class TorquePolynomials:
         cent_d = pin.getCentroidalDynamicsDerivatives
         for j in range(M):
             dq, dv, da = rnea_d(m, d, Q[j], V[j], A[j])
-            Y[j, :na] = d.tau[nb:]
+            tau = d.tau.copy()
             D[0, j, :na] = dq[nb:]
             D[1, j, :na] = dv[nb:]
             D[2, j, :na] = da[nb:]
@@ -376,6 +530,18 @@ class TorquePolynomials:
                 D[k, j, na + 3:] = -H[:3]
                 D[k, j, na:na + 3] = -(H[3:] + cx @ H[:3])
             D[0, j, na:na + 3] += Fx @ (ha[:3] * inv_mass)
+            p = self._node_phase[j]
+            if p >= 0:
+                D2 = Y[j, na:]
+                G, fext, rot = self._contact_terms(p, D2, True)
+                tau -= G @ D2
+                # ∂/∂q at fixed local forces, from Pinocchio with fext (only dq changes)
+                dq_ext = rnea_d(m, d, Q[j], V[j], A[j], fext)[0]
+                Ga = G[nb:]
+                D[0, j, :na] = dq_ext[nb:] + rot[nb:] - Ga @ D[0, j, na:]
+                D[1, j, :na] -= Ga @ D[1, j, na:]
+                D[2, j, :na] -= Ga @ D[2, j, na:]
+            Y[j, :na] = tau[nb:]
         N, n1 = self.n_intervals, self.order + 1
         Y = Y.reshape(N, n1, self.n_out)
         D = D.reshape(3, N, n1, self.n_out, nv)
@@ -400,79 +566,89 @@ class TorquePolynomials:
         if jac_mode not in ("symbolic", "lazy"):
             raise InputError(f"casadi_jacobian: expected symbolic/lazy, got {jac_mode!r}")
         n, d, nq = self.order, self.degree, self.nq
-        Pw = ca.SX.sym("P", (d + 1) * nq)
-        Tw = ca.SX.sym("T", (n + 3) * (d + 1))
-        Pm = ca.reshape(Pw, nq, d + 1).T  # Pm[c, j] = Pw[c nq + j]
-        Tm = ca.reshape(Tw, d + 1, n + 3).T  # Tm[k, c] = Tw[k (d+1) + c]
-        Qc = ca.mtimes(Tm, Pm)  # (n + 3, nq)
-
-        def obj(rows: list[int], fac) -> np.ndarray:
-            arr = np.empty((len(rows), nq), dtype=object)
-            for a, k in enumerate(rows):
-                for j in range(nq):
-                    arr[a, j] = Qc[k, j] * float(fac(a))
-            return arr
-
-        t0 = time.perf_counter()
-        qj = Jet(obj(list(range(n + 1)), lambda k: 1.0))
-        vj = Jet(obj(list(range(1, n + 2)), lambda k: k + 1))
-        aj = Jet(obj(list(range(2, n + 3)), lambda k: (k + 1) * (k + 2)))
-        g, w = split(self.robot, qj, vj, aj)
-        out = []
-        for k in range(n + 1):
-            out.extend(g.coefficients[k, r] for r in range(self.n_act))
-            out.extend(w.coefficients[k, r] for r in range(6))
-        y = ca.vertcat(*out)
-        self.casadi_graph_time = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        f = ca.Function("dyn_interval", [Pw, Tw], [y])
-        self.casadi_f = f
-        self.casadi_nodes = int(f.n_instructions())
-        self.casadi_map = f.map(self.n_intervals, parallel)
-        if jac_mode == "symbolic":
-            J = ca.jacobian(y, Pw)
-            fj = ca.Function("dyn_interval_jac", [Pw, Tw], [y, J])
-            self.casadi_jac_nodes = int(fj.n_instructions())
-            self.casadi_jac_map = fj.map(self.n_intervals, parallel)
-        else:  # lazy: CasADi derives the mapped MX function's Jacobian itself
-            Pall = ca.MX.sym("Pall", (d + 1) * nq, self.n_intervals)
-            Tall = ca.MX.sym("Tall", (n + 3) * (d + 1), self.n_intervals)
-            Ymap = self.casadi_map(Pall, Tall)
-            Jmap = ca.jacobian(ca.vec(Ymap), ca.vec(Pall))
-            fj = ca.Function("dyn_jac_all", [Pall, Tall], [Ymap, Jmap])
-            self.casadi_jac_nodes = -1  # an MX graph: no SX instruction count
-            self.casadi_jac_map = fj
+        self.casadi_graph_time = 0.0
+        self.casadi_function_time = 0.0
         self.casadi_jac_mode = jac_mode
-        self.casadi_function_time = time.perf_counter() - t0
-        N = self.n_intervals
-        self._casadi_T = self.taylor_maps.reshape(N, -1).T.copy()  # ((n+3)(d+1), N)
+        self._casadi_groups = []
+        for ph, idx in self._groups:
+            t0 = time.perf_counter()
+            Pw = ca.SX.sym("P", (d + 1) * nq)
+            Tw = ca.SX.sym("T", (n + 3) * (d + 1))
+            Pm = ca.reshape(Pw, nq, d + 1).T  # Pm[c, j] = Pw[c nq + j]
+            Tm = ca.reshape(Tw, d + 1, n + 3).T  # Tm[k, c] = Tw[k (d+1) + c]
+            Qc = ca.mtimes(Tm, Pm)  # (n + 3, nq)
 
-    def _casadi_inputs(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        W = self._windows(P).reshape(self.n_intervals, -1)  # (N, (d+1) nq), row-major
-        return W.T.copy(), self._casadi_T
+            def obj(first: int, fac, Qc=Qc) -> np.ndarray:
+                arr = np.empty((n + 1, nq), dtype=object)
+                for k in range(n + 1):
+                    for jj in range(nq):
+                        arr[k, jj] = Qc[first + k, jj] * float(fac(k))
+                return arr
+
+            qj = Jet(obj(0, lambda k: 1.0))
+            vj = Jet(obj(1, lambda k: k + 1))
+            aj = Jet(obj(2, lambda k: (k + 1) * (k + 2)))
+            g, w = _jet_outputs(self.robot, qj, vj, aj, ph)
+            out = []
+            for k in range(n + 1):
+                out.extend(g.coefficients[k, r] for r in range(self.n_act))
+                out.extend(w.coefficients[k, r] for r in range(6))
+            y = ca.vertcat(*out)
+            self.casadi_graph_time += time.perf_counter() - t0
+            t0 = time.perf_counter()
+            f = ca.Function("dyn_interval", [Pw, Tw], [y])
+            fmap = f.map(int(idx.size), parallel)
+            if jac_mode == "symbolic":
+                J = ca.jacobian(y, Pw)
+                fj = ca.Function("dyn_interval_jac", [Pw, Tw], [y, J])
+                jac_nodes = int(fj.n_instructions())
+                fjmap = fj.map(int(idx.size), parallel)
+            else:  # lazy: CasADi derives the mapped MX function's Jacobian itself
+                Pall = ca.MX.sym("Pall", (d + 1) * nq, int(idx.size))
+                Tall = ca.MX.sym("Tall", (n + 3) * (d + 1), int(idx.size))
+                Ymap = fmap(Pall, Tall)
+                fjmap = ca.Function("dyn_jac_all", [Pall, Tall],
+                                    [Ymap, ca.jacobian(ca.vec(Ymap), ca.vec(Pall))])
+                jac_nodes = -1  # an MX graph: no SX instruction count
+            self.casadi_function_time += time.perf_counter() - t0
+            T = self.taylor_maps[idx].reshape(idx.size, -1).T.copy()  # ((n+3)(d+1), n_i)
+            self._casadi_groups.append(dict(idx=idx, f=f, map=fmap, jac=fjmap, T=T,
+                                            nodes=int(f.n_instructions()), jac_nodes=jac_nodes))
+        self.casadi_nodes = max(gr["nodes"] for gr in self._casadi_groups)
+        self.casadi_jac_nodes = max(gr["jac_nodes"] for gr in self._casadi_groups)
 
     def _values_casadi(self, P: np.ndarray) -> PolyValues:
-        W, T = self._casadi_inputs(P)
-        Y = np.asarray(self.casadi_map(W, T))  # (n_rows, N)
-        C = Y.T.reshape(self.n_intervals, self.order + 1, self.n_out)
+        W = self._windows(P).reshape(self.n_intervals, -1)  # (N, (d+1) nq), row-major
+        C = np.empty((self.n_intervals, self.order + 1, self.n_out))
+        for gr in self._casadi_groups:
+            idx = gr["idx"]
+            Y = np.asarray(gr["map"](W[idx].T, gr["T"]))  # (rows, n_i)
+            C[idx] = Y.T.reshape(idx.size, self.order + 1, self.n_out)
         return PolyValues(C, self.n_act)
 
     def _jacobian_casadi(self, P: np.ndarray) -> tuple[PolyValues, np.ndarray]:
-        W, T = self._casadi_inputs(P)
-        Y, J = self.casadi_jac_map(W, T)
+        W = self._windows(P).reshape(self.n_intervals, -1)
         N, n1, r = self.n_intervals, self.order + 1, self.n_out
         d1, nq = self.degree + 1, self.nq
-        C = np.asarray(Y).T.reshape(N, n1, r)
-        if self.casadi_jac_mode == "symbolic":
-            J = np.asarray(J)  # (rows, N * cols): block i in columns i*cols:(i+1)*cols
-            blocks = J.reshape(n1 * r, N, d1 * nq).transpose(1, 0, 2)
-        else:
-            Jd = ca_dense(J)  # block diagonal; vec() is column-major
-            rows = n1 * r
-            cols = d1 * nq
-            blocks = np.stack([Jd[i * rows:(i + 1) * rows, i * cols:(i + 1) * cols]
-                               for i in range(N)])
+        rows, cols = n1 * r, d1 * nq
+        C = np.empty((N, n1, r))
+        blocks = np.empty((N, rows, cols))
+        for gr in self._casadi_groups:
+            idx = gr["idx"]
+            Y, J = gr["jac"](W[idx].T, gr["T"])
+            C[idx] = np.asarray(Y).T.reshape(idx.size, n1, r)
+            if self.casadi_jac_mode == "symbolic":
+                # (rows, n_i * cols): block i in columns i*cols:(i+1)*cols
+                blocks[idx] = np.asarray(J).reshape(rows, idx.size, cols).transpose(1, 0, 2)
+            else:
+                Jd = ca_dense(J)  # block diagonal; vec() is column-major
+                blocks[idx] = np.stack([Jd[i * rows:(i + 1) * rows, i * cols:(i + 1) * cols]
+                                        for i in range(idx.size)])
         return PolyValues(C, self.n_act), blocks.reshape(N, n1, r, d1, nq)
+
+
+def _skew(p: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
 
 
 def ca_dense(x) -> np.ndarray:
@@ -487,5 +663,5 @@ def order_factorials(order: int) -> np.ndarray:
     return np.array([math.factorial(k) for k in range(order + 1)], dtype=float)
 
 
-__all__ = ["PATHS", "PolyValues", "TorquePolynomials", "check_edges", "interval_taylor_maps",
-           "spline_jets"]
+__all__ = ["PATHS", "ContactPhase", "PolyValues", "TorquePolynomials", "check_edges",
+           "interval_taylor_maps", "spline_jets", "world_force_map"]

@@ -1,0 +1,33 @@
+"""Quick run of the bench-dynamics experiment into a temporary directory."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+
+from repro import studies
+
+
+def test_bench_dynamics_quick(tmp_path):
+    summary = studies.run("bench-dynamics", out=tmp_path, quick=True)
+    res = tmp_path / "paper_results" / "bench_dynamics_quick"
+    df = pd.read_csv(res / "results.csv")
+    assert (res / "results.md").exists() and (res / "run.json").exists()
+    assert (tmp_path / "figures" / "bench_dynamics_times_quick.png").exists()
+    run = json.loads((res / "run.json").read_text())
+    assert run["config"]["robot"] == "hrp2_2d"
+    # the generic RNEA equals Pinocchio's
+    err = df[(df.section == "rnea") & (df.metric == "max abs(tau - pin.rnea)")].value
+    assert len(err) == 1 and float(err.iloc[0]) < 1e-9
+    # CasADi jets and numpy jets agree to rounding
+    assert summary["casadi_vs_numpy_rel"] < 1e-12
+    # at equal order, Chebyshev interpolation is more accurate than the Taylor expansion
+    assert 0 < summary["chebyshev_rel_error"] < summary["taylor_rel_error"]
+    # every path produced timings and a Jacobian of the documented shape
+    jac = df[(df.section == "paths") & (df.metric == "values + Jacobian")]
+    assert set(jac.path) == {"chebyshev", "casadi-symbolic-serial"}
+    assert (jac.value > 0).all()
+    # rows: 10 intervals x 4 coefficients x 12 outputs; columns: 8 control points x 9
+    assert all("[480, 72]" in n for n in jac.note)
+    assert summary["chebyshev_peak_mb"] > 50
