@@ -44,6 +44,7 @@ TARGET_TOL = 1e-6        # [m] every posture reaches its targets within this dis
 DEFAULT_MU = 0.3         # friction coefficient when the robot states none [-]
 FMIN = 1e-3              # [N] minimum normal force (public HRP-2 setup, pinocchio_inv_dyn)
 LIMIT_MARGIN = 0.05      # [rad] key postures keep this distance from the joint limits
+TORQUE_FRACTION = 0.8    # static torques of key postures within this fraction of the limits
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -97,6 +98,10 @@ class Posture:
         min_collision_distance: smallest sphere-pair distance [m] (None in 2D).
         mu: friction coefficient used [-].
         iterations: SLSQP iterations; status: solver message.
+        static_torque: (nv,) g(q) − Σ Jᵀ f with the forces named by
+            ``torque_forces`` ("closed_form", or "lp" when the closed form is not
+            used): base rows ~0 (equilibrium), actuated rows [N·m].
+        torque_ratio: max over actuated joints of |τ| / torque_limit [-].
     """
 
     name: str
@@ -118,6 +123,9 @@ class Posture:
     mu: float
     iterations: int
     status: str
+    static_torque: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    torque_ratio: float = float("nan")
+    torque_forces: str = ""
 
     @property
     def balanced(self) -> bool:
@@ -192,9 +200,12 @@ class _Problem:
     def __init__(self, robot: RobotModel, targets: list[Target], q_ref: np.ndarray,
                  weights: np.ndarray, margin: float, clearance: float,
                  com_x: float | None, limit_margin: float = 0.0,
-                 closed_form_cones: bool = False):
+                 closed_form_cones: bool = False, torque_fraction: float | None = None):
         self.robot, self.targets, self.q_ref, self.w = robot, targets, q_ref, weights
         self.limit_margin = limit_margin
+        self.torque_fraction = torque_fraction
+        self._tk = _Kin(robot)  # separate cache: torque finite differences move q
+        self._ineq_cache: tuple = (None, None)
         self.kin = _Kin(robot)
         self.planar = _planar(robot)
         self.margin, self.clearance, self.com_x = margin, clearance, com_x
@@ -208,6 +219,7 @@ class _Problem:
         self.polygon, self.A, self.b = _support_polygon(np.vstack(pts), self.planar)
         self.pairs = [] if self.planar else list(robot.collision_pairs)
         self.cf_rows = None
+        self.force_map = None
         if closed_form_cones:
             self.cf_rows = self._closed_form_rows()
 
@@ -236,6 +248,10 @@ class _Problem:
             # D2 = [My, Fx, Fz] = [W c_x, 0, -W]
             F0 = (K @ np.array([0.0, 0.0, -W])).reshape(-1, 2)
             Fc = (K @ np.array([W, 0.0, 0.0])).reshape(-1, 2)   # per unit c_x
+            T = np.array([[n[2], 0.0, -n[0]] for n in N])      # world tangents of _frame_2d
+            Nn = N / np.linalg.norm(N, axis=1, keepdims=True)
+            self.force_map = (F0[:, :1] * T + F0[:, 1:] * Nn,
+                              (Fc[:, :1] * T + Fc[:, 1:] * Nn)[:, :, None])
             rows0, rowsc = [], []
             for f0, fc in zip(F0, Fc, strict=True):
                 rows0 += [f0[1] - FMIN, mu * f0[1] - f0[0], mu * f0[1] + f0[0]]
@@ -246,6 +262,10 @@ class _Problem:
         F0 = (K @ np.array([0, 0, 0, 0, 0, -W])).reshape(-1, 3)
         Fcx = (K @ np.array([0, W, 0, 0, 0, 0.0])).reshape(-1, 3)
         Fcy = (K @ np.array([-W, 0, 0, 0, 0, 0.0])).reshape(-1, 3)
+        Rs = np.array([_contact_api()[0].frame_from_normal(n) for n in N])
+        self.force_map = (np.einsum("kab,kb->ka", Rs, F0),
+                          np.stack([np.einsum("kab,kb->ka", Rs, Fcx),
+                                    np.einsum("kab,kb->ka", Rs, Fcy)], axis=2))
         ang = np.arange(8) * np.pi / 4
         dirs = np.column_stack([np.cos(ang), np.sin(ang)])
         c8 = mu * np.cos(np.pi / 8)  # apothem of the octagon inscribed in the cone
@@ -300,8 +320,57 @@ class _Problem:
             Js.append(k.Jcom[:1])
         return np.concatenate([np.atleast_1d(r) for r in rs]), np.vstack(Js)
 
+    def contact_forces(self, com: np.ndarray) -> np.ndarray:
+        """World closed-form static forces (k, 3) [N] of the stance for a CoM [m]."""
+        F0, Fc = self.force_map
+        cv = com[[0]] if self.planar else com[[0, 1]]
+        return F0 + Fc @ cv
+
+    def static_torque(self, q: np.ndarray, forces: np.ndarray | None = None) -> np.ndarray:
+        """τ = g(q) − Σ J_iᵀ f_i [N·m, N] with the closed-form forces (or ``forces``)."""
+        k = self._tk.at(q)
+        F = self.contact_forces(k.com) if forces is None else forces
+        tau = pin.computeGeneralizedGravity(self.robot.model, k.data, q).copy()
+        i = 0
+        for t in self.targets:
+            c = self.robot.contact(t.contact)
+            pts = c.points if t.rotation is not None else c.points[:1]
+            for pl in pts:
+                _, Jp = k.point(c.frame, pl)
+                tau -= Jp.T @ F[i]
+                i += 1
+        return tau
+
+    def torque_rows(self, q: np.ndarray, jacobian: bool = True
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """frac·τ_max ∓ τ_actuated >= 0 and its Jacobian (forward differences, h = 1e-7)."""
+        nb = self.robot.n_base
+        # solved 1e-4 inside the stated fraction, so SLSQP's ~1e-6 tolerance cannot exceed it
+        lim = (self.torque_fraction - 1e-4) * self.robot.torque_limit
+        t0 = self.static_torque(q)[nb:]
+        h = 1e-7
+        J = np.zeros((len(t0), len(q)))
+        for j in range(len(q) if jacobian else 0):
+            dq = q.copy()
+            dq[j] += h
+            J[:, j] = (self.static_torque(dq)[nb:] - t0) / h
+        return np.concatenate([lim - t0, lim + t0]), np.vstack([-J, J])
+
     # inequality constraints g(q) >= 0 and Jacobian
     def ineq(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        key = q.tobytes()
+        if self._ineq_cache[0] != key:
+            self._ineq_cache = (key, self._ineq(q))
+        return self._ineq_cache[1]
+
+    def ineq_value(self, q: np.ndarray) -> np.ndarray:
+        """Values only (no finite differences): for SLSQP's line search."""
+        key = q.tobytes()
+        if self._ineq_cache[0] == key:
+            return self._ineq_cache[1][0]
+        return self._ineq(q, jacobian=False)[0]
+
+    def _ineq(self, q: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray]:
         k = self.kin.at(q)
         gs, Js = [], []
         # CoM in the support polygon: b - A c_xy - margin >= 0
@@ -317,6 +386,11 @@ class _Problem:
             else:
                 gs.append(G0 + Gc @ cxy)
                 Js.append(Gc @ k.Jcom[[0, 1]])
+        if self.cf_rows is not None and self.torque_fraction is not None:
+            self.n_before_torque = sum(len(np.atleast_1d(x)) for x in gs)
+            g, J = self.torque_rows(q, jacobian)
+            gs.append(g)
+            Js.append(J)
         # hand normals within max_tilt of the surface normal
         for t in self.targets:
             if t.rotation is None:
@@ -391,7 +465,8 @@ def _polish(prob: _Problem, q: np.ndarray, lo: np.ndarray, up: np.ndarray,
 def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=None,
           margin: float = 0.02, clearance: float = 0.005, com_x: float | None = None,
           limit_margin: float = LIMIT_MARGIN, closed_form_cones: bool | None = None,
-          name: str = "custom", params: dict | None = None, maxiter: int = 300) -> Posture:
+          torque_fraction: float | None = TORQUE_FRACTION, name: str = "custom",
+          params: dict | None = None, maxiter: int = 300) -> Posture:
     """Solve a posture for ``targets`` (see the module docstring).
 
     Args:
@@ -409,6 +484,9 @@ def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=No
             (Eq. 9, β = α = 1) inside their friction cones (inner 8-facet pyramid,
             exact in 2D) with F_n >= 1e-3 N; default: True when ``repro.contact``
             is available.
+        torque_fraction: with the closed-form forces, require the static joint
+            torques within this fraction of the torque limits (headroom for the
+            motion's dynamics); None: not required (always reported).
         name, params: recorded in the result.
         maxiter: SLSQP iteration limit.
 
@@ -429,20 +507,24 @@ def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=No
         raise InputError(f"limit_margin: expected in [0, 0.5) rad, got {limit_margin}")
     if closed_form_cones is None:
         closed_form_cones = _contact_api() is not None
+    if torque_fraction is not None and not (0.0 < torque_fraction <= 1.0):
+        raise InputError(f"torque_fraction: expected in (0, 1], got {torque_fraction}")
     prob = _Problem(robot, targets, q_ref, np.asarray(weights, float), margin, clearance, com_x,
-                    limit_margin, bool(closed_form_cones))
+                    limit_margin, bool(closed_form_cones), torque_fraction)
     lo, up = prob.bounds()
     x0 = np.clip(q_ref, lo, up)
     cons = [
         {"type": "eq", "fun": lambda q: prob.eq(q)[0], "jac": lambda q: prob.eq(q)[1]},
-        {"type": "ineq", "fun": lambda q: prob.ineq(q)[0], "jac": lambda q: prob.ineq(q)[1]},
+        {"type": "ineq", "fun": prob.ineq_value, "jac": lambda q: prob.ineq(q)[1]},
     ]
     res = minimize(lambda q: prob.cost(q), x0, jac=True, method="SLSQP",
                    bounds=list(zip(lo, up, strict=True)), constraints=cons,
                    options={"maxiter": maxiter, "ftol": 1e-12})
     q = _polish(prob, np.clip(res.x, lo, up), lo, up)
     posture = _evaluate(robot, prob, q, name, params or {}, res.nit, str(res.message))
-    g, _ = prob.ineq(q)
+    g = prob.ineq_value(q)
+    if prob.cf_rows is not None and prob.torque_fraction is not None:
+        g = g[np.r_[0:prob.n_before_torque, prob.n_before_torque + 2 * robot.n_actuated:len(g)]]
     problems = []
     if not res.success and posture.residual > TARGET_TOL:
         problems.append(f"SLSQP: {res.message}")
@@ -452,6 +534,10 @@ def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=No
         problems.append(f"inequality violated by {-g.min():.3g}")
     if not robot.in_limits(q, tol=1e-12):
         problems.append("joint limits violated")
+    if torque_fraction is not None and prob.cf_rows is not None \
+            and posture.torque_ratio > torque_fraction + 1e-9:
+        problems.append(f"static torque at {posture.torque_ratio:.4f} of the limits "
+                        f"> {torque_fraction}")
     if posture.force_margin <= 0:
         problems.append(f"no balancing forces inside the friction cones "
                         f"(LP margin {posture.force_margin:.3g} N)")
@@ -610,11 +696,17 @@ def _evaluate(robot: RobotModel, prob: _Problem, q: np.ndarray, name: str, param
         g, _ = prob.ineq(q)
         dmin = float(g[-sum(len(robot.collision_spheres[a]) * len(robot.collision_spheres[b])
                             for a, b in prob.pairs):].min() + prob.clearance)
+    if prob.cf_rows is not None:
+        tau, which = prob.static_torque(q), "closed_form"
+    else:
+        tau, which = prob.static_torque(q, forces=f), "lp"
+    ratio = float(np.max(np.abs(tau[robot.n_base:]) / robot.torque_limit))
     return Posture(name=name, robot=robot.name, params=params, q=q.copy(), targets=targets,
                    reached=reached, normals=normals, residual=residual, com=com,
                    support_polygon=prob.polygon, com_margin=margin, force_margin=s,
                    lp_forces=lp_forces, closed_form_forces=cff, closed_form_cone_violation=cv,
-                   min_collision_distance=dmin, mu=mu, iterations=int(nit), status=status)
+                   min_collision_distance=dmin, mu=mu, iterations=int(nit), status=status,
+                   static_torque=tau, torque_ratio=ratio, torque_forces=which)
 
 
 def closed_form_feasible_com(robot: RobotModel | str, targets: list[Target]) -> float:

@@ -166,3 +166,41 @@ def test_wall_stance_closed_form_never_admissible():
             assert v > 0
     feet = [t for t in targets if "sole" in t.contact]
     assert postures.closed_form_feasible_com(robot, feet) > 0
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c[0]}-{c[1]}-{len(c[2])}")
+def test_static_torques_match_pinocchio_and_respect_limits(solved, case):
+    """Posture.static_torque equals pin.rnea(q, 0, 0, fext) with the contact forces as
+    external forces; its base rows vanish (equilibrium); closed-form postures keep
+    the static torques within TORQUE_FRACTION of the limits."""
+    import pinocchio as pin
+
+    name, rname, params = case
+    p = solved[(name, rname, tuple(sorted(params.items())))]
+    robot = models.load(rname)
+    m, d = robot.model, robot.model.createData()
+    pin.framesForwardKinematics(m, d, p.q)
+    fext = [pin.Force.Zero() for _ in range(m.njoints)]
+    for k, pts in p.reached.items():
+        if p.torque_forces == "closed_form":
+            Fl = p.closed_form_forces[k]
+            n = p.normals[k]
+            if robot.base == "planar":
+                t = np.array([n[2], 0.0, -n[0]])
+                Fw = Fl[:, :1] * t + Fl[:, 2:] * n
+            else:
+                from repro.contact import frame_from_normal
+                Fw = Fl @ frame_from_normal(n).T
+        else:
+            Fw = p.lp_forces[k]
+        jid = m.frames[robot.frame_id(robot.contact(k).frame)].parentJoint
+        oMj = d.oMi[jid]
+        for x, f in zip(pts, Fw, strict=True):
+            fl = oMj.rotation.T @ f
+            fext[jid] += pin.Force(fl, np.cross(oMj.actInv(x), fl))
+    z = np.zeros(m.nv)
+    tau = pin.rnea(m, d, p.q, z, z, fext)
+    assert np.allclose(tau, p.static_torque, atol=1e-8 * np.abs(tau).max())
+    assert np.abs(tau[: robot.n_base]).max() < 1e-8 * robot.total_mass * postures.G
+    if p.torque_forces == "closed_form":
+        assert p.torque_ratio <= postures.TORQUE_FRACTION + 1e-9

@@ -168,6 +168,8 @@ def run(ctx: RunContext) -> dict:
                        "wall_defaults": postures.WALL_DEFAULTS,
                        "posture_margin_m": 0.02, "collision_clearance_m": 0.005,
                        "posture_limit_margin_rad": postures.LIMIT_MARGIN,
+                       "posture_torque_fraction": postures.TORQUE_FRACTION,
+                       "posture_fmin_N": postures.FMIN,
                        "mu_default": postures.DEFAULT_MU})
     summary_rows, posture_rows = [], []
     out = {}
@@ -193,6 +195,7 @@ def run(ctx: RunContext) -> dict:
                     robot, postures.targets_of(robot, p)),
                 "min_sphere_distance_m": (np.nan if p.min_collision_distance is None
                                           else p.min_collision_distance),
+                "static_torque_ratio": p.torque_ratio, "torque_forces": p.torque_forces,
                 "min_joint_limit_distance_rad": float(np.min(np.minimum(
                     robot.actuated(p.q) - robot.lower, robot.upper - robot.actuated(p.q)))),
                 "com_x_m": p.com[0], "com_z_m": p.com[2], "mu": p.mu,
@@ -237,5 +240,7 @@ def run(ctx: RunContext) -> dict:
                      "closed_form_best_slack_N = the best cone slack of the closed-form "
                      "static forces over all CoM positions for the posture's stance "
                      "(negative: no CoM position makes them admissible; postures require "
-                     "them in the cones except hands_on_wall, where it is impossible).")
+                     "them in the cones except hands_on_wall, where it is impossible); "
+                     "static_torque_ratio = max |g(q) - J^T F| / torque limit with the forces "
+                     "named in torque_forces (required <= 0.8 with the closed form).")
     return out
