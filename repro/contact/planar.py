@@ -161,3 +161,63 @@ def planar_to_3d(contact: Contact2D, y: float = 0.0):
     R = np.column_stack([t, np.cross(n, t), n])
     return Contact([contact.position[0], y, contact.position[1]], R, contact.mu,
                    contact.beta, contact.alpha, contact.name)
+
+
+def solve_qp_2d(contacts: Sequence[Contact2D], wrench, solver: str = "quadprog",
+                fmin: float = 0.0, **options):
+    """Eq. 9's cost with the planar Coulomb cone ``|F_t| ≤ μ F_n`` (exact: it is linear in 2D).
+
+    Args:
+        contacts: planar stance; wrench: [My, Fx, Fz] [N·m, N]; solver: a qpsolvers
+        backend; fmin: lower bound on F_n [N]; options: solver settings.
+
+    Returns:
+        :class:`repro.contact.ContactSolution` with forces (n, 2) = (F_t, F_n) [N].
+
+    Raises:
+        InfeasibleContactError: no admissible force balances the wrench (status attached).
+    """
+    import time
+
+    import qpsolvers
+
+    from repro.contact.qp import DEFAULT_OPTIONS, _check_solver
+    from repro.contact.solution import ContactSolution
+    from repro.errors import InfeasibleContactError
+
+    t0 = time.perf_counter()
+    _check_solver(solver)
+    if solver not in qpsolvers.available_solvers:
+        raise InputError(f"solve_qp_2d needs a qpsolvers backend, got {solver!r}")
+    pos, rot, mu, w = _arrays(contacts)
+    d2 = _check_wrench2(wrench)
+    n = len(pos)
+    c = pos.mean(0)
+    L = float(max(np.sqrt(((pos - c) ** 2).sum(1).mean()), 1e-3))
+    G = _blocks(pos - c, rot)
+    G[:, 0, :] /= L
+    A = np.concatenate(list(G), axis=1)
+    rhs = -np.array([(d2[0] - (c[1] * d2[1] - c[0] * d2[2])) / L, d2[1], d2[2]])
+    s = float(max(np.linalg.norm(rhs), 1e-9))
+    P = np.diag(w.ravel() / w.mean())
+    Gin = np.zeros((3 * n, 2 * n))
+    h = np.zeros(3 * n)
+    for i in range(n):
+        Gin[3 * i:3 * i + 3, 2 * i:2 * i + 2] = [[1.0, -mu[i]], [-1.0, -mu[i]], [0.0, -1.0]]
+        h[3 * i + 2] = -fmin / s
+    build = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    sol = qpsolvers.solve_qp(P, np.zeros(2 * n), Gin, h, A, rhs / s, solver=solver,
+                             **{**DEFAULT_OPTIONS.get(solver, {}), **options})
+    solve = time.perf_counter() - t1
+    if sol is None or not np.all(np.isfinite(sol)):
+        raise InfeasibleContactError(f"{solver}: no planar force inside the cones balances "
+                                     f"D2={d2}", "not found")
+    F = (sol * s).reshape(n, 2)
+    res = np.einsum("nak,nk->a", _blocks(pos - c, rot), F) - rhs * np.array([L, 1, 1])
+    return ContactSolution(
+        forces=F, found=True, status="solved", objective=0.5 * float(np.sum(w * F ** 2)),
+        newton_euler_residual=float(np.linalg.norm(res)),
+        cone_violation=float(max(0.0, np.max(np.abs(F[:, 0]) - mu * F[:, 1]))),
+        unilaterality_violation=float(max(0.0, np.max(fmin - F[:, 1]))),
+        build_time=build, solve_time=solve, solver=solver)
