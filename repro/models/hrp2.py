@@ -120,7 +120,7 @@ def build_model(root: str = "spatial") -> pin.Model:
                              np.array([row.velocity_limit]), np.array([row.lower]),
                              np.array([row.upper]))
         ids[row.joint] = jid
-        model.appendBodyToJoint(jid, _inertia(lk.loc[_body_key(row.joint)]), pin.SE3.Identity())
+        model.appendBodyToJoint(jid, _inertia(lk.loc[row.joint]), pin.SE3.Identity())
         model.addJointFrame(jid)
         model.addBodyFrame(row.joint + "_link", jid, pin.SE3.Identity(), -1)
     op = pin.FrameType.OP_FRAME
@@ -137,11 +137,6 @@ def build_model(root: str = "spatial") -> pin.Model:
         add(f"{s}_sole", f"{s}ar", sole)
         add(f"{s}_hand", f"{s}wp", hand)
     return model
-
-
-def _body_key(joint: str) -> str:
-    """Row of the links table of the body moved by ``joint``."""
-    return joint
 
 
 def _sole_corners(geo: pd.DataFrame, side: str) -> np.ndarray:

@@ -112,27 +112,28 @@ def build_model(root: str = "planar", hrp2_model: pin.Model | None = None) -> pi
 
 
 def collision_spheres() -> dict[str, list[tuple[np.ndarray, float]]]:
-    """Spheres [m] of the 3D model's right side and trunk, projected on the plane."""
+    """The 3D model's spheres [m] of the trunk and right limbs, moved to the planar
+    bodies that carry them (y set to 0): a drawing aid; in the plane the lumped
+    arms overlap the trunk, so no self-collision pairs are defined in 2D."""
     s3 = _hrp2.collision_spheres()
-    mp = {"waist": "waist", "chest": "chest", "head": "chest", "rhp_link": "hip_link",
-          "rk_link": "knee_link", "rar_link": "ankle_link", "rsy_link": "shoulder_link",
-          "re_link": "elbow_link"}
     m3 = _hrp2.build_model("spatial")
-    head_z = m3.frames[m3.getFrameId("head")].placement.translation  # head frame on hp joint
-    hy = m3.jointPlacements[m3.getJointId("hy")].translation
+    d3 = m3.createData()
+    pin.framesForwardKinematics(m3, d3, pin.neutral(m3))
+    # 3D sphere frame -> (2D body frame, 3D frame of that 2D body's joint)
+    mp = {"waist": ("waist", "waist"), "chest": ("chest", "chest"), "head": ("chest", "chest"),
+          "rhp_link": ("hip_link", "rhp_link"), "rk_link": ("knee_link", "rk_link"),
+          "rar_link": ("ankle_link", "rap_link"), "rsy_link": ("shoulder_link", "rsp_link"),
+          "re_link": ("elbow_link", "re_link"), "rwp_link": ("elbow_link", "re_link")}
     out: dict[str, list[tuple[np.ndarray, float]]] = {}
-    for k, v in s3.items():
-        if k not in mp:
+    for f3, spheres in s3.items():
+        if f3 not in mp:
             continue
-        lst = out.setdefault(mp[k], [])
-        for c, r in v:
-            c = np.array(c, dtype=float)
-            if k == "head":
-                c = c + hy + head_z
-            c[1] = 0.0
-            lst.append((c, r))
-    # forearm spheres + wrist/hand sphere on the lumped elbow body (0.25 m below the elbow)
-    out["elbow_link"].append((np.array([0.0, 0.0, -0.31]), 0.05))
+        f2, anchor = mp[f3]
+        rel = d3.oMf[m3.getFrameId(anchor)].actInv(d3.oMf[m3.getFrameId(f3)])
+        for c, r in spheres:
+            c2 = rel.act(np.asarray(c, dtype=float))
+            c2[1] = 0.0
+            out.setdefault(f2, []).append((c2, r))
     return out
 
 
