@@ -387,3 +387,38 @@ def test_certified_margin_loop_on_a_scaled_trajectory():
     lo_s, hi_s = _sampled_ranges(quantity(s_final), edges, 2001)
     assert np.all(hi_s <= limit) and np.all(lo_s >= -limit)
     assert certificate_summary(res.certificate)["status"] == "proved"
+
+
+def test_spline_of_time_matches_bspline_and_certifies_a_pendulum():
+    from repro.bspline import BSpline
+    from repro.continuous.taylor_model import spline_of_time
+
+    spline = BSpline(3, 9, 3.0)
+    P = np.random.default_rng(21).uniform(-1.0, 1.0, (9, 2))
+    q_of_t = spline_of_time(spline, P)
+    t = np.linspace(0, 3.0, 97)
+    for r, v in enumerate(q_of_t(t)):
+        np.testing.assert_allclose(v, spline.evaluate(P, t, r), rtol=1e-12, atol=1e-12)
+    jet = q_of_t(T.Jet.variable(t[:-1], 3))[0].coefficients
+    np.testing.assert_allclose(jet[0], spline.evaluate(P, t[:-1]), atol=1e-12)
+    np.testing.assert_allclose(jet[1], spline.evaluate(P, t[:-1], 1), atol=1e-12)
+
+    def torque(tt):  # two independent pendulums: I q'' + m g l cos q  [N·m]
+        q, _, qdd = q_of_t(tt)
+        return 0.05 * qdd + 2.0 * 9.81 * 0.3 * T.cos(q)
+
+    bp = spline.breakpoints
+    edges = np.unique(np.concatenate([np.linspace(bp[i], bp[i + 1], 3)
+                                      for i in range(bp.size - 1)]))
+    dense = torque(np.linspace(0, 3.0, 30001))
+    peak = np.abs(dense).max(axis=0)
+    ok = certify(torque, edges, -1.05 * peak, 1.05 * peak, max_depth=6)
+    assert set(ok["verdict"]) == {"proved"}
+    bad = certify(torque, edges, -0.97 * peak, 0.97 * peak, max_depth=6)
+    viol = bad[bad["verdict"] == "violated"]
+    assert len(viol) >= 2 and set(viol["dim"]) == {0, 1}
+    v_true = torque(viol["worst_time"].to_numpy())[np.arange(len(viol)), viol["dim"].to_numpy()]
+    np.testing.assert_allclose(v_true, viol["worst_value"], rtol=1e-12)
+    assert np.all(np.abs(viol["worst_value"]) > 0.97 * peak[viol["dim"]])
+    with pytest.raises(InputError):
+        q_of_t(T.Jet.variable(Interval(np.array([0.2]), np.array([bp[1] + 0.1])), 2))
