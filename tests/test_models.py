@@ -314,3 +314,14 @@ def test_models_experiment_quick(tmp_path):
     assert (post["force_lp_margin_N"] > 0).all()
     for rob in ("hrp2", "hrp2_2d"):
         assert (tmp_path / "figures" / f"models_{rob}_quick.png").stat().st_size > 10_000
+
+
+def test_link_inertias_physically_valid(robot):
+    """Every body: positive mass, rotational inertia positive definite and satisfying
+    the triangle inequalities (Ixx + Iyy >= Izz, ...)."""
+    for i in range(1, robot.model.njoints):
+        I = robot.model.inertias[i]
+        assert I.mass > 0
+        ev = np.linalg.eigvalsh(I.inertia)
+        assert ev.min() > 0
+        assert ev[0] + ev[1] >= ev[2] * (1 - 1e-9)

@@ -17,6 +17,10 @@ velocity by differentiation, no quaternion normalisation, no integration):
   world x, prismatic along world z, revolute about y.  Velocity
   ``(ẋ, ż, θ̇)``: world-frame [m/s] and [rad/s].  No singularity.
 
+Generic code reads the composite through ``model.joints[1].extract()`` (a
+``JointModelComposite`` whose ``.joints`` are the sub-joints above, in order,
+and whose ``.jointPlacements`` are identities).
+
 Pinocchio's free-flyer uses ``q = (p, quaternion xyzw)`` and a velocity
 ``v = (R^T ṗ, ω_body)``, the base spatial velocity in the *base* frame.
 :func:`to_freeflyer` maps a composite state ``(q, v, a)`` to the free-flyer
