@@ -72,6 +72,7 @@ interval is a bug.
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -510,7 +511,7 @@ def _mul(a: Any, b: Any) -> Interval:
         p4 = a.hi * b.hi
     lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))
     hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
-    if np.isnan(lo).any() or np.isnan(hi).any():  # 0 * inf (np.minimum propagates NaN)
+    if np.isnan(lo).any():  # 0 * inf (np.minimum and np.maximum propagate NaN: lo suffices)
         p1, p2, p3, p4 = _nan0(p1), _nan0(p2), _nan0(p3), _nan0(p4)
         lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))
         hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
@@ -839,7 +840,9 @@ def _normalize_axes(axis: Any, ndim: int) -> tuple[int, ...]:
     if axis is None:
         return tuple(range(ndim))
     if isinstance(axis, numbers.Integral):
-        axis = (int(axis),)
+        if not -ndim <= axis < ndim:
+            raise InputError(f"axis {axis} out of range for ndim {ndim}")
+        return (int(axis) % ndim,)
     out = []
     for a in axis:
         if not -ndim <= a < ndim:
@@ -851,8 +854,9 @@ def _normalize_axes(axis: Any, ndim: int) -> tuple[int, ...]:
 def interval_sum(x: Any, axis: Any = None, keepdims: bool = False, **kwargs: Any) -> Interval:
     """Rigorous sum over ``axis`` (int, tuple or None), any summation order.
 
-    ``fl(Σ lo) - 2 n u fl(Σ|lo|)`` rounded down (and symmetric for ``hi``)
-    contains the exact sum of the ``n`` lower endpoints (module docstring).
+    ``fl(Σ lo) - 2 n u fl(Σ max(|lo|, |hi|))`` rounded down (and symmetric
+    for ``hi``) contains the exact sum of the ``n`` lower endpoints (module
+    docstring).
     """
     if kwargs.get("dtype") not in (None, float, np.float64) or kwargs.get("out") is not None:
         raise InputError("interval_sum: dtype/out are not supported")
@@ -860,16 +864,16 @@ def interval_sum(x: Any, axis: Any = None, keepdims: bool = False, **kwargs: Any
         raise InputError("interval_sum: initial/where are not supported")
     x = as_interval(x)
     axes = _normalize_axes(axis, x.ndim)
-    n = int(np.prod([x.shape[a] for a in axes])) if axes else 1
+    n = math.prod(x.shape[a] for a in axes)
+    lo, hi = x.lo, x.hi
     with np.errstate(invalid="ignore", over="ignore"):
-        s_lo = np.sum(x.lo, axis=axes, keepdims=keepdims)
-        s_hi = np.sum(x.hi, axis=axes, keepdims=keepdims)
+        s_lo = lo.sum(axis=axes, keepdims=keepdims)
+        s_hi = hi.sum(axis=axes, keepdims=keepdims)
         if n <= 1:
             return Interval._raw(np.asarray(s_lo), np.asarray(s_hi))
-        g = 2.0 * n * _U
-        e_lo = _up(g * np.sum(np.abs(x.lo), axis=axes, keepdims=keepdims))
-        e_hi = _up(g * np.sum(np.abs(x.hi), axis=axes, keepdims=keepdims))
-        return Interval._raw(np.asarray(_down(s_lo - e_lo)), np.asarray(_up(s_hi + e_hi)))
+        mag = np.maximum(np.abs(lo), np.abs(hi)).sum(axis=axes, keepdims=keepdims)
+        err = _up((2.0 * n * _U) * mag)  # bounds the error of both sums
+        return Interval._raw(np.asarray(_down(s_lo - err)), np.asarray(_up(s_hi + err)))
 
 
 def matmul(a: Any, b: Any) -> Interval:
