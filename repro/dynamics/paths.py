@@ -431,8 +431,21 @@ class TorquePolynomials:
             pts = _as_points(self.c, ph.points)
             if any(e < 0 for _, e, _ in pts):
                 raise InputError("phases: a contact point is attached to the world frame")
-            self._cheb_points.append([(e + 1, pj) for _, e, pj in pts])
+            Kw = np.asarray(ph.force_map, dtype=float).reshape(len(pts), 3, 6)
+            jids = sorted({e + 1 for _, e, _ in pts})
+            jmap = np.array([jids.index(e + 1) for _, e, _ in pts])
+            Asum = np.zeros((len(jids), len(pts)))
+            Asum[jmap, np.arange(len(pts))] = 1.0
+            masks = np.zeros((len(jids), self.c.nv))
+            for a, jid in enumerate(jids):
+                for ei in self.c.elems[jid - 1].ancestors:
+                    e = self.c.elems[ei]
+                    masks[a, e.iv:e.iv + e.nv] = 1.0
+            pj = np.array([x for _, _, x in pts])
+            self._cheb_points.append((jids, masks, jmap, pj, Kw, Asum,
+                                      np.einsum("jk,kab->jab", Asum, Kw)))
         self._node_phase = np.repeat(self.interval_phase, n + 1)
+
 
     def _cheb_states(self, P):
         W = self._windows(P)  # (N, d+1, nq)
@@ -449,54 +462,109 @@ class TorquePolynomials:
         out[3:] = -F
         return F
 
-    def _contact_terms(self, p: int, D2: np.ndarray, with_derivative: bool):
-        """At the current node (pin data up to date): G = Σ J_iᵀ K_i (nv, 6), forces,
-        and (if asked) the local external forces for Pinocchio and the rotation term."""
-        m, d = self.pin_model, self.pin_data
-        Kw = np.asarray(self.phases[p].force_map, dtype=float)
-        F = (Kw @ D2).reshape(-1, 3)
-        nv = self.c.nv
-        G = np.zeros((nv, 6))
-        fext = pin.StdVec_Force()
-        if with_derivative:
-            for _ in range(m.njoints):
-                fext.append(pin.Force.Zero())
-        rot = np.zeros((nv, nv))
-        cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        for i, (jid, pj) in enumerate(self._cheb_points[p]):
-            if jid not in cache:
-                cache[jid] = (pin.getJointJacobian(m, d, jid, pin.LOCAL_WORLD_ALIGNED),
-                              pin.getJointJacobian(m, d, jid, pin.LOCAL) if with_derivative
-                              else None)
-            Jw, Jl = cache[jid]
-            R = d.oMi[jid].rotation
-            r = R @ pj
-            Jp = Jw[:3] - np.cross(r, Jw[3:].T).T  # point velocity Jacobian, world
-            G += Jp.T @ Kw[3 * i:3 * i + 3]
-            if with_derivative:
-                fl = R.T @ F[i]
-                fext[jid] = fext[jid] + pin.Force(fl, np.cross(pj, fl))
-                # d(R^T F)/dq = [fl]x J_ang_local ; d(p x fl)/dq = [p]x d fl/dq
-                dfl = _skew(fl) @ Jl[3:]
-                df = np.concatenate([dfl, _skew(pj) @ dfl])
-                rot -= Jl.T @ df
-        return G, fext, rot
+    def _contact_batch(self, p: int, Jd: np.ndarray, Rs: np.ndarray, ts: np.ndarray,
+                       D2: np.ndarray, with_derivative: bool):
+        """Contact terms of phase ``p`` at a batch of M nodes.
+
+        Args:
+            Jd: (M, 6, nv) Pinocchio's ``data.J`` (world motion subspace columns
+                about the origin) at each node.
+            Rs, ts: (M, n_j, 3, 3), (M, n_j, 3) placements of the contact joints.
+            D2: (M, 6) free-dynamics wrench at each node.
+
+        Returns:
+            (G, H): G (M, nv, 6) = Σ_i J_iᵀ K_i with J_i the world Jacobian of
+            point i (so Σ_i J_iᵀ F_i = G D2); and (if asked) H (M, nv, nv) =
+            ∂(Σ_i J_i(q)ᵀ F_i)/∂q at fixed world forces, the Hessian of
+            Σ_i F_i·p_i(q): ∂J_k/∂q_m = ω_min(k,m) × J_max(k,m) for dofs on the
+            point's path (indices in topological order; ω the angular Jacobian
+            columns, zero for prismatic and translation dofs).
+        """
+        jids, masks, jmap, pj, Kb, Asum, SK = self._cheb_points[p]
+        M_ = Jd.shape[0]
+        nk = pj.shape[0]
+        pw = ts[:, jmap] + np.matmul(Rs[:, jmap], pj[None, :, :, None])[..., 0]  # (M, k, 3)
+        Jl, Ja = Jd[:, :3], Jd[:, 3:]
+        # J_i = (J_lin - [p_i]x J_ang) on the joint's supporting dofs
+        # G = Σ_j mask_j ⊙ (J_linᵀ ΣK_j + J_angᵀ Σ_i [p_i]x K_i)
+        T = pw[:, :, :, None, None] * Kb[None, :, None, :, :]  # (M, k, 3, 3, 6)
+        Ck = T[:, :, _I1, _I2] - T[:, :, _I2, _I1]  # (M, k, 3, 6): [p_i]x K_i
+        C = (Asum @ Ck.reshape(M_, nk, 18)).reshape(M_, -1, 3, 6)  # (M, n_j, 3, 6)
+        JlT = np.swapaxes(Jl, 1, 2)[:, None]  # (M, 1, nv, 3)
+        JaT = np.swapaxes(Ja, 1, 2)[:, None]
+        A = np.matmul(JlT, SK[None]) + np.matmul(JaT, C)  # (M, n_j, nv, 6)
+        G = np.einsum("jn,mjnb->mnb", masks, A)
+        if not with_derivative:
+            return G, None
+        F = np.einsum("kab,mb->mka", Kb, D2)  # (M, k, 3) world forces
+        Fs = Asum @ F  # (M, n_j, 3)
+        MM = (Asum @ (pw[..., :, None] * F[..., None, :]).reshape(M_, nk, 9)).reshape(
+            M_, -1, 3, 3)
+        MM -= (Asum @ (F * pw).sum(axis=2)[..., None])[..., None] * _EYE3
+        # X_j = -J_angᵀ [Fs_j]x J_lin + J_angᵀ M_j J_ang
+        Sx = np.zeros(Fs.shape + (3,))
+        Sx[..., 0, 1], Sx[..., 0, 2], Sx[..., 1, 2] = -Fs[..., 2], Fs[..., 1], -Fs[..., 0]
+        Sx[..., 1, 0], Sx[..., 2, 0], Sx[..., 2, 1] = Fs[..., 2], -Fs[..., 1], Fs[..., 0]
+        inner = np.matmul(MM, Ja[:, None]) - np.matmul(Sx, Jl[:, None])  # (M, n_j, 3, nv)
+        Xj = np.matmul(JaT, inner)  # (M, n_j, nv, nv)
+        X = np.einsum("jm,jn,tjmn->tmn", masks, masks, Xj)
+        return G, np.triu(X) + np.swapaxes(np.triu(X, 1), 1, 2)
+
+    def _node_store(self, nodes: np.ndarray):
+        """Buffers for data.J and the contact joints' placements at phase nodes."""
+        M = nodes.size
+        nj = max((len(cp[0]) for cp in self._cheb_points), default=0)
+        return (np.empty((M, 6, self.c.nv)), np.zeros((M, max(nj, 1), 3, 3)),
+                np.zeros((M, max(nj, 1), 3)))
+
+    def _record(self, store, slot: int, p: int) -> None:
+        d = self.pin_data
+        Jd, Rs, ts = store
+        Jd[slot] = d.J
+        for a, jid in enumerate(self._cheb_points[p][0]):
+            Mi = d.oMi[jid]
+            Rs[slot, a] = Mi.rotation
+            ts[slot, a] = Mi.translation
+
+    def _apply_contacts(self, store, nodes, Y, D=None) -> None:
+        """Subtract the contact terms from Γ (and its derivatives) at the phase nodes."""
+        nb, na = self.c.n_base, self.n_act
+        Jd, Rs, ts = store
+        phase = self._node_phase[nodes]
+        for p in range(len(self.phases)):
+            sel = np.flatnonzero(phase == p)
+            if sel.size == 0:
+                continue
+            nj = len(self._cheb_points[p][0])
+            rows = nodes[sel]
+            D2 = Y[rows, na:]
+            G, H = self._contact_batch(p, Jd[sel], Rs[sel, :nj], ts[sel, :nj], D2, D is not None)
+            Ga = G[:, nb:]
+            Y[rows, :na] -= np.matmul(Ga, D2[:, :, None])[..., 0]
+            if D is not None:
+                D[0, rows, :na] -= H[:, nb:] + np.matmul(Ga, D[0, rows, na:])
+                D[1, rows, :na] -= np.matmul(Ga, D[1, rows, na:])
+                D[2, rows, :na] -= np.matmul(Ga, D[2, rows, na:])
 
     def _values_chebyshev(self, P: np.ndarray) -> PolyValues:
         Q, V, A = self._cheb_states(P)
         m, d = self.pin_model, self.pin_data
         nb, na = self.c.n_base, self.n_act
         Y = np.empty((Q.shape[0], self.n_out))
+        nodes = np.flatnonzero(self._node_phase >= 0)
+        store = self._node_store(nodes)
+        slot = 0
         for j in range(Q.shape[0]):
-            tau = pin.rnea(m, d, Q[j], V[j], A[j])
+            Y[j, :na] = pin.rnea(m, d, Q[j], V[j], A[j])[nb:]
             pin.computeCentroidalMomentumTimeVariation(m, d, Q[j], V[j], A[j])
             self._wrench_from_centroidal(d.dhg.vector, d.com[0], Y[j, na:])
             p = self._node_phase[j]
             if p >= 0:
                 pin.computeJointJacobians(m, d, Q[j])
-                G, _, _ = self._contact_terms(p, Y[j, na:], False)
-                tau = tau - G @ Y[j, na:]
-            Y[j, :na] = tau[nb:]
+                self._record(store, slot, p)
+                slot += 1
+        if nodes.size:
+            self._apply_contacts(store, nodes, Y)
         Y = Y.reshape(self.n_intervals, self.order + 1, self.n_out)
         return PolyValues(np.einsum("ikj,ijr->ikr", self.cheb_W, Y), self.n_act)
 
@@ -507,41 +575,38 @@ class TorquePolynomials:
         M = Q.shape[0]
         Y = np.empty((M, self.n_out))
         D = np.empty((3, M, self.n_out, nv))  # d y / d(q, v, a) at every node
-        cx = np.zeros((3, 3))
-        Fx = np.zeros((3, 3))
-        inv_mass = 1.0 / self.mass
+        Hc = np.empty((3, M, 6, nv))  # centroidal momentum-rate derivatives [lin; ang]
+        com = np.empty((M, 3))
+        dhg = np.empty((M, 6))
         rnea_d = pin.computeRNEADerivatives
         cent_d = pin.getCentroidalDynamicsDerivatives
+        nodes = np.flatnonzero(self._node_phase >= 0)
+        store = self._node_store(nodes)
+        slot = 0
         for j in range(M):
             dq, dv, da = rnea_d(m, d, Q[j], V[j], A[j])
-            tau = d.tau.copy()
             D[0, j, :na] = dq[nb:]
             D[1, j, :na] = dv[nb:]
             D[2, j, :na] = da[nb:]
-            _, hq, hv, ha = cent_d(m, d)
-            c = d.com[0]
-            F = self._wrench_from_centroidal(d.dhg.vector, c, Y[j, na:])
-            cx[0, 1], cx[0, 2], cx[1, 2] = -c[2], c[1], -c[0]
-            cx[1, 0], cx[2, 0], cx[2, 1] = c[2], -c[1], c[0]
-            Fx[0, 1], Fx[0, 2], Fx[1, 2] = -F[2], F[1], -F[0]
-            Fx[1, 0], Fx[2, 0], Fx[2, 1] = F[2], -F[1], F[0]
-            # D2 = -[L' + c x F ; F]: dD2 = -[dL' + c^ dF - F^ dc ; dF], dc = Jcom dq
-            for k, H in enumerate((hq, hv, ha)):
-                D[k, j, na + 3:] = -H[:3]
-                D[k, j, na:na + 3] = -(H[3:] + cx @ H[:3])
-            D[0, j, na:na + 3] += Fx @ (ha[:3] * inv_mass)
-            p = self._node_phase[j]
-            if p >= 0:
-                D2 = Y[j, na:]
-                G, fext, rot = self._contact_terms(p, D2, True)
-                tau -= G @ D2
-                # ∂/∂q at fixed local forces, from Pinocchio with fext (only dq changes)
-                dq_ext = rnea_d(m, d, Q[j], V[j], A[j], fext)[0]
-                Ga = G[nb:]
-                D[0, j, :na] = dq_ext[nb:] + rot[nb:] - Ga @ D[0, j, na:]
-                D[1, j, :na] -= Ga @ D[1, j, na:]
-                D[2, j, :na] -= Ga @ D[2, j, na:]
-            Y[j, :na] = tau[nb:]
+            Y[j, :na] = d.tau[nb:]
+            _, Hc[0, j], Hc[1, j], Hc[2, j] = cent_d(m, d)
+            com[j] = d.com[0]
+            dhg[j] = d.dhg.vector
+            if self._node_phase[j] >= 0:
+                self._record(store, slot, self._node_phase[j])
+                slot += 1
+        # D2 = -[L' + c x F ; F], F = m c'' - m g: dD2 = -[dL' + c^ dF - F^ dc ; dF],
+        # dc = Jcom dq = (dh'/da)_lin / m dq
+        F = dhg[:, :3] - self.mass * self.g
+        Y[:, na:na + 3] = -(dhg[:, 3:] + np.cross(com, F))
+        Y[:, na + 3:] = -F
+        cx = _skew_batch(com)
+        for k in range(3):
+            D[k, :, na + 3:] = -Hc[k, :, :3]
+            D[k, :, na:na + 3] = -(Hc[k, :, 3:] + np.matmul(cx, Hc[k, :, :3]))
+        D[0, :, na:na + 3] += np.matmul(_skew_batch(F), Hc[2, :, :3]) / self.mass
+        if nodes.size:
+            self._apply_contacts(store, nodes, Y, D)
         N, n1 = self.n_intervals, self.order + 1
         Y = Y.reshape(N, n1, self.n_out)
         D = D.reshape(3, N, n1, self.n_out, nv)
@@ -649,6 +714,26 @@ class TorquePolynomials:
 
 def _skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+_EYE3 = np.eye(3)
+_I1 = np.array([1, 2, 0])
+_I2 = np.array([2, 0, 1])
+
+
+def _sum_cross(r: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Σ_i [r_i]x K_i for r (k, 3) and K (k, 3, m) -> (3, m)."""
+    k, _, mm = K.shape
+    T = (r.T @ K.reshape(k, 3 * mm)).reshape(3, 3, mm)
+    return T[_I1, _I2] - T[_I2, _I1]
+
+
+def _skew_batch(p: np.ndarray) -> np.ndarray:
+    """(k, 3, 3) cross-product matrices of the rows of ``p`` (k, 3)."""
+    S = np.zeros((p.shape[0], 3, 3))
+    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -p[:, 2], p[:, 1], -p[:, 0]
+    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = p[:, 2], -p[:, 1], p[:, 0]
+    return S
 
 
 def ca_dense(x) -> np.ndarray:
