@@ -28,7 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.linalg
 
-from repro.contact.contact import Contact, check_wrench, cross3, skew, stance_arrays
+from repro.contact.contact import Contact, check_wrench, skew, stance_arrays
 from repro.errors import DegenerateContactError, InputError
 
 #: A Cholesky pivot smaller than this fraction of its diagonal entry of Ω
@@ -52,9 +52,13 @@ def _degeneracy_reason(positions: np.ndarray) -> str:
 
 
 def _transport(centre: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-    """Wrench(es) (..., 6) with moments moved from the world origin to ``centre`` (..., 3)."""
+    """Wrench (6,) with moments moved from the world origin to ``centre`` (3,) [m]."""
+    cx, cy, cz = centre
+    fx, fy, fz = wrench[3:]
     out = np.array(wrench, dtype=float, copy=True)
-    out[..., :3] -= cross3(centre, wrench[..., 3:])
+    out[0] -= cy * fz - cz * fy
+    out[1] -= cz * fx - cx * fz
+    out[2] -= cx * fy - cy * fx
     return out
 
 
@@ -70,16 +74,36 @@ def omega(contacts: Sequence[Contact], about: np.ndarray | None = None) -> np.nd
     return np.einsum("nak,nk,nbk->ab", G, 1.0 / w, G)
 
 
-def _factor(om: np.ndarray, positions: np.ndarray):
+def _grasp_blocks(pc: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """Flattened grasp matrix (6, 3n) of points ``pc`` (n, 3) [m] and frames ``rot``."""
+    n = len(pc)
+    S = np.zeros((n, 3, 3))
+    S[:, 0, 1], S[:, 0, 2] = -pc[:, 2], pc[:, 1]
+    S[:, 1, 0], S[:, 1, 2] = pc[:, 2], -pc[:, 0]
+    S[:, 2, 0], S[:, 2, 1] = -pc[:, 1], pc[:, 0]
+    G = np.empty((6, n, 3))
+    G[:3] = (S @ rot).transpose(1, 0, 2)
+    G[3:] = rot.transpose(1, 0, 2)
+    return G.reshape(6, 3 * n)
+
+
+def _factor(om: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """Lower Cholesky factor of Ω (LAPACK dpotrf); DegenerateContactError if singular."""
     d = np.diag(om).copy()
-    try:
-        cf = scipy.linalg.cho_factor(om, lower=True, check_finite=False)
-    except np.linalg.LinAlgError:
-        raise DegenerateContactError(_degeneracy_reason(positions)) from None
-    piv = np.diag(cf[0]) ** 2
+    L, info = scipy.linalg.lapack.dpotrf(om, lower=1, clean=0)
+    if info != 0:
+        raise DegenerateContactError(_degeneracy_reason(positions))
+    piv = np.diag(L) ** 2
     if np.any(piv <= PIVOT_TOL * np.maximum(d, np.finfo(float).tiny)):
         raise DegenerateContactError(_degeneracy_reason(positions))
-    return cf
+    return L
+
+
+def _cho_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
+    x, info = scipy.linalg.lapack.dpotrs(L, b, lower=1)
+    if info != 0:   # pragma: no cover - dpotrs only fails on bad arguments
+        raise DegenerateContactError(f"Cholesky solve failed (LAPACK info {info})")
+    return x
 
 
 def closed_form(contacts: Sequence[Contact], wrench) -> np.ndarray:
@@ -101,11 +125,11 @@ def closed_form(contacts: Sequence[Contact], wrench) -> np.ndarray:
     pos, rot, _, w = stance_arrays(contacts)
     d2 = check_wrench(wrench)
     c = pos.mean(0)
-    pc = pos - c
-    G = np.concatenate([skew(pc) @ rot, rot], axis=1)       # (n, 6, 3)
-    om = np.einsum("nak,nk,nbk->ab", G, 1.0 / w, G)
-    lam = scipy.linalg.cho_solve(_factor(om, pos), _transport(c, d2), check_finite=False)
-    return -np.einsum("nak,a->nk", G, lam) / w
+    G = _grasp_blocks(pos - c, rot)                       # (6, 3n)
+    winv = 1.0 / w.ravel()
+    om = (G * winv) @ G.T
+    lam = _cho_solve(_factor(om, pos), _transport(c, d2))
+    return (-(winv * (lam @ G))).reshape(-1, 3)
 
 
 def closed_form_map(contacts: Sequence[Contact]) -> np.ndarray:
@@ -117,14 +141,13 @@ def closed_form_map(contacts: Sequence[Contact]) -> np.ndarray:
     """
     pos, rot, _, w = stance_arrays(contacts)
     c = pos.mean(0)
-    pc = pos - c
-    G = np.concatenate([skew(pc) @ rot, rot], axis=1)
-    om = np.einsum("nak,nk,nbk->ab", G, 1.0 / w, G)
+    G = _grasp_blocks(pos - c, rot)
+    winv = 1.0 / w.ravel()
+    om = (G * winv) @ G.T
     T = np.eye(6)
     T[:3, 3:] = -skew(c)                                     # moments to the centroid
-    lam = scipy.linalg.cho_solve(_factor(om, pos), T, check_finite=False)   # (6, 6)
-    K = -np.einsum("nak,ab->nkb", G, lam) / w[:, :, None]
-    return K.reshape(-1, 6)
+    lam = _cho_solve(_factor(om, pos), T)                    # (6, 6) = Ω⁻¹ T
+    return -(winv[:, None] * (G.T @ lam))
 
 
 def apply_map(K: np.ndarray, wrench):
@@ -183,9 +206,12 @@ def closed_form_batch(positions, rotations, wrenches, beta=1.0, alpha=1.0,
     """Closed form of Eq. 9 for N samples at once; the stance may change per sample.
 
     Vectorised over samples (structure of arrays, a hand-rolled batched
-    Cholesky of the 6×6 Ω), about 20× faster than looping over
-    :func:`closed_form`.  Uses that the tangential weights of Eq. 9 are
-    isotropic, so ``A_i W_i⁻¹ A_iᵀ = I/(β_i α_i) + (1/β_i − 1/(β_i α_i)) n_i n_iᵀ``.
+    Cholesky of the 6×6 Ω, no Python loop over samples); its measured rate,
+    against a naive numpy batch and the scalar call, is in
+    ``paper_results/bench_contact/rates.csv``.  Uses that the tangential
+    weights of Eq. 9 are isotropic, so
+    ``A_i W_i⁻¹ A_iᵀ = I/(β_i α_i) + (1/β_i − 1/(β_i α_i)) n_i n_iᵀ``
+    (the rank-one terms vanish when every α_i = 1, which is faster).
 
     Args:
         positions: (N, n, 3) or (n, 3) contact points [m], world frame.
@@ -252,10 +278,11 @@ def _batch_kernel(pos, rot, wr, b, al, offset):
     R = np.ascontiguousarray(np.broadcast_to(rot, (M, n, 3, 3)).reshape(M, n * 9).T)
     R = R.reshape(n, 3, 3, M)                                   # R[:, j, k] (n, M) = A_jk
     nx, ny, nz = R[:, 0, 2], R[:, 1, 2], R[:, 2, 2]              # normals (n, M)
-    st = 1.0 / (b * al).T                                        # 1/(β α)  (n, M)
-    sn = 1.0 / b.T                                               # 1/β
+    st = np.ascontiguousarray(1.0 / (b * al).T)                  # 1/(β α)  (n, M)
+    sn = np.ascontiguousarray(1.0 / b.T)                         # 1/β
     dd = sn - st
-    c = P.mean(1)                                                # centroid (3, M)
+    c = P.sum(axis=1)                                            # centroid (3, M)
+    c *= 1.0 / n
     P = P - c[:, None]
     W = np.broadcast_to(wr, (M, 6)).T                            # (6, M)
     Fw = W[3:]
@@ -329,7 +356,8 @@ def _batch_kernel(pos, rot, wr, b, al, offset):
     vx = lf[0] + (lm[1] * pz - lm[2] * py)
     vy = lf[1] + (lm[2] * px - lm[0] * pz)
     vz = lf[2] + (lm[0] * py - lm[1] * px)
-    Fl = np.empty((3, n, M))
-    for k, sk in ((0, st), (1, st), (2, sn)):
-        Fl[k] = -(R[:, 0, k] * vx + R[:, 1, k] * vy + R[:, 2, k] * vz) * sk
+    Fl = np.einsum("njkm,jnm->knm", R, np.stack([vx, vy, vz]))   # A_iᵀ v_i
+    Fl[:2] *= st
+    Fl[2] *= sn
+    Fl *= -1.0
     return Fl.transpose(2, 1, 0)
