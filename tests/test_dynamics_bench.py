@@ -16,7 +16,7 @@ def test_bench_dynamics_quick(tmp_path):
     assert (res / "results.md").exists() and (res / "run.json").exists()
     assert (tmp_path / "figures" / "bench_dynamics_times_quick.png").exists()
     run = json.loads((res / "run.json").read_text())
-    assert run["config"]["robot"] == "hrp2_2d"
+    assert run["config"]["robot"] == "hrp2"
     # the generic RNEA equals Pinocchio's
     err = df[(df.section == "rnea") & (df.metric == "max abs(tau - pin.rnea)")].value
     assert len(err) == 1 and float(err.iloc[0]) < 1e-9
@@ -26,8 +26,8 @@ def test_bench_dynamics_quick(tmp_path):
     assert 0 < summary["chebyshev_rel_error"] < summary["taylor_rel_error"]
     # every path produced timings and a Jacobian of the documented shape
     jac = df[(df.section == "paths") & (df.metric == "values + Jacobian")]
-    assert set(jac.path) == {"chebyshev", "casadi-symbolic-serial"}
+    assert set(jac.path) == {"chebyshev", "chebyshev + contacts", "casadi-symbolic-serial"}
     assert (jac.value > 0).all()
-    # rows: 10 intervals x 4 coefficients x 12 outputs; columns: 8 control points x 9
-    assert all("[480, 72]" in n for n in jac.note)
+    # rows: 10 intervals x 4 coefficients x 36 outputs; columns: 8 control points x 36
+    assert all("[1440, 288]" in n for n in jac.note)
     assert summary["chebyshev_peak_mb"] > 50

@@ -379,3 +379,21 @@ def test_contact_phase_casadi_equals_numpy():
 
         TorquePolynomials(robot, spline, edges, ORDER, phases=[
             ContactPhase(ph[0].points, np.zeros((3, 6)), [0])])
+
+
+def test_closed_form_phase_balances_the_weight_at_rest(hrp2):
+    from repro.dynamics import joint_torques
+    from repro.dynamics.paths import closed_form_phase
+
+    ph = closed_form_phase(hrp2, hrp2.q0, ["r_sole", "l_sole", "r_hand"], [0, 1], mu=0.3)
+    z = np.zeros(hrp2.nv)
+    _, D2 = split(hrp2, hrp2.q0, z, z)
+    F = (ph.force_map @ D2).reshape(-1, 3)
+    assert F.shape == (9, 3)
+    # the forces carry the weight (independent: total mass x 9.81) ...
+    assert np.isclose(F[:, 2].sum(), hrp2.total_mass * 9.81, rtol=1e-12)
+    # ... and balance D2 about the origin: the base rows of Eq. 7 vanish
+    full = joint_torques(hrp2, hrp2.q0, z, z, ph.points, F, rows="all")
+    assert np.max(np.abs(full[:6])) < 1e-9 * hrp2.total_mass * 9.81
+    with pytest.raises(NotFoundError, match="r_sole"):
+        closed_form_phase(hrp2, hrp2.q0, ["r_foot"], [0], mu=0.3)

@@ -190,6 +190,42 @@ def world_force_map(K: np.ndarray, rotations: np.ndarray) -> np.ndarray:
     return np.einsum("nab,nbk->nak", A, K.reshape(n, 3, 6)).reshape(3 * n, 6)
 
 
+def closed_form_phase(robot, q, contacts: Sequence[str], intervals: Sequence[int], mu: float,
+                      beta: float = 1.0, alpha: float = 1.0) -> ContactPhase:
+    """A :class:`ContactPhase` with the paper's closed-form forces (Eqs. 9-15).
+
+    The contact points are the points of ``robot.contact_frames[name]``; their
+    world positions and normals are taken at configuration ``q`` (the stance
+    of the phase) and held fixed; the force map is ``repro.contact``'s constant
+    closed-form map K turned to the world frame (F = force_map · D2).
+
+    Args:
+        robot: a ``RobotModel`` (needs ``contact_frames``).
+        q: configuration (nq,) [m, rad] at which the stance is taken.
+        contacts: contact names, e.g. ``["r_sole", "l_sole"]``.
+        intervals: indices of the intervals of the phase.
+        mu: friction coefficient [-]; beta, alpha: weights of Eq. 9 [-].
+    """
+    from repro.contact import Contact, closed_form_map
+    from repro.dynamics.kinematics import contact_point_positions, frame_placement
+
+    frames = []
+    for n in contacts:
+        if n not in robot.contact_frames:
+            raise NotFoundError("contact", n, robot.contact_frames)
+        frames.append(robot.contact_frames[n])
+    q = np.asarray(q, dtype=float)
+    cs = []
+    for cf in frames:
+        R, _ = frame_placement(robot, q, cf.frame)
+        normal = R @ np.asarray(cf.normal, dtype=float)
+        for p in contact_point_positions(robot, q, [cf]):
+            cs.append(Contact.from_normal(p, normal, mu, beta, alpha, name=cf.name))
+    K = closed_form_map(cs)
+    Kw = world_force_map(K, np.stack([c.rotation for c in cs]))
+    return ContactPhase(points=frames, force_map=Kw, intervals=list(intervals))
+
+
 def _jet_outputs(robot, qj, vj, aj, phase: ContactPhase | None):
     """(Γ, D2) jets: Γ_free, or Γ with the phase's contact forces applied."""
     from repro.dynamics.torques import _gcf
@@ -749,4 +785,4 @@ def order_factorials(order: int) -> np.ndarray:
 
 
 __all__ = ["PATHS", "ContactPhase", "PolyValues", "TorquePolynomials", "check_edges",
-           "interval_taylor_maps", "spline_jets", "world_force_map"]
+           "closed_form_phase", "interval_taylor_maps", "spline_jets", "world_force_map"]

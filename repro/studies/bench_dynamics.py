@@ -48,13 +48,33 @@ TARGET_BUILD_S = 120.0
 TARGET_MEM_MB = 4096.0
 
 
-def _median_time(f, repeat: int) -> float:
-    ts = []
+def _median_time(f, repeat: int, cpu: bool = False) -> float | tuple[float, float]:
+    """Median wall time [s] of ``repeat`` calls (and median CPU time if ``cpu``)."""
+    ts, cs = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         f()
         ts.append(time.perf_counter() - t0)
+        cs.append(time.process_time() - c0)
+    if cpu:
+        return float(np.median(ts)), float(np.median(cs))
     return float(np.median(ts))
+
+
+def _phases(robot, spline, P, n_intervals: int):
+    """Three flexing-like phases (feet / feet + hands / feet), closed-form force maps
+    (Eqs. 9-15, mu = 0.3) at the trajectory's configuration at each phase start."""
+    from repro.dynamics.paths import closed_form_phase
+
+    a, b = n_intervals * 3 // 10, n_intervals * 7 // 10
+    spans = [(0, a, ["r_sole", "l_sole"]), (a, b, ["r_sole", "l_sole", "r_hand", "l_hand"]),
+             (b, n_intervals, ["r_sole", "l_sole"])]
+    t0 = np.linspace(0.0, spline.duration, n_intervals + 1)
+    out = []
+    for lo, hi, names in spans:
+        q = spline.evaluate(P, t0[lo:lo + 1])[0]
+        out.append(closed_form_phase(robot, q, names, list(range(lo, hi)), mu=0.3))
+    return out
 
 
 def _trajectory(robot_name: str, n_ctrl: int, duration: float, n_intervals: int, amp: float,
@@ -100,6 +120,8 @@ def _child(spec: dict[str, Any]) -> dict[str, Any]:
     kw = {}
     if spec["path"] == "casadi":
         kw = {"casadi_jacobian": spec["jac"], "casadi_parallel": spec["parallel"]}
+    if spec.get("phases"):
+        kw["phases"] = _phases(robot, spline, P, spec["n_intervals"])
     tp = TorquePolynomials(robot, spline, edges, spec["order"], path=spec["path"], **kw)
     out: dict[str, Any] = {"build_s": tp.build_time, "rss_after_import_mb": rss0}
     if spec["path"] == "casadi":
@@ -109,13 +131,14 @@ def _child(spec: dict[str, Any]) -> dict[str, Any]:
     t0 = time.perf_counter()
     vals = tp.values(P)
     out["values_first_s"] = time.perf_counter() - t0
-    out["values_s"] = _median_time(lambda: tp.values(P), r)
+    out["values_s"], out["values_cpu_s"] = _median_time(lambda: tp.values(P), r, cpu=True)
     if spec["path"] != "numpy":
         t0 = time.perf_counter()
         _, J = tp.jacobian(P)
         out["jacobian_first_s"] = time.perf_counter() - t0
         reps = r if spec["path"] != "casadi" else (2 if spec.get("jac") == "lazy" else 3)
-        out["jacobian_s"] = _median_time(lambda: tp.jacobian(P), reps)
+        out["jacobian_s"], out["jacobian_cpu_s"] = _median_time(lambda: tp.jacobian(P), reps,
+                                                                cpu=True)
         out["jacobian_shape"] = list(J.shape)
         out["jacobian_nnz"] = int(J.nnz)
     out["coefficients"] = vals.coefficients.tolist() if spec.get("return_values") else None
@@ -152,8 +175,9 @@ def run(ctx) -> dict:
     from repro.dynamics.paths import spline_jets
 
     quick = ctx.quick
+    load_start = os.getloadavg()[0]
     cfg = {
-        "robot": "hrp2_2d" if quick else "hrp2",
+        "robot": "hrp2",
         "rnea_robots": ["hrp2_2d"] if quick else ["hrp2", "talos"],
         "n_ctrl": 8 if quick else 13,
         "duration": 2.0 if quick else 5.0,
@@ -213,8 +237,9 @@ def run(ctx) -> dict:
     base = dict(robot=cfg["robot"], n_ctrl=cfg["n_ctrl"], duration=cfg["duration"],
                 n_intervals=cfg["n_intervals"], amp=cfg["amp_rad"], seed=ctx.seed,
                 order=cfg["order"], repeat=cfg["repeat"])
-    specs = [("chebyshev", dict(path="chebyshev")), ("numpy", dict(path="numpy",
-                                                                   return_values=True))]
+    specs = [("chebyshev", dict(path="chebyshev")),
+             ("chebyshev + contacts", dict(path="chebyshev", phases=True)),
+             ("numpy", dict(path="numpy", return_values=True))]
     for jac, par in cfg["casadi_variants"]:
         specs.append((f"casadi-{jac}-{par}", dict(path="casadi", jac=jac, parallel=par,
                                                   return_values=(jac, par) == ("symbolic",
@@ -230,6 +255,8 @@ def run(ctx) -> dict:
             add("paths", R, label, "values + Jacobian", res["jacobian_s"] * 1e3, "ms",
                 TARGET_EVAL_S * 1e3, note=f"Jacobian {res['jacobian_shape']}, "
                 f"nnz {res['jacobian_nnz']}")
+            add("paths", R, label, "values + Jacobian, CPU time", res["jacobian_cpu_s"] * 1e3,
+                "ms", note="process CPU time (the machine is shared)")
             add("paths", R, label, "values + Jacobian, first call", res["jacobian_first_s"] * 1e3,
                 "ms")
         add("paths", R, label, "peak memory", res["peak_rss_mb"], "MB", TARGET_MEM_MB,
@@ -272,6 +299,11 @@ def run(ctx) -> dict:
     summary["taylor_rel_error"] = errs["numpy (Taylor)"] / mag
     summary["chebyshev_rel_error"] = errs["chebyshev"] / mag
 
+    load_end = os.getloadavg()[0]
+    summary["load_average_1min_start"] = load_start
+    summary["load_average_1min_end"] = load_end
+    add("machine", "", "", "1-min load average at start / end", load_start, "processes",
+        note=f"end {load_end:.2f}; {os.cpu_count()} CPUs; other jobs may share the machine")
     df = pd.DataFrame(rows)
     write_table(df, ctx.results_dir / "results.csv",
                 title="bench-dynamics: generic/jet RNEA and derivative paths",
@@ -279,7 +311,9 @@ def run(ctx) -> dict:
                       f"{cfg['order']}, cubic B-spline with {cfg['n_ctrl']} control points "
                       f"over {cfg['duration']} s; medians of {cfg['repeat']} calls; targets: "
                       "values + Jacobian < 20 ms, build < 120 s, peak memory < 4096 MB. "
-                      "CasADi in its VM (no C compilation)."))
+                      "CasADi in its VM (no C compilation). 'chebyshev + contacts': three "
+                      "flexing-like contact phases (feet / feet + hands / feet) with the "
+                      "closed-form force map; Γ includes the contact forces."))
 
     # figure -------------------------------------------------------------------------------
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
