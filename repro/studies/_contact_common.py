@@ -9,6 +9,7 @@ target), and the run records which source was used.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,9 +21,13 @@ from repro.errors import SolverError
 
 #: Table in front of the robot, relative to the centre of the feet [m]:
 #: distance of the hand points ahead, height, lateral half-distance of the hands.
+#: (ahead and height are repro.postures.TABLE_DEFAULTS; half_width is used by the IK fallback)
 TABLE = {
-    "hrp2": {"ahead": 0.42, "height": 0.72, "half_width": 0.25, "lean_com": 0.15},
-    "talos": {"ahead": 0.50, "height": 0.85, "half_width": 0.30, "lean_com": 0.15},
+#: touch_com / lean_com: CoM x ahead of the feet centre in the two hands-on-table postures.
+    "hrp2": {"ahead": 0.45, "height": 0.60, "half_width": 0.22, "touch_com": 0.09,
+             "lean_com": 0.14},
+    "talos": {"ahead": 0.51, "height": 0.68, "half_width": 0.29, "touch_com": 0.10,
+              "lean_com": 0.15},
 }
 FEET = ("l_sole", "r_sole")
 HANDS = ("l_hand", "r_hand")
@@ -122,21 +127,37 @@ class FlexingPostures:
     source: str
 
 
-def flexing_postures(robot) -> FlexingPostures:
-    """Half-sitting, hands touching the table (CoM over the feet), leaning (CoM ahead)."""
-    table = TABLE[robot.name]
+@functools.cache
+def _postures(name: str) -> FlexingPostures:
+    import repro.models as models
+    robot = models.load(name)
+    table = TABLE[name]
+    c0x = _feet_centre(robot, robot.q0)[0]
     try:
-        from repro import postures  # noqa: F401  (used when it offers hands_on_table)
-        fn = getattr(postures, "hands_on_table", None)
-    except ImportError:
-        fn = None
-    src = "IK in repro.studies._contact_common (repro.postures not available)"
-    if fn is not None:
-        src = "IK in repro.studies._contact_common (repro.postures.hands_on_table not used: " \
-              "the lean posture needs a CoM target)"
-    touch = ik_hands_on_table(robot, com_ahead=0.05, table=table)
-    lean = ik_hands_on_table(robot, com_ahead=table["lean_com"], table=table)
-    return FlexingPostures(robot.q0.copy(), touch, lean, src)
+        from repro import postures
+        hs = postures.half_sitting(name)
+        touch = postures.hands_on_table(name, height=table["height"], distance=table["ahead"],
+                                        com_x=c0x + table["touch_com"])
+        lean = postures.hands_on_table(name, height=table["height"], distance=table["ahead"],
+                                       com_x=c0x + table["lean_com"])
+        return FlexingPostures(hs.q.copy(), touch.q.copy(), lean.q.copy(),
+                               "repro.postures (half_sitting, hands_on_table with com_x = "
+                               f"feet centre + {table['touch_com']} m and "
+                               f"+ {table['lean_com']} m)")
+    except (ImportError, SolverError) as e:
+        touch = ik_hands_on_table(robot, com_ahead=table["touch_com"], table=table)
+        lean = ik_hands_on_table(robot, com_ahead=table["lean_com"], table=table)
+        return FlexingPostures(robot.q0.copy(), touch, lean,
+                               f"IK in repro.studies._contact_common (repro.postures failed: {e})")
+
+
+def flexing_postures(robot) -> FlexingPostures:
+    """Half-sitting, hands on the table with the CoM over the feet, leaning (CoM ahead).
+
+    From :mod:`repro.postures` (IK + static balance) when it solves them, else
+    from :func:`ik_hands_on_table`; ``.source`` says which.  Cached per robot.
+    """
+    return _postures(robot.name)
 
 
 def smooth(s: np.ndarray):
