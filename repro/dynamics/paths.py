@@ -45,6 +45,7 @@ Paths:
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -297,7 +298,8 @@ class TorquePolynomials:
         order: polynomial order n (n + 1 coefficients per interval).
         path: ``"chebyshev"`` (default), ``"casadi"`` or ``"numpy"``.
         phases: optional contact phases (disjoint sets of intervals).
-        casadi_parallel: ``Function.map`` parallelisation (``"serial"``, ``"thread"``).
+        casadi_parallel: ``Function.map`` parallelisation (``"serial"``, or ``"thread"``
+            with one thread per CPU).
         casadi_jacobian: ``"symbolic"`` (SX jacobian of one interval, mapped) or
             ``"lazy"`` (CasADi's own Jacobian of the mapped MX function, built by
             its AD on demand).
@@ -698,12 +700,14 @@ class TorquePolynomials:
             self.casadi_graph_time += time.perf_counter() - t0
             t0 = time.perf_counter()
             f = ca.Function("dyn_interval", [Pw, Tw], [y])
-            fmap = f.map(int(idx.size), parallel)
+            nthreads = max(1, os.cpu_count() or 1)
+            mapargs = (parallel, nthreads) if parallel == "thread" else (parallel,)
+            fmap = f.map(int(idx.size), *mapargs)
             if jac_mode == "symbolic":
                 J = ca.jacobian(y, Pw)
                 fj = ca.Function("dyn_interval_jac", [Pw, Tw], [y, J])
                 jac_nodes = int(fj.n_instructions())
-                fjmap = fj.map(int(idx.size), parallel)
+                fjmap = fj.map(int(idx.size), *mapargs)
             else:  # lazy: CasADi derives the mapped MX function's Jacobian itself
                 Pall = ca.MX.sym("Pall", (d + 1) * nq, int(idx.size))
                 Tall = ca.MX.sym("Tall", (n + 3) * (d + 1), int(idx.size))
