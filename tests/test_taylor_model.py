@@ -76,6 +76,10 @@ def test_containment_on_random_functions_never_misses_while_taylor_bernstein_doe
         lo, hi = TaylorModel(order, n_int, expansion).bounds(f, duration)
         assert lo.shape == hi.shape == (n_int, 2)
         tm_miss += int(np.sum((lo > lo_s) | (hi < hi_s)))
+        slo, shi = TaylorModel(order, n_int, expansion, subdivisions=3).bounds(f, duration)
+        tm_miss += int(np.sum((slo > lo_s) | (shi < hi_s)))
+        tol = 1e-9 * (1.0 + np.abs(lo) + np.abs(hi))  # pieces only tighten (up to rounding)
+        assert np.all(slo >= lo - tol) and np.all(shi <= hi + tol)
         blo, bhi = TaylorBernstein(order, n_int, expansion).bounds(f, duration)
         tb_miss += int(np.sum((blo > lo_s + 1e-12) | (bhi < hi_s - 1e-12)))
         cases += lo.size
@@ -250,7 +254,7 @@ def test_certify_finds_violation_between_grid_points():
     assert np.max(f(grid)) < 0.3
     row = df[df["interval"] == 1].iloc[0]
     assert row["verdict"] == "violated"
-    assert abs(row["worst_time"] - t_star) < 5e-4
+    assert abs(row["worst_time"] - t_star) < 2e-5  # the peak is within 1e-6 of t_star
     assert row["worst_value"] > 0.9 and row["worst_excess"] > 0.2
     assert row["lower_bound"] <= row["worst_value"] <= row["upper_bound"]
     others = df[df["interval"] != 1]
@@ -271,13 +275,13 @@ def test_certify_proved_and_undecided_at_the_excess_of_max_depth():
     order = 4
     h = (edges[1] - edges[0]) / 2**depth
     a = edges[0] + h * np.arange(2**depth)
-    e = enclose(f, a, a + h, order, "mid")
+    e = enclose(f, a, a + h, order, "mid", pieces=2)
     eps = float(np.max(e.total.hi[:, 0]) - 1.0)
     assert eps > 0
-    within = certify(f, edges, -2.0, 1.0 + 0.5 * eps, order=order, max_depth=depth)
+    within = certify(f, edges, -2.0, 1.0 + 0.5 * eps, order=order, max_depth=depth, pieces=2)
     assert within.loc[within["interval"] == 0, "verdict"].item() == "undecided"
     assert within.loc[within["interval"] == 0, "depth"].item() == depth
-    beyond = certify(f, edges, -2.0, 1.0 + 1.5 * eps, order=order, max_depth=depth)
+    beyond = certify(f, edges, -2.0, 1.0 + 1.5 * eps, order=order, max_depth=depth, pieces=2)
     assert beyond.loc[beyond["interval"] == 0, "verdict"].item() == "proved"
     assert beyond.loc[beyond["interval"] == 0, "depth"].item() > 0  # needed bisection
     touching = certify(f, edges, None, 1.0, order=order, max_depth=2)

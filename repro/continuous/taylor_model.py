@@ -196,7 +196,7 @@ class TaylorModelEnclosure:
 
 
 def _enclose_batch(f: Callable, a: np.ndarray, b: np.ndarray, t0: np.ndarray,
-                   order: int) -> TaylorModelEnclosure:
+                   order: int, pieces: int = 1) -> TaylorModelEnclosure:
     m = a.size
     Jet = _jet_class()
     t = Jet.variable(Interval(np.concatenate([t0, a]), np.concatenate([t0, b])), order + 1)
@@ -210,7 +210,28 @@ def _enclose_batch(f: Callable, a: np.ndarray, b: np.ndarray, t0: np.ndarray,
     poly = Interval(bern.lo.min(axis=-1), bern.hi.max(axis=-1))
     tau_pow = Interval(lo_tau, hi_tau) ** (order + 1)
     rem = top * tau_pow[:, None]
-    return TaylorModelEnclosure(a, b, t0, coef, bern, poly, top, rem, poly + rem,
+    total = poly + rem
+    if pieces > 1:
+        # the same Taylor model bounded on `pieces` sub-ranges of local time (no new
+        # evaluation of f): hull over the pieces of (polynomial + R T_piece^(n+1))
+        frac = np.arange(pieces + 1) / pieces
+        e = lo_tau[:, None] + (hi_tau - lo_tau)[:, None] * frac[None, :]
+        e[:, 0], e[:, -1] = lo_tau, hi_tau  # the pieces cover [lo_tau, hi_tau] exactly
+        pl, ph = e[:, :-1].ravel(), e[:, 1:].ravel()
+        cp = np.broadcast_to(coef[:, None], (m, pieces) + coef.shape[1:])
+        cp = cp.reshape((m * pieces,) + coef.shape[1:])
+        bp = _bernstein_intervals(cp, pl, np.nextafter(ph - pl, np.inf))
+        poly_p = Interval(bp.lo.min(axis=-1), bp.hi.max(axis=-1))
+        top_p = np.broadcast_to(top[:, None], (m, pieces) + top.shape[1:])
+        rem_p = top_p.reshape((m * pieces,) + top.shape[1:]) * (Interval(pl, ph) ** (order + 1))[
+            :, None]
+        tot_p = (poly_p + rem_p).reshape((m, pieces) + top.shape[1:])
+        poly_p = poly_p.reshape((m, pieces) + top.shape[1:])
+        rem_p = rem_p.reshape((m, pieces) + top.shape[1:])
+        total = Interval(tot_p.lo.min(axis=1), tot_p.hi.max(axis=1))
+        poly = Interval(poly_p.lo.min(axis=1), poly_p.hi.max(axis=1))
+        rem = Interval(rem_p.lo.min(axis=1), rem_p.hi.max(axis=1))
+    return TaylorModelEnclosure(a, b, t0, coef, bern, poly, top, rem, total,
                                 np.ones(m, dtype=bool))
 
 
@@ -226,8 +247,8 @@ def _entire_rows(e: TaylorModelEnclosure, undefined: np.ndarray) -> TaylorModelE
     )
 
 
-def enclose(f: Callable, a: Any, b: Any, order: int,
-            expansion: str = "start") -> TaylorModelEnclosure:
+def enclose(f: Callable, a: Any, b: Any, order: int, expansion: str = "start",
+            pieces: int = 1) -> TaylorModelEnclosure:
     """Taylor-model enclosure of ``f`` on the intervals ``[a_i, b_i]`` [s] (one call of f).
 
     Args:
@@ -236,6 +257,10 @@ def enclose(f: Callable, a: Any, b: Any, order: int,
         a, b: interval ends [s], float arrays of shape (m,), ``a < b``.
         order: Taylor order n of the polynomial part (the remainder uses n + 1).
         expansion: ``"start"`` (t0 = a) or ``"mid"`` (t0 = (a + b) / 2).
+        pieces: bound the Taylor model on that many equal sub-ranges of each
+            interval and take the hull (tighter; f is still evaluated once).
+            ``polynomial``/``remainder`` are then the hulls over the pieces and
+            ``total`` the hull of their sums (tighter than their sum).
 
     Returns:
         A :class:`TaylorModelEnclosure`.  If the batched evaluation raises
@@ -254,15 +279,18 @@ def enclose(f: Callable, a: Any, b: Any, order: int,
         raise InputError("intervals must be finite with a < b")
     if expansion not in ("start", "mid"):
         raise InputError(f"expansion must be 'start' or 'mid', got {expansion!r}")
+    if isinstance(pieces, bool) or not isinstance(pieces, int | np.integer) or pieces < 1:
+        raise InputError(f"pieces must be an integer >= 1, got {pieces!r}")
+    pieces = int(pieces)
     t0 = a.copy() if expansion == "start" else 0.5 * a + 0.5 * b
     try:
-        return _enclose_batch(f, a, b, t0, order)
+        return _enclose_batch(f, a, b, t0, order, pieces)
     except DomainError:
         pass
     parts: list[TaylorModelEnclosure | None] = []
     for i in range(a.size):  # fallback only: isolate the intervals where f is undefined
         try:
-            parts.append(_enclose_batch(f, a[i:i + 1], b[i:i + 1], t0[i:i + 1], order))
+            parts.append(_enclose_batch(f, a[i:i + 1], b[i:i + 1], t0[i:i + 1], order, pieces))
         except DomainError:
             parts.append(None)
     ok = [p for p in parts if p is not None]
@@ -304,16 +332,24 @@ class TaylorModel(Evaluator):
             to the duration.
         expansion: ``"start"`` or ``"mid"`` (mid gives a remainder smaller by
             about 2^(n+1)).
+        subdivisions: bound the model on that many equal pieces of each
+            interval (hull; no extra evaluation of f), as the ``subdivisions``
+            of :class:`TaylorBernstein`.
     """
 
     name = "taylor_model"
 
-    def __init__(self, order: int, intervals: Any, expansion: str = "start"):
+    def __init__(self, order: int, intervals: Any, expansion: str = "start",
+                 subdivisions: int = 1):
         self.order = _check_order(order)
         self.intervals = _check_intervals(intervals)
         if expansion not in ("start", "mid"):
             raise InputError(f"expansion must be 'start' or 'mid', got {expansion!r}")
         self.expansion = expansion
+        if isinstance(subdivisions, bool) or not isinstance(subdivisions, int | np.integer) \
+                or subdivisions < 1:
+            raise InputError(f"subdivisions must be an integer >= 1, got {subdivisions!r}")
+        self.subdivisions = int(subdivisions)
 
     def n_intervals(self) -> int:
         """Number of intervals."""
@@ -333,13 +369,16 @@ class TaylorModel(Evaluator):
 
     def params(self) -> dict:
         iv = self.intervals if isinstance(self.intervals, int) else f"edges[{self.n_intervals()}]"
-        return {"order": self.order, "intervals": iv, "expansion": self.expansion}
+        d = {"order": self.order, "intervals": iv, "expansion": self.expansion}
+        if self.subdivisions > 1:
+            d["subdivisions"] = self.subdivisions
+        return d
 
     def enclose(self, f: Callable, duration: float) -> TaylorModelEnclosure:
         """Full enclosure data on every interval (see :class:`TaylorModelEnclosure`)."""
         e = self.edges(check_duration(duration))
         self.last_calls = 1
-        return enclose(f, e[:-1], e[1:], self.order, self.expansion)
+        return enclose(f, e[:-1], e[1:], self.order, self.expansion, self.subdivisions)
 
     def bounds(self, f: Callable, duration: float) -> tuple[np.ndarray, np.ndarray]:
         """(lo, hi) of shape (n_intervals, dim): contains the range of f on each interval."""
@@ -423,7 +462,7 @@ def _excess(v: np.ndarray, lo_lim: np.ndarray, hi_lim: np.ndarray) -> np.ndarray
 
 def certify(f: Callable, edges: Any, lower: Any = None, upper: Any = None, *,
             order: int = 4, max_depth: int = 8, expansion: str = "mid", samples: int = 17,
-            refine: bool = True, max_leaves: int = 100_000) -> pd.DataFrame:
+            refine: bool = True, pieces: int = 1, max_leaves: int = 100_000) -> pd.DataFrame:
     """Certify ``lower <= f(t) <= upper`` on every interval of ``edges``, per dimension.
 
     For each interval and dimension the verdict is
@@ -432,10 +471,11 @@ def certify(f: Callable, edges: Any, lower: Any = None, upper: Any = None, *,
       ``max_depth`` halvings) lies within the limits: a guarantee;
     * ``"violated"``: a point ``worst_time`` where f is *proved* outside the
       limits (its value enclosed in interval arithmetic); the point is found
-      by sampling ``samples`` times per interval, local maximisation of the
-      excess (``scipy.optimize.minimize_scalar``, bounded) where the
-      enclosure is not within the limits, and the midpoints of bisected
-      sub-intervals;
+      by sampling ``samples`` times per interval, at the midpoints of the
+      bisected sub-intervals, and (``refine``) by a local maximisation of the
+      excess (golden-section search around the worst point, vectorised over
+      the pairs) for the pairs still open after bisection and to polish the
+      violating points;
     * ``"undecided"``: neither after ``max_depth`` bisections (the limit lies
       within the enclosure excess at that depth, or is touched exactly).
 
@@ -450,6 +490,8 @@ def certify(f: Callable, edges: Any, lower: Any = None, upper: Any = None, *,
         expansion: ``"mid"`` (default) or ``"start"``.
         samples: sample times per interval for the violation search (>= 2).
         refine: run the local maximisation of the excess.
+        pieces: sub-ranges on which each Taylor model is bounded before
+            bisecting (see :func:`enclose`; cheap, f is not re-evaluated).
         max_leaves: cap on the sub-intervals evaluated in one bisection level.
 
     Returns:
@@ -529,7 +571,7 @@ def certify(f: Callable, edges: Any, lower: Any = None, upper: Any = None, *,
     depth = 0
     while la.size:
         leaves_count += np.bincount(parent, minlength=n)
-        enc = enclose(f, la, lb, order, expansion)
+        enc = enclose(f, la, lb, order, expansion, pieces)
         tot = enc.total
         ok = enc.defined[:, None] & (tot.hi <= hi_lim) & (tot.lo >= lo_lim)
         pi, dj = np.nonzero(active)
@@ -541,12 +583,9 @@ def certify(f: Callable, edges: Any, lower: Any = None, upper: Any = None, *,
         still = active & ~ok
         if still.any():
             pi, dj = np.nonzero(still)
-            # violation search: sampled points and local maximisation at depth 0,
-            # midpoints of the sub-intervals still open below
-            if depth == 0 and refine:
-                _refine_worst(f, still, a0, b0, samples, lo_lim, hi_lim, worst_t, worst_v,
-                              worst_x)
-            elif depth > 0:
+            # violation search: the samples (depth 0), the midpoints of the sub-intervals
+            # still open (below); local maximisation at the end for what stays open
+            if depth > 0:
                 mids = 0.5 * (la + lb)
                 rows = np.any(still, axis=1)
                 update_worst(mids[rows], parent[rows])
@@ -574,6 +613,25 @@ def certify(f: Callable, edges: Any, lower: Any = None, upper: Any = None, *,
         active = np.concatenate([still[split], still[split]])
         depth += 1
 
+    open_pairs = has_undecided & ~violated
+    if refine and open_pairs.any():
+        _refine_worst(f, open_pairs, a0, b0, (b0 - a0) / (samples - 1), lo_lim, hi_lim,
+                      worst_t, worst_v, worst_x)
+        confirm(open_pairs & (worst_x > 0))
+    if refine and violated.any():
+        # polish the violating points inside the sub-interval where they were found,
+        # keeping a polished point only if its violation is proved again
+        old = (worst_t.copy(), worst_v.copy(), worst_x.copy())
+        _refine_worst(f, violated, a0, b0, (b0 - a0) / 2.0 ** np.maximum(depth_used.max(1), 1),
+                      lo_lim, hi_lim, worst_t, worst_v, worst_x)
+        moved = violated & (worst_t != old[0])
+        if moved.any():
+            keep = violated.copy()
+            violated[moved] = False
+            confirm(moved)
+            lost = keep & ~violated
+            worst_t[lost], worst_v[lost], worst_x[lost] = old[0][lost], old[1][lost], old[2][lost]
+            violated |= keep
     verdict = np.where(violated, "violated", np.where(has_undecided, "undecided", "proved"))
     margin = np.minimum(hi_lim - acc_hi, acc_lo - lo_lim)
     df = pd.DataFrame({
@@ -594,32 +652,51 @@ def certify(f: Callable, edges: Any, lower: Any = None, upper: Any = None, *,
         "leaves": leaves_count[ii].ravel(),
     })
     df.attrs.update({"order": order, "max_depth": max_depth, "expansion": expansion,
-                     "samples": int(samples), "refine": bool(refine), "method": "taylor_model"})
+                     "samples": int(samples), "refine": bool(refine), "pieces": int(pieces),
+                     "method": "taylor_model"})
     return df
 
 
-def _refine_worst(f: Callable, still: np.ndarray, a0: np.ndarray, b0: np.ndarray, samples: int,
-                  lo_lim: np.ndarray, hi_lim: np.ndarray, worst_t: np.ndarray,
-                  worst_v: np.ndarray, worst_x: np.ndarray) -> None:
-    """Bounded scalar maximisation of the excess around the best sample (loop over the
-    (interval, dim) pairs whose enclosure is not within the limits: usually few)."""
-    from scipy.optimize import minimize_scalar
+def _refine_worst(f: Callable, still: np.ndarray, a0: np.ndarray, b0: np.ndarray,
+                  half_width: np.ndarray, lo_lim: np.ndarray, hi_lim: np.ndarray,
+                  worst_t: np.ndarray, worst_v: np.ndarray, worst_x: np.ndarray,
+                  iterations: int = 30) -> None:
+    """Local maximisation of the excess around the worst point of every (interval, dim)
+    pair in ``still``: golden-section search vectorised over the pairs (one call of f
+    per iteration on all pairs), bracket = worst point ± ``half_width[interval]``."""
+    pi, dj = np.nonzero(still)
+    if pi.size == 0:
+        return
+    h = half_width[pi]
+    lo = np.maximum(a0[pi], worst_t[pi, dj] - h)
+    hi = np.minimum(b0[pi], worst_t[pi, dj] + h)
+    rows = np.arange(pi.size)
 
-    for i, d in np.argwhere(still):
-        h = (b0[i] - a0[i]) / (samples - 1)
-        lo = max(a0[i], worst_t[i, d] - h)
-        hi = min(b0[i], worst_t[i, d] + h)
+    def excess(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        v = _float_values(f, t)[rows, dj]
+        return np.maximum(v - hi_lim[dj], lo_lim[dj] - v), v
 
-        def neg_excess(t: float, d: int = d) -> float:
-            v = _float_values(f, np.array([t]))[0, d]
-            return -float(max(v - hi_lim[d], lo_lim[d] - v))
-
-        res = minimize_scalar(neg_excess, bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-12 * max(1.0, abs(hi))})
-        if -res.fun > worst_x[i, d]:
-            worst_x[i, d] = -res.fun
-            worst_t[i, d] = res.x
-            worst_v[i, d] = _float_values(f, np.array([res.x]))[0, d]
+    g = 0.5 * (np.sqrt(5.0) - 1.0)
+    c = hi - g * (hi - lo)
+    d = lo + g * (hi - lo)
+    fc, vc = excess(c)
+    fd, vd = excess(d)
+    best_t, best_x, best_v = worst_t[pi, dj].copy(), worst_x[pi, dj].copy(), worst_v[pi, dj].copy()
+    for _ in range(iterations):
+        for t, x, v in ((c, fc, vc), (d, fd, vd)):
+            better = x > best_x
+            best_t, best_x, best_v = (np.where(better, t, best_t), np.where(better, x, best_x),
+                                      np.where(better, v, best_v))
+        right = fc < fd  # the maximum is in [c, hi]
+        lo = np.where(right, c, lo)
+        hi = np.where(right, hi, d)
+        new_t = np.where(right, lo + g * (hi - lo), hi - g * (hi - lo))
+        new_x, new_v = excess(new_t)
+        # right: (c, d) <- (d, new); left: (c, d) <- (new, c)
+        c, fc, vc, d, fd, vd = (
+            np.where(right, d, new_t), np.where(right, fd, new_x), np.where(right, vd, new_v),
+            np.where(right, new_t, c), np.where(right, new_x, fc), np.where(right, new_v, vc))
+    worst_t[pi, dj], worst_x[pi, dj], worst_v[pi, dj] = best_t, best_x, best_v
 
 
 def certificate_summary(df: pd.DataFrame) -> dict:
