@@ -264,16 +264,21 @@ def median_time(fun: Callable[[], object], repeats: int) -> float:
     return float(np.median(times))
 
 
-def loglog_slope(h: np.ndarray, e: np.ndarray, floor: float) -> tuple[float, int]:
-    """Least-squares slope of log e versus log h over the points with e > floor.
+def loglog_slope(h: np.ndarray, e: np.ndarray, floor: float,
+                 max_points: int = 5) -> tuple[float, int]:
+    """Asymptotic least-squares slope of log e versus log h.
 
-    Returns (slope, number of points used); the slope is NaN when fewer than
-    3 points are above the floor (the caller reports the count).
+    Uses the ``max_points`` smallest h whose error is finite and above
+    ``floor`` (rounding noise); returns (slope, number of points used).  The
+    slope is NaN when fewer than 3 points qualify — e.g. an error that is
+    exactly 0 at every h — and the caller reports the count.
     """
     h = np.asarray(h, dtype=float)
     e = np.abs(np.asarray(e, dtype=float))
-    ok = e > floor
-    if ok.sum() < 3:
-        return float("nan"), int(ok.sum())
-    s = np.polyfit(np.log(h[ok]), np.log(e[ok]), 1)[0]
-    return float(s), int(ok.sum())
+    ok = np.isfinite(e) & (e > floor)
+    idx = np.flatnonzero(ok)
+    idx = idx[np.argsort(h[idx])][:max_points]
+    if idx.size < 3:
+        return float("nan"), int(idx.size)
+    s = np.polyfit(np.log(h[idx]), np.log(e[idx]), 1)[0]
+    return float(s), int(idx.size)

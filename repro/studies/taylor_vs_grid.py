@@ -80,7 +80,7 @@ def config(quick: bool) -> dict:
             "miss_intervals": [4, 16],
             "miss_delta": 1e-3,
             "conv_orders": [2, 4],
-            "conv_levels": 6,
+            "conv_levels": 8,
             "duration": 2.0, "n_ctrl": 7, "degree": 3,
         }
     return {
@@ -89,7 +89,7 @@ def config(quick: bool) -> dict:
         "intervals": [1, 2, 4, 8, 16, 32, 64],
         "expansions": ["start", "mid"],
         "tm_orders": [1, 2, 3, 4, 6, 8],
-        "repeats": 5,
+        "repeats": 3,
         "n_dense": 4001,
         "miss_n_traj": 1000,
         "miss_grid_N": [5, 10, 20, 50, 100, 200, 500, 1000],
@@ -171,8 +171,10 @@ def sweep(functions: list[TestFunction], cfg: dict, ctx: RunContext) -> pd.DataF
                 status = f"DomainError: {exc}"
                 lo = np.full((1, fn.dim), -np.inf)
                 hi = np.full((1, fn.dim), np.inf)
+            if status == "ok" and not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+                status = "unbounded: infinite enclosure on some interval"
             t = (median_time(lambda ev=ev, fn=fn: ev.bounds(fn.f, fn.duration), cfg["repeats"])
-                 if status == "ok" else float("nan"))
+                 if not status.startswith("DomainError") else float("nan"))
             rows.append({
                 "function": fn.name, "unit": fn.unit, **_row_params(method, params),
                 "status": status,
@@ -265,55 +267,66 @@ def _convergence_site(fn: TestFunction, n_dense: int) -> tuple[float, float, int
 def convergence(functions: list[TestFunction], cfg: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Errors versus interval length h and their log-log slopes.
 
-    Quantities (interval [c - 0.4 h, c + 0.6 h] around an interior maximum c):
-    ``taylor_truncation`` max |f - P_n| (P_n the order-n Taylor polynomial at
-    the interval start; expected slope n + 1); ``chebyshev_interpolation``
-    max |f - I_n| (n + 1); ``bernstein_excess`` max_i p_i - max P_n, the
-    enclosure excess of the polynomial itself (2); ``taylor_bernstein_excess``
-    |max_i p_i - max f| (2: the Bernstein part dominates for n >= 2);
-    ``taylor_model_remainder`` the width of the rigorous remainder when the
-    evaluator has ``remainder`` (n + 1).
+    Two families of intervals of length h = h_max 2^-k inside one analytic
+    piece of f, both near an interior extremum c (used through sign * f so it
+    is a maximum):
+
+    * approximation errors on [a0, a0 + h] with a fixed start a0 = c - 0.3 h_max
+      (a generic expansion point: at the extremum itself odd derivatives of a
+      symmetric f vanish and the rates would be one order higher):
+      ``taylor_truncation`` max |f - P_n| (P_n the order-n Taylor polynomial at
+      the interval start; expected slope n + 1), ``chebyshev_interpolation``
+      max |f - I_n| (n + 1), ``taylor_model_remainder`` max |remainder
+      enclosure| when the evaluator has ``remainder`` (n + 1);
+    * enclosure excesses on [c - 0.4 h, c + 0.6 h] (the extremum stays inside):
+      ``bernstein_excess`` max_i p_i - max P_n, the excess of the Bernstein
+      enclosure of the Taylor polynomial itself (2), ``taylor_bernstein_excess``
+      |max_i p_i - max f| (2: the Bernstein part dominates for n >= 2),
+      ``taylor_model_excess`` hi - max f of the rigorous enclosure (2).
     """
     rows = []
     tm_ok = taylor_model_available()
     for fn in functions:
         c, h_max, d, sign = _convergence_site(fn, cfg["n_dense"])
         scale = float(np.abs(fn.values(np.linspace(0, fn.duration, 201))[:, d]).max())
+        a0 = c - 0.3 * h_max
         for k in range(cfg["conv_levels"]):
             h = h_max * 2.0 ** (-k)
             a = c - 0.4 * h
 
-            def g(t, a=a, fn=fn, d=d, sign=sign):
-                out = fn.f(t + a)
-                return sign * out[:, d: d + 1]
+            def g_ex(t, a=a, fn=fn, d=d, sign=sign):
+                return sign * fn.f(t + a)[:, d: d + 1]
+
+            def g_tr(t, fn=fn, d=d, sign=sign, a0=a0):
+                return sign * fn.f(t + a0)[:, d: d + 1]
 
             tau = np.linspace(0.0, h, 257)
-            fv = sign * fn.values(a + tau)[:, d]
+            fv_tr = sign * fn.values(a0 + tau)[:, d]
             tmin, _, tmax, _ = true_extrema(fn, a, a + h, n_dense=257, dims=[d])
             fmax = tmax if sign > 0 else -tmin
             for n in cfg["conv_orders"]:
                 tb = rc.TaylorBernstein(n, 1)
-                coef = tb.taylor_coefficients(g, h)[0, 0]
-                p_t = bernstein.power_to_bernstein(coef, h)
-                poly = np.polynomial.Polynomial(coef)(tau)
-                cb = rc.ChebyshevBernstein(n, 1)
-                p_c = cb.bernstein_coefficients(g, h)[0, 0]
+                coef_tr = tb.taylor_coefficients(g_tr, h)[0, 0]
+                coef_ex = tb.taylor_coefficients(g_ex, h)[0, 0]
+                p_t = bernstein.power_to_bernstein(coef_ex, h)
+                p_c = rc.ChebyshevBernstein(n, 1).bernstein_coefficients(g_tr, h)[0, 0]
                 interp = bernstein.evaluate_bernstein(p_c, tau, h)
                 vals = {
-                    "taylor_truncation": float(np.abs(fv - poly).max()),
-                    "chebyshev_interpolation": float(np.abs(fv - interp).max()),
-                    "bernstein_excess": float(p_t.max() - _poly_max(coef, h)),
+                    "taylor_truncation": float(
+                        np.abs(fv_tr - np.polynomial.Polynomial(coef_tr)(tau)).max()),
+                    "chebyshev_interpolation": float(np.abs(fv_tr - interp).max()),
+                    "bernstein_excess": float(p_t.max() - _poly_max(coef_ex, h)),
                     "taylor_bernstein_excess": float(abs(p_t.max() - fmax[d])),
                 }
                 if tm_ok:
-                    # points where interval arithmetic cannot enclose f (DomainError) are left
-                    # out of the taylor_model quantities (the slope table counts the points)
+                    # points where interval arithmetic cannot enclose f (DomainError or an
+                    # infinite enclosure) are left out or infinite; the slope uses finite ones
                     tm = rc.make_evaluator("taylor_model", order=n, intervals=1)
                     try:
                         if hasattr(tm, "remainder"):
                             vals["taylor_model_remainder"] = float(
-                                np.max(np.abs(np.asarray(tm.remainder(g, h), dtype=float))))
-                        lo_m, hi_m = tm.bounds(g, h)
+                                np.max(np.abs(np.asarray(tm.remainder(g_tr, h), dtype=float))))
+                        _, hi_m = tm.bounds(g_ex, h)
                         vals["taylor_model_excess"] = float(hi_m.max() - fmax[d])
                     except DomainError:
                         pass
@@ -327,7 +340,7 @@ def convergence(functions: list[TestFunction], cfg: dict) -> tuple[pd.DataFrame,
                 "taylor_model_remainder": lambda n: n + 1, "taylor_model_excess": lambda n: 2}
     slopes = []
     for (fname, q, n), grp in df.groupby(["function", "quantity", "order"], sort=False):
-        floor = 1e-11 * float(grp["scale"].iloc[0])
+        floor = 1e-9 * float(grp["scale"].iloc[0])
         s, used = loglog_slope(grp["h_s"].to_numpy(), grp["error"].to_numpy(), floor)
         slopes.append({"function": fname, "quantity": q, "order": int(n),
                        "expected_slope": expected[q](int(n)), "measured_slope": s,
@@ -409,7 +422,7 @@ def figure_pareto(df: pd.DataFrame, ctx: RunContext, functions: list[str]) -> No
     floor = 1e-14
     fig, axes = plt.subplots(len(functions), 2, figsize=(9, 2.6 * len(functions)), squeeze=False)
     for r, fname in enumerate(functions):
-        sub = df[(df["function"] == fname) & (df["status"] == "ok")]
+        sub = df[(df["function"] == fname) & np.isfinite(df["time_s"])]
         for c, (col, lab) in enumerate((("under_rel", "under-estimation (missed)"),
                                         ("over_rel", "over-estimation (conservative)"))):
             ax = axes[r, c]
@@ -426,7 +439,7 @@ def figure_pareto(df: pd.DataFrame, ctx: RunContext, functions: list[str]) -> No
             ax.set_yscale("log")
             ax.set_title(f"{fname}: {lab}", fontsize=8)
             ax.set_xlabel("time per evaluation [s]")
-            ax.set_ylabel("relative to range" + (f" (0 at {floor:g})" if c == 0 else ""))
+            ax.set_ylabel(f"relative to range (0 plotted at {floor:g})", fontsize=7)
             if r == 0 and c == 0:
                 ax.legend(fontsize=7)
     fig.tight_layout()
@@ -481,6 +494,8 @@ def figure_convergence(df: pd.DataFrame, slopes: pd.DataFrame, ctx: RunContext) 
                 ax.loglog(grp["h_s"], e, "o-", ms=3, label=f"n={n}: {sl:.2f}")
             ax.set_title(f"{fname}: {q}", fontsize=7)
             ax.set_xlabel("interval length h [s]", fontsize=7)
+            if c == 0:
+                ax.set_ylabel(f"error [{'N·m' if fname.startswith('arm') else '1'}]", fontsize=7)
             ax.legend(fontsize=6, title="slope", title_fontsize=6)
     fig.tight_layout()
     savefig(fig, ctx.figure("taylor_vs_grid_convergence.png"))
@@ -542,43 +557,57 @@ def findings(df: pd.DataFrame, miss: pd.DataFrame, slopes: pd.DataFrame) -> tupl
     if "taylor_model" in set(df["method"]):
         s = df[df["method"] == "taylor_model"]
         okm = s[s["status"] == "ok"]
+        good = okm[(okm["order"] >= 4) & (okm["intervals"] >= 16)]
         lines.append(f"- Taylor models (rigorous): worst under-estimation over {len(okm)} "
-                     f"configurations: {_fmt(okm['under_rel'].max())} (must be 0).")
+                     f"configurations with finite enclosures: {_fmt(okm['under_rel'].max())} "
+                     f"(must be 0); worst over-estimation with order >= 4 and >= 16 intervals: "
+                     f"{_fmt(100 * good['over_rel'].max())} % of the range.")
         summ["taylor_model_worst_under_rel"] = float(okm["under_rel"].max())
         failed = s[s["status"] != "ok"]
         summ["taylor_model_failed_configs"] = len(failed)
         if len(failed):
-            lines.append(f"  {len(failed)} configuration(s) could not be enclosed (reported as "
-                         f"infinite bounds): " + "; ".join(
+            lines.append(f"  {len(failed)} configuration(s) gave no finite enclosure (infinite "
+                         f"bounds, counted as infinite over-estimation): " + "; ".join(
                              f"`{r['function']}` n={r['order']} k={r['intervals']}"
                              for _, r in failed.iterrows())
-                         + f". Cause: {failed['status'].iloc[0]} (interval arithmetic "
-                         "evaluates x·x over an interval containing 0 as [-w², w²], so "
-                         "1 + 25 x² straddles 0 on wide intervals: the dependency problem).")
+                         + f" ({failed['status'].iloc[0]}). On `runge` the cause is the "
+                         "dependency problem of interval arithmetic: x·x over an interval "
+                         "containing 0 is [-w², w²], so 1 + 25 x² straddles 0 on wide intervals.")
     lines.append("")
-    lines.append("Miss rate (limit just below the true peak of every joint; fraction of "
-                 "trajectories declared feasible):")
+    lines.append("Miss rate (limit just below the true peak of every joint; percentage of "
+                 "trajectories declared feasible although they violate it):")
+    lines.append("")
     for fname, g in miss.groupby("function", sort=False):
-        parts = []
-        for _, r in g.iterrows():
-            if r["method"] == "grid":
-                lab = f"grid N={r['n_samples']}"
-            elif r["method"] == "taylor" and r["expansion"] != "start":
-                continue
-            else:
-                lab = f"{r['method']} n={r['order']} k={r['intervals']}"
-            parts.append(f"{lab}: {_fmt(100 * r['miss_rate'])} %")
-        lines.append(f"- `{fname}` ({int(g['n_traj'].iloc[0])} trajectories): " + "; ".join(parts))
+        gr = g[g["method"] == "grid"]
+        lines.append(f"`{fname}` ({int(g['n_traj'].iloc[0])} trajectories). Grid: " + ", ".join(
+            f"N={r['n_samples']}: {_fmt(100 * r['miss_rate'])} %" for _, r in gr.iterrows()))
+        lines.append("")
+        rest = g[(g["method"] != "grid") & ~((g["method"] == "taylor")
+                                              & (g["expansion"] != "start"))].copy()
+        rest["k"] = rest["intervals"].astype(int)
+        rest["row"] = rest["method"] + " n=" + rest["order"].astype(int).astype(str)
+        piv = rest.pivot_table(index="row", columns="k", values="miss_rate", sort=False)
+        piv = (100 * piv).reset_index()
+        piv.columns = ["method (Taylor: expansion at start)"] + [f"k={c} [%]" for c in
+                                                                 piv.columns[1:]]
+        lines.append(to_markdown(piv))
         for fam in FAMILIES:
-            s = g[g["method"] == fam]
-            if len(s):
-                summ[f"miss_{fname}_{fam}_max"] = float(s["miss_rate"].max())
-                summ[f"miss_{fname}_{fam}_min"] = float(s["miss_rate"].min())
+            s_ = g[g["method"] == fam]
+            if len(s_):
+                summ[f"miss_{fname}_{fam}_max"] = float(s_["miss_rate"].max())
+                summ[f"miss_{fname}_{fam}_min"] = float(s_["miss_rate"].min())
+    if len(miss):
+        lines.append("A grid whose samples fall on the knots (N = 5 here: t = 0, 0.5, ..., 2 s) "
+                     "samples the torque where it has kinks (the third derivative of a cubic "
+                     "B-spline jumps) and often its peak, which is why N = 5 misses less than "
+                     "N = 10 ... 200.")
     lines.append("")
     lines.append("Convergence (log–log slopes of error vs interval length; expected in brackets):")
     for fname, g in slopes.groupby("function", sort=False):
-        parts = [f"{r['quantity']} n={r['order']}: {_fmt(r['measured_slope'])} "
-                 f"[{r['expected_slope']}]" for _, r in g.iterrows()]
+        parts = [f"{r['quantity']} n={r['order']}: " + (
+            _fmt(r["measured_slope"]) if np.isfinite(r["measured_slope"])
+            else f"n/a ({r['points_used']} usable points: exact or no finite value)")
+            + f" [{r['expected_slope']}]" for _, r in g.iterrows()]
         lines.append(f"- `{fname}`: " + "; ".join(parts))
     be = slopes[slopes["quantity"] == "bernstein_excess"]["measured_slope"].dropna()
     tt = slopes[slopes["quantity"] == "taylor_truncation"]
@@ -629,7 +658,9 @@ def run(ctx: RunContext) -> dict:
     write_table(slopes, ctx.results_dir / "convergence.csv",
                 title="taylor-vs-grid: convergence slopes",
                 note="Least-squares log-log slopes of the error versus the interval length over "
-                     "the points above 1e-11 x max|f| (points_used).")
+                     "the (up to 5) smallest lengths whose error is finite and above "
+                     "1e-9 x max|f| (points_used). NaN: fewer than 3 such points (e.g. the "
+                     "Bernstein excess of a linear polynomial is exactly 0).")
     conv.to_csv(ctx.results_dir / "convergence_points.csv", index=False, float_format="%.6g")
     (ctx.results_dir / "findings.md").write_text(
         "# taylor-vs-grid: findings (generated)\n\n" + text + "\n\n## Convergence slopes\n\n"
