@@ -482,16 +482,30 @@ def as_interval(x: Any) -> Interval:
 
 
 # ----------------------------------------------------------- basic arithmetic
+def _exact_float(x: Any, name: str) -> np.ndarray:
+    v = _f64(x, name)
+    if np.isnan(v).any():
+        raise InputError(f"{name} is NaN")
+    return v
+
+
 def _add(a: Any, b: Any) -> Interval:
-    a, b = as_interval(a), as_interval(b)
-    with np.errstate(invalid="ignore"):
-        return Interval._raw(_down(a.lo + b.lo), _up(a.hi + b.hi))
+    if not isinstance(a, Interval):
+        a, b = b, a
+    if not isinstance(b, Interval):
+        x = _exact_float(b, "addend")
+        return Interval._raw(_down(a.lo + x), _up(a.hi + x))
+    return Interval._raw(_down(a.lo + b.lo), _up(a.hi + b.hi))
 
 
 def _sub(a: Any, b: Any) -> Interval:
-    a, b = as_interval(a), as_interval(b)
-    with np.errstate(invalid="ignore"):
-        return Interval._raw(_down(a.lo - b.hi), _up(a.hi - b.lo))
+    if not isinstance(a, Interval):
+        x = _exact_float(a, "minuend")
+        return Interval._raw(_down(x - b.hi), _up(x - b.lo))
+    if not isinstance(b, Interval):
+        x = _exact_float(b, "subtrahend")
+        return Interval._raw(_down(a.lo - x), _up(a.hi - x))
+    return Interval._raw(_down(a.lo - b.hi), _up(a.hi - b.lo))
 
 
 def _nan0(x: np.ndarray) -> np.ndarray:
@@ -504,11 +518,10 @@ def _mul(a: Any, b: Any) -> Interval:
         return _mul_scalar(b, _f64(a, "multiplicand"))
     if not isinstance(b, Interval):
         return _mul_scalar(a, _f64(b, "multiplicand"))
-    with np.errstate(invalid="ignore", over="ignore"):
-        p1 = a.lo * b.lo
-        p2 = a.lo * b.hi
-        p3 = a.hi * b.lo
-        p4 = a.hi * b.hi
+    p1 = a.lo * b.lo
+    p2 = a.lo * b.hi
+    p3 = a.hi * b.lo
+    p4 = a.hi * b.hi
     lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))
     hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
     if np.isnan(lo).any():  # 0 * inf (np.minimum and np.maximum propagate NaN: lo suffices)
@@ -540,9 +553,8 @@ def _mul_scalar(a: Interval, x: np.ndarray) -> Interval:
     rc = _rounded_constant(x)
     if rc is not None:
         return _mul(a, Interval._raw(*np.broadcast_arrays(*rc)))
-    with np.errstate(invalid="ignore", over="ignore"):
-        p1 = a.lo * x
-        p2 = a.hi * x
+    p1 = a.lo * x
+    p2 = a.hi * x
     if not (np.isfinite(x).all() and np.isfinite(a.lo).all() and np.isfinite(a.hi).all()):
         p1, p2 = _nan0(p1), _nan0(p2)
     return Interval._raw(_down(np.minimum(p1, p2)), _up(np.maximum(p1, p2)))
@@ -562,17 +574,15 @@ def _div(a: Any, b: Any) -> Interval:
         if rc is not None:
             return _div(a, Interval._raw(*np.broadcast_arrays(*rc)))
         a = as_interval(a)
-        with np.errstate(invalid="ignore", over="ignore"):
-            q1 = a.lo / x
-            q2 = a.hi / x
+        q1 = a.lo / x
+        q2 = a.hi / x
         return Interval._raw(_down(np.minimum(q1, q2)), _up(np.maximum(q1, q2)))
     a = as_interval(a)
     _check_nonzero(b, "Interval division")
-    with np.errstate(invalid="ignore", over="ignore"):
-        q1 = a.lo / b.lo
-        q2 = a.lo / b.hi
-        q3 = a.hi / b.lo
-        q4 = a.hi / b.hi
+    q1 = a.lo / b.lo
+    q2 = a.lo / b.hi
+    q3 = a.hi / b.lo
+    q4 = a.hi / b.hi
     lo = np.minimum(np.minimum(q1, q2), np.minimum(q3, q4))
     hi = np.maximum(np.maximum(q1, q2), np.maximum(q3, q4))
     return Interval._raw(_down(lo), _up(hi))
@@ -866,14 +876,13 @@ def interval_sum(x: Any, axis: Any = None, keepdims: bool = False, **kwargs: Any
     axes = _normalize_axes(axis, x.ndim)
     n = math.prod(x.shape[a] for a in axes)
     lo, hi = x.lo, x.hi
-    with np.errstate(invalid="ignore", over="ignore"):
-        s_lo = lo.sum(axis=axes, keepdims=keepdims)
-        s_hi = hi.sum(axis=axes, keepdims=keepdims)
-        if n <= 1:
-            return Interval._raw(np.asarray(s_lo), np.asarray(s_hi))
-        mag = np.maximum(np.abs(lo), np.abs(hi)).sum(axis=axes, keepdims=keepdims)
-        err = _up((2.0 * n * _U) * mag)  # bounds the error of both sums
-        return Interval._raw(np.asarray(_down(s_lo - err)), np.asarray(_up(s_hi + err)))
+    s_lo = lo.sum(axis=axes, keepdims=keepdims)
+    s_hi = hi.sum(axis=axes, keepdims=keepdims)
+    if n <= 1:
+        return Interval._raw(np.asarray(s_lo), np.asarray(s_hi))
+    mag = np.maximum(np.abs(lo), np.abs(hi)).sum(axis=axes, keepdims=keepdims)
+    err = _up((2.0 * n * _U) * mag)  # bounds the error of both sums
+    return Interval._raw(np.asarray(_down(s_lo - err)), np.asarray(_up(s_hi + err)))
 
 
 def matmul(a: Any, b: Any) -> Interval:

@@ -200,7 +200,9 @@ def _enclose_batch(f: Callable, a: np.ndarray, b: np.ndarray, t0: np.ndarray,
     m = a.size
     Jet = _jet_class()
     t = Jet.variable(Interval(np.concatenate([t0, a]), np.concatenate([t0, b])), order + 1)
-    c = _as_interval_coefficients(f(t), 2 * m, order + 1)
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow gives infinite bounds
+        out = f(t)
+    c = _as_interval_coefficients(out, 2 * m, order + 1)
     coef = c[:m, :, : order + 1]
     top = c[m:, :, order + 1]
     lo_tau = (Interval(a) - Interval(t0)).lo  # outward: [lo_tau, hi_tau] ⊇ exact local range
