@@ -192,8 +192,9 @@ class Interval:
     def _raw(cls, lo: np.ndarray, hi: np.ndarray) -> Interval:
         """Construct without validation (internal: endpoints known to be ordered)."""
         obj = object.__new__(cls)
-        obj.lo = np.asarray(lo, dtype=np.float64)
-        obj.hi = np.asarray(hi, dtype=np.float64)
+        f8 = np.float64
+        obj.lo = lo if type(lo) is np.ndarray and lo.dtype == f8 else np.asarray(lo, dtype=f8)
+        obj.hi = hi if type(hi) is np.ndarray and hi.dtype == f8 else np.asarray(hi, dtype=f8)
         return obj
 
     # ---------------------------------------------------------------- builders
@@ -539,8 +540,17 @@ def _rounded_constant(x: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     the ``1.0 / k`` weights of ``repro.taylor``'s recurrences), i.e. the
     interval ``[x - ulp, x + ulp]``.
     """
+    if x.ndim == 0:
+        v = float(x)
+        if v != v:
+            raise InputError("cannot combine an Interval with NaN")
+        if v.is_integer() or abs(math.frexp(v)[0]) == 0.5 or not math.isfinite(v):
+            return None
+        return _down(x), _up(x)
     if np.isnan(x).any():
         raise InputError("cannot combine an Interval with NaN")
+    if (np.round(x) == x).all():
+        return None
     mant, _ = np.frexp(x)
     exact = (np.abs(mant) == 0.5) | (x == np.round(x)) | ~np.isfinite(x)
     if exact.all():
