@@ -176,7 +176,13 @@ def _apply(K: np.ndarray, n: int, x):
         x = x.astype(float)
         if not np.all(np.isfinite(x)):
             raise InputError("wrench contains NaN or inf")
-        out = x @ K.T
+        flat = x.reshape(-1, 6)
+        out = np.empty((len(flat), K.shape[0]))
+        KT = np.ascontiguousarray(K.T)
+        # blocks of 1024 rows: cache-sized, and small enough that the BLAS stays on one
+        # thread (a multi-threaded BLAS on a loaded machine is several times slower)
+        for s in range(0, len(flat), 1024):
+            np.matmul(flat[s:s + 1024], KT, out=out[s:s + 1024])
     else:
         out = np.matmul(x, K.T.astype(object))
     return out.reshape(*x.shape[:-1], n, 3)

@@ -34,7 +34,7 @@ DEFAULT_OPTIONS: dict[str, dict] = {
              "raise_error": False},
     "scs": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 100000},
     "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
-    "highs": {},
+    "highs": {"output_flag": False},
     "daqp": {},
     "quadprog": {},
 }
@@ -161,17 +161,27 @@ class ContactQP:
             x0 = self._last * self._last_s / s
         t0 = time.perf_counter()
         if self._native is not None:
+            import proxsuite
             qp = self._native
             qp.update(b=b, u=h)
             if x0 is not None:
                 qp.solve(x0, None, None)
             else:
                 qp.solve()
-            solve_time = time.perf_counter() - t0
             status = str(qp.results.info.status).split(".")[-1]
+            extras = {"iterations": int(qp.results.info.iter), "cold_retry": False}
+            if status != "PROXQP_SOLVED":
+                # warm starts from a distant previous result can end in a false
+                # infeasibility verdict: retry once from scratch before concluding
+                IG = proxsuite.proxqp.InitialGuess
+                qp.settings.initial_guess = IG.EQUALITY_CONSTRAINED_INITIAL_GUESS
+                qp.solve()
+                qp.settings.initial_guess = IG.WARM_START_WITH_PREVIOUS_RESULT
+                status = str(qp.results.info.status).split(".")[-1]
+                extras = {"iterations": int(qp.results.info.iter), "cold_retry": True}
+            solve_time = time.perf_counter() - t0
             found = status == "PROXQP_SOLVED"
             x = np.array(qp.results.x) if found else None
-            extras = {"iterations": int(qp.results.info.iter)}
         else:
             P, G, A = self._mats
             problem = qpsolvers.Problem(P, self.q, G, h, A, b)

@@ -186,7 +186,7 @@ def _plot_violations(ctx, df):
     ax[0].set_title("closed form, β = α = 1 (pseudo-inverse)")
     ax[1].set_xlabel("μ")
     ax[1].set_ylabel("max over problems of (‖F_t‖ − μF_n)⁺ [% of m g]")
-    ax[1].set_title("worst cone violation")
+    ax[1].set_title("worst cone violation (colours as on the left)")
     ax[0].legend(fontsize=7)
     var = df.groupby(["variant", "stance"]).violates_eq8.mean().unstack()
     var = var.reindex(["pinv", "alpha=0.5", "alpha=4", "beta_hands=0.25", "beta_hands=4"])
