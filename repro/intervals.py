@@ -21,27 +21,23 @@ numpy has no directed rounding modes, so results are widened after the fact:
   functions on x86_64, numpy's SIMD kernels target <= 4 ulp), so their
   endpoints are moved **``TRANSCENDENTAL_ULPS`` = 4 ulps** of the result
   outward, then one more ``nextafter``.  ``tests/test_intervals.py`` checks
-  the result against ``mpmath.iv`` at 60-bit precision on thousands of
-  arguments.
+  the results against ``mpmath.iv`` at 80-bit precision on about 2,400
+  random boxes (containment, and at most 1e-12·(1 + |x|) wider).
 * Sums over an axis (``np.sum``, ``matmul``) are computed with numpy's
   (pairwise) float summation and widened by the a-priori bound of any
   floating-point summation order: ``|fl(Σx) - Σx| <= γ_{n-1} Σ|x|`` with
   ``γ_k = k u / (1 - k u)``, ``u = 2^-53`` (Higham, *Accuracy and Stability
   of Numerical Algorithms*, 2nd ed., §4.2); we use the slightly larger
-  ``2 n u · fl(Σ|x|)``, rounded up.
+  ``2 n u · fl(Σ max(|lo|, |hi|))``, rounded up, for both endpoints.
 * Float operands of ``+`` and ``-`` (Python floats, numpy arrays) and
   ``Interval(x)`` are taken as the exact binary numbers they hold.  Float
   *factors and divisors* that are neither integers nor powers of two are
-  taken as ``[x - ulp, x + ulp]``: ``repro.taylor``'s recurrences multiply by
-  rounded reciprocals (``c * (1.0 / k)``, ``a / v`` as ``a * (1.0 / v)``), so
-  such a float is treated as the correctly rounded (error <= ½ ulp) value of
-  a real constant.  Pass ``Interval(x)`` to use a factor exactly.
-* Known limit: ``repro.taylor``'s real-power recurrence (``x ** p`` of a jet,
-  ``p`` not an integer nor 0.5) computes its weights ``(p + 1) j - k`` in
-  float; for non-dyadic ``p`` their rounding is not covered by the rule above
-  (the error can exceed one ulp after cancellation).  Use ``sqrt``, integer
-  powers, dyadic exponents (1.5, 0.25, ...) or ``exp(p * log(x))`` in
-  functions that must be enclosed rigorously.
+  taken as ``[x - ulp, x + ulp]``: such a float is usually the correctly
+  rounded (error <= ½ ulp) value of a real constant (``0.1`` in user code, a
+  reciprocal ``1.0 / v`` in generic code), and reading it so keeps the
+  enclosure valid for the real constant.  Integer weights (all that
+  ``repro.taylor``'s recurrences use) are exact.  Pass ``Interval(x)`` to use
+  a factor exactly.
 
 Domains
 -------

@@ -25,9 +25,8 @@ remainder is ``R · T^(n+1)`` (even powers of a symmetric ``T`` are tight).
 The sum contains the true range of ``f`` on ``I``: always, provided that
 
 * ``f`` is written with ``repro.taylor``'s functions (it then runs on interval
-  jets unchanged; constants as floats are fine, see
-  :mod:`repro.intervals` for the exact rules and one known limit, real powers
-  with non-dyadic exponents);
+  jets unchanged; float constants are fine, see :mod:`repro.intervals` for
+  how they are read);
 * ``f`` is ``n + 1`` times continuously differentiable on every interval:
   for piecewise functions (B-spline knots, contact switches) the edges must
   contain every breakpoint (a jet cannot see a jump inside an interval).
