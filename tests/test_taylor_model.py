@@ -65,7 +65,7 @@ def _random_function(rng):
 def test_containment_on_random_functions_never_misses_while_taylor_bernstein_does():
     rng = np.random.default_rng(10)
     tm_miss = tb_miss = cases = 0
-    for _ in range(24):
+    for _ in range(60):
         f = _random_function(rng)
         order = int(rng.integers(1, 8))
         n_int = int(rng.integers(1, 12))
@@ -154,7 +154,7 @@ def test_two_link_arm_matches_scipy_and_is_contained():
     ref2 = m12 * qdd[:, 0] + (0.02 + 1.5 * 0.18**2) * qdd[:, 1] - h * qd[:, 0] ** 2 + g12
     np.testing.assert_allclose(tau[:, 1], ref2, rtol=1e-12, atol=1e-12)
     misses = 0
-    for seed in range(4):
+    for seed in range(8):
         f, breaks, _ = _two_link_arm_torques(seed=seed)
         for refine, order in ((1, 2), (2, 4), (4, 3)):
             edges = np.unique(np.concatenate([np.linspace(breaks[i], breaks[i + 1], refine + 1)
