@@ -422,10 +422,12 @@ class TorquePolynomials:
             shape = (N * n1 * r, self.n_params)
             order = np.lexsort((cols, rows))
             indptr = np.searchsorted(rows[order], np.arange(shape[0] + 1))
+            identity = bool(np.array_equal(order, np.arange(order.size)))
             self._csr_pattern = ((cols[order].astype(np.int32), indptr.astype(np.int32),
-                                  shape), order)
+                                  shape), None if identity else order)
         (indices, indptr, shape), order = self._csr_pattern
-        return sps.csr_array((blocks.ravel()[order], indices, indptr), shape=shape)
+        data = blocks.ravel() if order is None else blocks.ravel()[order]
+        return sps.csr_array((data, indices, indptr), shape=shape)
 
     # --------------------------------------------------------------- numpy
     def _values_numpy(self, P: np.ndarray) -> PolyValues:
@@ -460,7 +462,10 @@ class TorquePolynomials:
         for r in range(3):
             B = np.asarray(self.spline.basis(t, r)).reshape(self.n_intervals, n + 1, -1)
             self.cheb_B.append(np.take_along_axis(B, idx[:, None, :], axis=2))  # (N,n+1,d+1)
-        self._cheb_B_stack = np.stack(self.cheb_B)  # (3, N, n+1, d+1)
+        # WB[i, (k, c), (j, s)] = W[i, k, j] B_s[i, j, c]
+        Bs = np.stack(self.cheb_B, axis=-1)  # (N, n+1 (j), d+1 (c), 3 (s))
+        self._cheb_WB = np.einsum("ikj,ijcs->ikcjs", self.cheb_W, Bs).reshape(
+            self.n_intervals, (n + 1) * (d + 1), (n + 1) * 3)
         self.mass = self.c.total_mass
         self.g = self.c.gravity
         # contact points of each phase on the expanded model: (joint id, point in joint frame)
@@ -531,10 +536,10 @@ class TorquePolynomials:
         JlT = np.swapaxes(Jl, 1, 2)[:, None]  # (M, 1, nv, 3)
         JaT = np.swapaxes(Ja, 1, 2)[:, None]
         A = np.matmul(JlT, SK[None]) + np.matmul(JaT, C)  # (M, n_j, nv, 6)
-        G = np.einsum("jn,mjnb->mnb", masks, A)
+        G = (A * masks[None, :, :, None]).sum(axis=1)
         if not with_derivative:
             return G, None
-        F = np.einsum("kab,mb->mka", Kb, D2)  # (M, k, 3) world forces
+        F = np.matmul(Kb[None], D2[:, None, :, None])[..., 0]  # (M, k, 3) world forces
         Fs = Asum @ F  # (M, n_j, 3)
         MM = (Asum @ (pw[..., :, None] * F[..., None, :]).reshape(M_, nk, 9)).reshape(
             M_, -1, 3, 3)
@@ -545,8 +550,9 @@ class TorquePolynomials:
         Sx[..., 1, 0], Sx[..., 2, 0], Sx[..., 2, 1] = Fs[..., 2], -Fs[..., 1], Fs[..., 0]
         inner = np.matmul(MM, Ja[:, None]) - np.matmul(Sx, Jl[:, None])  # (M, n_j, 3, nv)
         Xj = np.matmul(JaT, inner)  # (M, n_j, nv, nv)
-        X = np.einsum("jm,jn,tjmn->tmn", masks, masks, Xj)
-        return G, np.triu(X) + np.swapaxes(np.triu(X, 1), 1, 2)
+        X = (Xj * (masks[:, :, None] * masks[:, None, :])[None]).sum(axis=1)
+        upper = np.triu(np.ones(X.shape[1:], dtype=bool))
+        return G, np.where(upper[None], X, np.swapaxes(X, 1, 2))
 
     def _node_store(self, nodes: np.ndarray):
         """Buffers for data.J and the contact joints' placements at phase nodes."""
@@ -580,9 +586,9 @@ class TorquePolynomials:
             Ga = G[:, nb:]
             Y[rows, :na] -= np.matmul(Ga, D2[:, :, None])[..., 0]
             if D is not None:
-                D[0, rows, :na] -= H[:, nb:] + np.matmul(Ga, D[0, rows, na:])
-                D[1, rows, :na] -= np.matmul(Ga, D[1, rows, na:])
-                D[2, rows, :na] -= np.matmul(Ga, D[2, rows, na:])
+                D[rows, 0, :na] -= H[:, nb:] + np.matmul(Ga, D[rows, 0, na:])
+                D[rows, 1, :na] -= np.matmul(Ga, D[rows, 1, na:])
+                D[rows, 2, :na] -= np.matmul(Ga, D[rows, 2, na:])
 
     def _values_chebyshev(self, P: np.ndarray) -> PolyValues:
         Q, V, A = self._cheb_states(P)
@@ -612,7 +618,7 @@ class TorquePolynomials:
         nb, na, nv = self.c.n_base, self.n_act, self.c.nv
         M = Q.shape[0]
         Y = np.empty((M, self.n_out))
-        D = np.empty((3, M, self.n_out, nv))  # d y / d(q, v, a) at every node
+        D = np.empty((M, 3, self.n_out, nv))  # d y / d(q, v, a) at every node
         Hc = np.empty((3, M, 6, nv))  # centroidal momentum-rate derivatives [lin; ang]
         com = np.empty((M, 3))
         dhg = np.empty((M, 6))
@@ -623,9 +629,10 @@ class TorquePolynomials:
         slot = 0
         for j in range(M):
             dq, dv, da = rnea_d(m, d, Q[j], V[j], A[j])
-            D[0, j, :na] = dq[nb:]
-            D[1, j, :na] = dv[nb:]
-            D[2, j, :na] = da[nb:]
+            Dj = D[j]
+            Dj[0, :na] = dq[nb:]
+            Dj[1, :na] = dv[nb:]
+            Dj[2, :na] = da[nb:]
             Y[j, :na] = d.tau[nb:]
             _, Hc[0, j], Hc[1, j], Hc[2, j] = cent_d(m, d)
             com[j] = d.com[0]
@@ -640,21 +647,19 @@ class TorquePolynomials:
         Y[:, na + 3:] = -F
         cx = _skew_batch(com)
         for k in range(3):
-            D[k, :, na + 3:] = -Hc[k, :, :3]
-            D[k, :, na:na + 3] = -(Hc[k, :, 3:] + np.matmul(cx, Hc[k, :, :3]))
-        D[0, :, na:na + 3] += np.matmul(_skew_batch(F), Hc[2, :, :3]) / self.mass
+            D[:, k, na + 3:] = -Hc[k, :, :3]
+            D[:, k, na:na + 3] = -(Hc[k, :, 3:] + np.matmul(cx, Hc[k, :, :3]))
+        D[:, 0, na:na + 3] += np.matmul(_skew_batch(F), Hc[2, :, :3]) / self.mass
         if nodes.size:
             self._apply_contacts(store, nodes, Y, D)
         N, n1 = self.n_intervals, self.order + 1
         Y = Y.reshape(N, n1, self.n_out)
-        D = D.reshape(3, N, n1, self.n_out, nv)
-        # dC[i, k, r, c, q] = sum_{s, j} W[i, k, j] D[s, i, j, r, q] B_s[i, j, c]
-        WB = np.einsum("ikj,sijc->sikjc", self.cheb_W, self._cheb_B_stack)  # small
-        dC = np.zeros((N, n1, self.n_out, self.degree + 1, nv))
-        for s_ in range(3):
-            dC += np.matmul(WB[s_].transpose(0, 1, 3, 2).reshape(N, n1 * (self.degree + 1), n1),
-                            D[s_].reshape(N, n1, -1)).reshape(
-                N, n1, self.degree + 1, self.n_out, nv).transpose(0, 1, 3, 2, 4)
+        # dC[i, k, r, c, q] = sum_{j, s} W[i, k, j] B_s[i, j, c] D[i, j, s, r, q]:
+        # one batched matmul over m = (j, s), then one copy into the documented layout
+        d1 = self.degree + 1
+        prod = np.matmul(self._cheb_WB, D.reshape(N, n1 * 3, self.n_out * nv))
+        dC = np.ascontiguousarray(
+            prod.reshape(N, n1, d1, self.n_out, nv).transpose(0, 1, 3, 2, 4))
         C = np.einsum("ikj,ijr->ikr", self.cheb_W, Y)
         return PolyValues(C, self.n_act), dC
 
