@@ -1,10 +1,24 @@
-"""Inverse dynamics and kinematics over generic scalars (floats, jets, intervals).
+"""Inverse dynamics and kinematics over generic scalars (floats, jets, intervals),
+and the per-interval torque / D2 polynomials with their derivative paths.
 
-Public API: :func:`rnea`, :func:`split`, :func:`joint_torques`,
-:func:`frame_placement`, :func:`contact_point_positions`, :func:`frame_jacobian`,
-:func:`contact_jacobians`, :class:`ContactPoint`.
+Numeric and generic (floats, numpy / CasADi / interval jets):
+:func:`rnea`, :func:`split` (Eq. 7 without contact forces: Γ_free and D2),
+:func:`joint_torques` (Eq. 7 first row with contact forces),
+:func:`generalized_contact_forces`, :func:`frame_placement`,
+:func:`contact_point_positions`, :func:`frame_jacobian`, :func:`contact_jacobians`,
+:class:`ContactPoint`.
+
+Along a B-spline (``repro.dynamics.paths``): :func:`spline_jets`,
+:class:`TorquePolynomials` (paths ``"chebyshev"``, ``"casadi"``, ``"numpy"``),
+:class:`ContactPhase`, :func:`closed_form_phase`, :func:`world_force_map`,
+:class:`PolyValues`.
+
+:func:`expanded_model` gives the composite-free twin of a model on which
+Pinocchio's derivative algorithms are correct (they are not with
+``JointModelComposite`` in Pinocchio 4.1).
 """
 
+from repro.dynamics.compiled import expanded_model
 from repro.dynamics.kinematics import (
     ContactPoint,
     contact_jacobians,
@@ -12,17 +26,32 @@ from repro.dynamics.kinematics import (
     frame_jacobian,
     frame_placement,
 )
+from repro.dynamics.paths import (
+    ContactPhase,
+    PolyValues,
+    TorquePolynomials,
+    closed_form_phase,
+    spline_jets,
+    world_force_map,
+)
 from repro.dynamics.rnea import rnea, split
 from repro.dynamics.torques import generalized_contact_forces, joint_torques
 
 __all__ = [
+    "ContactPhase",
     "ContactPoint",
+    "PolyValues",
+    "TorquePolynomials",
+    "closed_form_phase",
     "contact_jacobians",
     "contact_point_positions",
+    "expanded_model",
     "frame_jacobian",
     "frame_placement",
     "generalized_contact_forces",
     "joint_torques",
     "rnea",
     "split",
+    "spline_jets",
+    "world_force_map",
 ]
