@@ -125,6 +125,12 @@ def test_batched_map_and_jet_equal_the_scalar_version():
     # batched jets (intervals x wrench)
     JB = Jet(rng.normal(0, 50, (3, 4, 6)))
     assert apply_map(K, JB).shape == (4, len(cs), 3)
+    # interval coefficients: the enclosure contains the float result
+    from repro.intervals import Interval
+    c = rng.normal(0, 50, (3, 6))
+    FI = apply_map(K, Jet(Interval(c - 1e-6, c + 1e-6)))
+    assert FI.shape == (len(cs), 3)
+    assert np.all(FI.coefficients.contains(apply_map(K, c)))
 
 
 def test_casadi_jet_map_is_exact_and_differentiable():

@@ -430,7 +430,7 @@ def rates(quick: bool, rng) -> tuple[pd.DataFrame, dict]:
     cs = cc.robot_stance(robot, post.lean, True, 0.5, 2.0, 2.0)
     pos0, rot0, _, w0 = stance_arrays(cs)
     N = 20_000 if quick else 200_000
-    reps = 3
+    reps = 5
     # per-sample stances: positions jittered by 1 cm, normals tilted up to ~0.1 rad,
     # weights random: nothing is shared between samples
     pos = pos0 + rng.normal(0, 0.01, (N, *pos0.shape))
@@ -449,18 +449,21 @@ def rates(quick: bool, rng) -> tuple[pd.DataFrame, dict]:
     W = cc.static_wrench(robot, post.lean) + rng.normal(0, 20.0, (N, 6))
 
     def best(f):
+        """(min, median) wall time [s] over ``reps`` repeats (min: timeit's convention,
+        least disturbed by other jobs on the machine)."""
         ts = []
         for _ in range(reps):
             t0 = time.perf_counter()
             f()
             ts.append(time.perf_counter() - t0)
-        return float(np.median(ts))
+        return float(np.min(ts)), float(np.median(ts))
 
     t_batch = best(lambda: closed_form_batch(pos, rot, W, beta, alpha))
     t_batch_a1 = best(lambda: closed_form_batch(pos, rot, W, beta, 1.0))
     wfull = np.stack([beta * alpha, beta * alpha, beta], -1)
     Nn = min(N, 50_000)
-    t_naive = best(lambda: _naive_batch(pos[:Nn], rot[:Nn], W[:Nn], wfull[:Nn])) * N / Nn
+    t_naive = tuple(t * N / Nn for t in
+                    best(lambda: _naive_batch(pos[:Nn], rot[:Nn], W[:Nn], wfull[:Nn])))
     # check the batched result against the scalar closed form on a few samples
     Fb = closed_form_batch(pos[:50], rot[:50], W[:50], beta[:50], alpha[:50])
     err = 0.0
@@ -470,23 +473,25 @@ def rates(quick: bool, rng) -> tuple[pd.DataFrame, dict]:
         F = closed_form(ci, W[i])
         err = max(err, float(np.abs(Fb[i] - F).max() / np.abs(F).max()))
     n_scalar = 300 if quick else 2000
-    t0 = time.perf_counter()
+    ts = []
     for i in range(n_scalar):
+        t0 = time.perf_counter()
         closed_form(cs, W[i])
-    t_scalar = (time.perf_counter() - t0) / n_scalar
+        ts.append(time.perf_counter() - t0)
+    t_scalar = (float(np.min(ts)), float(np.median(ts)))
     K = closed_form_map(cs)
     t_map = best(lambda: apply_map(K, W))
+
+    def row(what, n, t, per=None):
+        per = N if per is None else per
+        return {"what": what, "samples": n, "time_per_solve_us": t[0] / per * 1e6,
+                "median_time_per_solve_us": t[1] / per * 1e6, "solves_per_s": per / t[0]}
     rows = [
-        {"what": "closed form, batched, stance changing per sample (alpha != 1)",
-         "samples": N, "time_per_solve_us": t_batch / N * 1e6, "solves_per_s": N / t_batch},
-        {"what": "closed form, batched, stance changing per sample (alpha = 1)",
-         "samples": N, "time_per_solve_us": t_batch_a1 / N * 1e6, "solves_per_s": N / t_batch_a1},
-        {"what": "naive numpy batch (einsum Ω, np.linalg.solve)", "samples": Nn,
-         "time_per_solve_us": t_naive / N * 1e6, "solves_per_s": N / t_naive},
-        {"what": "closed form, scalar call (fixed stance)", "samples": n_scalar,
-         "time_per_solve_us": t_scalar * 1e6, "solves_per_s": 1 / t_scalar},
-        {"what": "fixed stance, precomputed map K (F = K D2)", "samples": N,
-         "time_per_solve_us": t_map / N * 1e6, "solves_per_s": N / t_map},
+        row("closed form, batched, stance changing per sample (alpha != 1)", N, t_batch),
+        row("closed form, batched, stance changing per sample (alpha = 1)", N, t_batch_a1),
+        row("naive numpy batch (einsum Ω, np.linalg.solve)", Nn, t_naive),
+        row("closed form, scalar call (fixed stance)", n_scalar, t_scalar, 1),
+        row("fixed stance, precomputed map K (F = K D2)", N, t_map),
     ]
     # QP backends warm-started along a trajectory of wrenches (the lean motion's D2)
     tt, qs, vs, as_, hands = cc.flexing_motion(robot, post, 100 if not quick else 25)
@@ -508,13 +513,10 @@ def rates(quick: bool, rng) -> tuple[pd.DataFrame, dict]:
                 except (InfeasibleContactError, SolverError):
                     pass
                 tc.append(time.perf_counter() - t0)
-        rows.append({"what": f"QP {s} (inner 4-facet pyramid) warm-started along the motion: "
-                             "solver call", "samples": ok,
-                     "time_per_solve_us": float(np.median(ts)) * 1e6,
-                     "solves_per_s": 1 / float(np.median(ts))})
-        rows.append({"what": f"QP {s} ... whole ContactQP.solve call (incl. metrics)",
-                     "samples": len(tc), "time_per_solve_us": float(np.median(tc)) * 1e6,
-                     "solves_per_s": 1 / float(np.median(tc))})
+        rows.append(row(f"QP {s} (inner 4-facet pyramid) warm-started along the motion: "
+                        "solver call", ok, (float(np.min(ts)), float(np.median(ts))), 1))
+        rows.append(row(f"QP {s} ... whole ContactQP.solve call (incl. metrics)", len(tc),
+                        (float(np.min(tc)), float(np.median(tc))), 1))
     df = pd.DataFrame(rows)
     return df, {"batch_vs_scalar_max_rel_err": err, "trajectory_wrenches": len(traj),
                 "loadavg": load}
@@ -578,6 +580,7 @@ def _report(ctx, summary, cov, rt, cont, extra) -> str:
              f"- seed: {ctx.seed}; quick: {ctx.quick}", ""]
     r = rt.set_index("what")["solves_per_s"]
     tps = rt.set_index("what")["time_per_solve_us"]
+    med0 = rt.set_index("what")["median_time_per_solve_us"]
     b = r.iloc[0]
     lines += ["## Rates against the issue's targets", "",
               f"- batched closed form, stance changing per sample (8 sole corners + 2 hands, "
@@ -585,16 +588,22 @@ def _report(ctx, summary, cov, rt, cont, extra) -> str:
               f"{'met' if b >= 1e6 else 'NOT met, ' + format(b / 1e6, '.2f') + '×'}); "
               f"α = 1: {r.iloc[1]:.3g}/s; naive numpy baseline {r.iloc[2]:.3g}/s "
               f"(speed-up {r.iloc[0] / r.iloc[2]:.1f}×).",
-              f"- scalar call {tps.iloc[3]:.1f} µs; fixed-stance map K: {r.iloc[4]:.3g} solves/s.",
+              f"- scalar call {tps.iloc[3]:.1f} µs (median {med0.iloc[3]:.1f} µs); fixed-stance "
+              f"map K: {r.iloc[4]:.3g} solves/s.",
+              "- rates are best of 5 repeats (timeit's convention); medians are in rates.csv.",
               ]
+    med = rt.set_index("what")["median_time_per_solve_us"]
     qp_rows = rt[rt.what.str.contains("solver call")]
     if len(qp_rows):
-        best = qp_rows.loc[qp_rows.time_per_solve_us.idxmin()]
+        best = qp_rows.loc[qp_rows.median_time_per_solve_us.idxmin()]
         lines.append(f"- fastest QP warm-started along the motion: {best.what.split(' (')[0]}"
-                     f", {best.time_per_solve_us:.1f} µs per solver call = "
-                     f"{best.time_per_solve_us / tps.iloc[0]:.0f}× the batched closed form's "
-                     f"time per sample, {best.time_per_solve_us / tps.iloc[3]:.2f}× the scalar "
-                     f"closed-form call (target: within 3× of the closed form per sample).")
+                     f", median {best.median_time_per_solve_us:.1f} µs per solver call = "
+                     f"{best.median_time_per_solve_us / med.iloc[0]:.0f}× the batched closed "
+                     f"form's median time per sample, "
+                     f"{best.median_time_per_solve_us / med.iloc[3]:.2f}× the median scalar "
+                     f"closed-form call (target: within 3× of the closed form per sample: "
+                     f"{'met' if best.median_time_per_solve_us <= 3 * med.iloc[0] else 'NOT met'}"
+                     f" against the batched closed form).")
     lines += ["", "## Methods on the test set", "", to_markdown(summary), "",
               "## Support region usable by the closed form", "", to_markdown(cov), "",
               "## Continuous Eq. 8 certificates (random force polynomials)", "",
@@ -628,7 +637,10 @@ def run(ctx) -> dict:
                 f"sgm: shifted geometric mean (shift {SHIFT_US:g} µs) of the solver-call time.")
     write_table(cov, out / "coverage.csv", "Static CoM region usable by the closed form",
                 "Grid of CoM ground positions (CoM height of the posture), μ = 0.5, β = α = 1.")
-    write_table(rt, out / "rates.csv", "Rates measured in one run (median of 3 repeats)")
+    write_table(rt, out / "rates.csv", "Rates measured in one run",
+                "time_per_solve_us / solves_per_s: best of 5 repeats (batched, map) or fastest "
+                "call (scalar, QP); median_time_per_solve_us: the median.  One core, shared "
+                "machine: see the load average in REPORT.md.")
     write_table(cont, out / "continuous.csv", "Eq. 8 over an interval: certificates",
                 "Random force polynomials on [0, 0.1] s, fmin = 1 N; truth by 2001 samples + "
                 "bounded refinement; tightness = certified & true / true.")
