@@ -224,14 +224,18 @@ def run(ctx) -> dict:
     jet_times = {}
     for order in cfg["jet_orders"]:
         qj, vj, aj = spline_jets(spline, P, edges, order)
-        t = _median_time(lambda qj=qj, vj=vj, aj=aj: rnea(robot, qj, vj, aj), cfg["repeat"])
+        t, tc = _median_time(lambda qj=qj, vj=vj, aj=aj: rnea(robot, qj, vj, aj),
+                             2 * cfg["repeat"], cpu=True)
         ts = _median_time(lambda qj=qj, vj=vj, aj=aj: split(robot, qj, vj, aj), cfg["repeat"])
-        jet_times[order] = t
+        jet_times[order] = (t, tc)
         add("jet-rnea", cfg["robot"], "numpy jets", f"rnea order {order}, "
             f"{cfg['n_intervals']} intervals", t * 1e3, "ms")
+        add("jet-rnea", cfg["robot"], "numpy jets", f"rnea order {order}, "
+            f"{cfg['n_intervals']} intervals, CPU time", tc * 1e3, "ms")
         add("jet-rnea", cfg["robot"], "numpy jets", f"split order {order}, "
             f"{cfg['n_intervals']} intervals", ts * 1e3, "ms")
         summary[f"jet_rnea_order{order}_ms"] = t * 1e3
+        summary[f"jet_rnea_order{order}_cpu_ms"] = tc * 1e3
 
     # 3. derivative paths, each in a subprocess ---------------------------------------------
     base = dict(robot=cfg["robot"], n_ctrl=cfg["n_ctrl"], duration=cfg["duration"],
@@ -324,6 +328,8 @@ def run(ctx) -> dict:
     ax = axes[0]
     ax.bar(x - 0.2, vals_ms, 0.4, label="values")
     ax.bar(x + 0.2, jac_ms, 0.4, label="values + Jacobian")
+    jac_cpu = [results[k].get("jacobian_cpu_s", np.nan) * 1e3 for k in labels]
+    ax.plot(x + 0.2, jac_cpu, "k_", ms=14, mew=2, label="values + Jacobian, CPU time")
     ax.axhline(TARGET_EVAL_S * 1e3, color="k", ls="--", lw=1, label="target 20 ms")
     ax.set_yscale("log")
     ax.set_xticks(x, labels, rotation=20, ha="right", fontsize=8)
@@ -332,7 +338,11 @@ def run(ctx) -> dict:
     ax.legend(fontsize=8)
     ax = axes[1]
     o = sorted(jet_times)
-    ax.plot(o, [jet_times[k] * 1e3 for k in o], "o-")
+    ax.plot(o, [jet_times[k][0] * 1e3 for k in o], "o-", label="wall time (median)")
+    ax.plot(o, [jet_times[k][1] * 1e3 for k in o], "s--", label="CPU time (median)")
+    ax.set_xticks(o)
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=8)
     ax.set_xlabel("jet order")
     ax.set_ylabel("numpy-jet RNEA, one batched call [ms]")
     ax.set_title(f"{cfg['robot']}: all {cfg['n_intervals']} intervals at once")
