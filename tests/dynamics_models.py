@@ -122,32 +122,46 @@ def all_models() -> dict[str, pin.Model]:
         "humanoid_ff": humanoid_sample(),
         "custom_composite": custom_model(0),
         "talos_composite": talos_composite(),
+        "spherical_chain": spherical_chain(),
     }
     d.update({f"repro:{k}": v for k, v in suite_models().items()})
     return d
 
 
 def random_states(m: pin.Model, n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(q, v, a) batches (n, nq), (n, nv), (n, nv), seeded."""
+    """(q, v, a) batches (n, nq), (n, nv), (n, nv), seeded (numpy's generator only:
+    quaternions of free-flyer and spherical joints are drawn from it and normalised)."""
     rng = np.random.default_rng(seed)
     lo = np.where(np.isfinite(m.lowerPositionLimit), m.lowerPositionLimit, -1.0)
     hi = np.where(np.isfinite(m.upperPositionLimit), m.upperPositionLimit, 1.0)
     lo = np.maximum(lo, -3.0)
     hi = np.minimum(hi, 3.0)
-    Q = np.empty((n, m.nq))
-    for i in range(n):
-        if m.nq == m.nv:
-            Q[i] = rng.uniform(lo, hi)
-        else:
-            Q[i] = pin.randomConfiguration(m, lo, hi)
-            # pin's RNG is not seeded by numpy: overwrite the non-quaternion part
-            # and re-draw quaternions from rng for reproducibility
-            j = m.joints[1]
-            if j.shortname() == "JointModelFreeFlyer":
-                Q[i, :3] = rng.uniform(-1, 1, 3)
-                qu = rng.standard_normal(4)
-                Q[i, 3:7] = qu / np.linalg.norm(qu)
-                Q[i, 7:] = rng.uniform(lo[7:], hi[7:])
+    Q = rng.uniform(lo, hi, (n, m.nq))
+    for j in range(1, m.njoints):
+        jm = m.joints[j]
+        sn, iq = jm.shortname(), jm.idx_q
+        if sn in ("JointModelFreeFlyer", "JointModelSpherical"):
+            k = iq + (3 if sn == "JointModelFreeFlyer" else 0)
+            if sn == "JointModelFreeFlyer":
+                Q[:, iq:iq + 3] = rng.uniform(-1, 1, (n, 3))
+            qu = rng.standard_normal((n, 4))
+            Q[:, k:k + 4] = qu / np.linalg.norm(qu, axis=1, keepdims=True)
     V = rng.standard_normal((n, m.nv))
     A = rng.standard_normal((n, m.nv))
     return Q, V, A
+
+
+@functools.cache
+def spherical_chain() -> pin.Model:
+    """RX -> Spherical -> RY -> Spherical chain with random placements and inertias."""
+    rng = np.random.default_rng(3)
+    m = pin.Model()
+    parent = 0
+    for k, jm in enumerate([pin.JointModelRX(), pin.JointModelSpherical(), pin.JointModelRY(),
+                            pin.JointModelSpherical()]):
+        placement = pin.SE3(pin.exp3(rng.standard_normal(3)), rng.uniform(-0.3, 0.3, 3))
+        parent = m.addJoint(parent, jm, placement, f"s{k}")
+        m.appendBodyToJoint(parent, _inertia(rng), pin.SE3.Identity())
+        m.addFrame(pin.Frame(f"fs{k}", parent, 0, pin.SE3(np.eye(3), rng.uniform(-0.2, 0.2, 3)),
+                             pin.FrameType.OP_FRAME))
+    return m
