@@ -11,12 +11,12 @@ from repro import studies
 def test_bench_contact_quick(tmp_path):
     s = studies.run("bench-contact", out=tmp_path, quick=True, show_progress=False)
     d = tmp_path / "paper_results" / "bench_contact_quick"
-    for f in ("results", "summary", "coverage", "rates", "continuous"):
+    for f in ("results", "coverage", "rates", "continuous"):
         assert (d / f"{f}.csv").exists() and (d / f"{f}.md").exists()
     assert (d / "REPORT.md").read_text().startswith("# bench-contact report")
     run = json.loads((d / "run.json").read_text())
     assert run["extra"]["problems"] == s["problems"] > 20
-    summ = pd.read_csv(d / "summary.csv").set_index("method")
+    summ = pd.read_csv(d / "results.csv").set_index("method")
     # exact-cone methods and inner pyramids succeed on every feasible problem and sit on
     # the SOCP optimum to solver tolerance; the closed form does not always satisfy Eq. 8
     assert summ.loc["socp/clarabel-native", "success_rate"] == 1.0
@@ -29,7 +29,7 @@ def test_bench_contact_quick(tmp_path):
     assert summ.loc["qp_2d/quadprog", "success_rate"] == 1.0
     # outer pyramids admit sliding forces somewhere
     assert summ.loc["qp/quadprog/outer4", "max_cone_violation_N"] > 1e-3
-    res = pd.read_csv(d / "results.csv")
+    res = pd.read_csv(d / "rows.csv")
     qp = res[(res.method == "qp/quadprog/inner4") & res.found]
     assert np.all(qp.ne_residual < 1e-9)
     # the SOCP reference is its own distance 0

@@ -20,9 +20,9 @@ contact problems written as data (in the spirit of qpbenchmark):
   every sample, a naive numpy version, the scalar call, the fixed-stance map,
   and every QP backend warm-started along a wrench trajectory.
 
-Outputs in ``paper_results/bench_contact/``: ``results.csv`` (one row per
-problem × method, tidy), ``summary.csv``, ``coverage.csv``, ``rates.csv``,
-``continuous.csv`` (each with a markdown twin) and ``REPORT.md``.
+Outputs in ``paper_results/bench_contact/``: ``results.csv`` (per method),
+``coverage.csv``, ``rates.csv``, ``continuous.csv`` (each with a markdown
+twin), ``rows.csv`` (tidy, one row per problem × method, CSV only) and ``REPORT.md``.
 """
 
 from __future__ import annotations
@@ -604,7 +604,31 @@ def _report(ctx, summary, cov, rt, cont, extra) -> str:
                      f"closed-form call (target: within 3× of the closed form per sample: "
                      f"{'met' if best.median_time_per_solve_us <= 3 * med.iloc[0] else 'NOT met'}"
                      f" against the batched closed form).")
-    lines += ["", "## Methods on the test set", "", to_markdown(summary), "",
+    sm = summary.set_index("method")
+    cf, cf2 = sm.loc["closed_form"], sm.loc["closed_form_2d"]
+    inner = sm[sm.index.str.contains("/inner")]
+    outer = sm[sm.index.str.contains("/outer")]
+    sound = cont[~cont.certificate.str.startswith("UNSOUND")]
+    unsound = cont[cont.certificate.str.startswith("UNSOUND")]
+    lines += ["", "## Key numbers (generated)", "",
+              f"- The paper's closed form satisfies Eq. 8 (exact cone and F_n >= 0, within "
+              f"{TOL_REL:g}·m g) on {100 * cf.success_rate:.1f} % of the "
+              f"{int(cf.feasible_problems)} feasible 3D problems (2D: "
+              f"{100 * cf2.success_rate:.1f} % of {int(cf2.feasible_problems)}); worst cone "
+              f"violation {cf.max_cone_violation_N:.1f} N, worst pulling force "
+              f"{cf.max_unilaterality_violation_N:.1f} N; it is at "
+              f"{cf.median_dist_to_socp:.1e} (median) / {cf.max_dist_to_socp:.2f} (max) "
+              "relative distance from the exact-cone optimum of the same cost.",
+              f"- Inner pyramids: success {100 * inner.success_rate.min():.1f}–"
+              f"{100 * inner.success_rate.max():.1f} % over backends; outer pyramids: "
+              f"{100 * outer.success_rate.min():.1f}–{100 * outer.success_rate.max():.1f} % "
+              f"(they admit sliding forces up to {outer.max_cone_violation_N.max():.1f} N).",
+              f"- Continuous Eq. 8 certificates: {int(sound.false_certificates.sum())} false "
+              f"certificates for the sound ones over {int(sound.curves.sum())} "
+              "(certificate, curve) pairs; "
+              f"{int(unsound.false_certificates.sum())} for the unsound variants (outer "
+              "pyramid, scalar form without F_n >= fmin, truncated-jet product).",
+              "", "## Methods on the test set", "", to_markdown(summary), "",
               "## Support region usable by the closed form", "", to_markdown(cov), "",
               "## Continuous Eq. 8 certificates (random force polynomials)", "",
               to_markdown(cont), "", "## Rates", "", to_markdown(rt), "",
@@ -628,13 +652,14 @@ def run(ctx) -> dict:
     rt, extra = rates(ctx.quick, rng)
     cont = continuous(ctx.quick, rng)
     out = ctx.results_dir
-    write_table(df, out / "results.csv", "bench-contact: every problem × method",
-                "Tidy: one row per (problem, method).  Violations in N; NE residual relative "
-                "to m g; dist_to_socp = ‖F − F_socp‖/‖F_socp‖.")
-    write_table(summary, out / "summary.csv", "bench-contact: per method",
+    # the tidy per-(problem, method) table is large: CSV only (no markdown twin)
+    df.to_csv(out / "rows.csv", index=False, float_format="%.6g")
+    write_table(summary, out / "results.csv", "bench-contact: per method",
                 f"Success: NE residual, exact-cone and unilaterality violations all <= "
                 f"{TOL_REL:g}·m g, over the problems the exact-cone reference solves.  "
-                f"sgm: shifted geometric mean (shift {SHIFT_US:g} µs) of the solver-call time.")
+                f"sgm: shifted geometric mean (shift {SHIFT_US:g} µs) of the solver-call time.  "
+                "Every (problem, method) row is in rows.csv (violations in N; NE residual "
+                "relative to m g; dist_to_socp = ‖F − F_socp‖/‖F_socp‖).")
     write_table(cov, out / "coverage.csv", "Static CoM region usable by the closed form",
                 "Grid of CoM ground positions (CoM height of the posture), μ = 0.5, β = α = 1.")
     write_table(rt, out / "rates.csv", "Rates measured in one run",
