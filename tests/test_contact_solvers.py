@@ -143,3 +143,33 @@ def test_unknown_solver_and_bad_options_raise():
         ContactQP(cs).solve(np.full(6, np.nan))
     with pytest.raises(InputError):
         ContactQP(cs).solve(static_wrench(), initvals=np.zeros((3, 3)))
+
+
+def test_unilaterality_only_qp_and_planar_qp():
+    from repro.contact import Contact2D, closed_form_2d
+    from repro.contact.planar import solve_qp_2d
+    cs = double_support(mu=0.5)
+    d2 = static_wrench(com=(0.06, 0.01, 0.7))
+    sol = solve_qp(cs, d2, solver="quadprog", cone="none")
+    assert np.abs(sol.forces - closed_form(cs, d2)).max() < 1e-8 * np.abs(sol.forces).max()
+    # planar: exact (linear) cone; compare with scipy's SLSQP on the same problem
+    import scipy.optimize
+    pc = [Contact2D.from_normal([-0.06, 0.0], [0, 1], 0.3),
+          Contact2D.from_normal([0.16, 0.0], [0, 1], 0.3),
+          Contact2D.from_normal([0.45, 0.6], [0, 1], 0.3, beta=2.0)]
+    d = np.array([30.0, 150.0, -569.0])
+    F = closed_form_2d(pc, d)
+    assert np.any(np.abs(F[:, 0]) > 0.3 * F[:, 1] + 1.0)            # closed form slides
+    q = solve_qp_2d(pc, d)
+    assert q.cone_violation < 1e-9 and q.newton_euler_residual < 1e-9 * np.linalg.norm(d)
+    from repro.contact.planar import grasp_matrix_2d
+    G = grasp_matrix_2d(pc)
+    w = np.array([1, 1, 1, 1, 2, 2.0])
+    cons = [{"type": "eq", "fun": lambda f: G @ f + d}] + [
+        {"type": "ineq", "fun": lambda f, i=i: 0.3 * f[2 * i + 1] - abs(f[2 * i])}
+        for i in range(3)]
+    r = scipy.optimize.minimize(lambda f: 0.5 * np.sum(w * f ** 2), F.ravel(), method="SLSQP",
+                                constraints=cons, options={"ftol": 1e-12, "maxiter": 500})
+    assert abs(q.objective - r.fun) <= 1e-6 * r.fun
+    assert np.abs(q.forces.ravel() - r.x).max() < 1e-3 * np.abs(r.x).max()
+    assert np.abs(solve_qp_2d(pc, d, solver="proxqp").forces - q.forces).max() < 1e-6 * 600
