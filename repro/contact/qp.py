@@ -12,7 +12,9 @@ same equality).  Units: [N], [N·m], [m], [s].
 
 from __future__ import annotations
 
+import functools
 import time
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -40,10 +42,25 @@ DEFAULT_OPTIONS: dict[str, dict] = {
 }
 
 
+@functools.cache
+def _usable(solver: str) -> bool:
+    """Whether a qpsolvers backend solves a tiny QP (installed, licensed, working)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            x = qpsolvers.solve_qp(np.eye(2), np.array([1.0, 1.0]), np.array([[1.0, 1.0]]),
+                                   np.array([-1.0]), solver=solver,
+                                   **DEFAULT_OPTIONS.get(solver, {}))
+    except Exception:               # missing licence, broken install, ...
+        return False
+    return x is not None and bool(np.allclose(x, [-1.0, -1.0], atol=1e-4))
+
+
 def available_qp_solvers() -> list[str]:
-    """Backends usable by :class:`ContactQP`: qpsolvers' installed ones plus native paths."""
-    nat = [s for s in NATIVE if "proxqp" in qpsolvers.available_solvers]
-    return sorted(qpsolvers.available_solvers) + nat
+    """Backends usable by :class:`ContactQP`: qpsolvers' installed backends that solve a
+    tiny QP (a commercial one without a licence is left out), plus native paths."""
+    qs = [s for s in sorted(qpsolvers.available_solvers) if _usable(s)]
+    return qs + [s for s in NATIVE if "proxqp" in qs]
 
 
 def _check_solver(solver: str) -> None:

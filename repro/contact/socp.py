@@ -14,7 +14,9 @@ Both solve the scaled problem (:mod:`repro.contact.scaling`).  Units: [N], [N·m
 
 from __future__ import annotations
 
+import functools
 import time
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -36,8 +38,24 @@ _INFEASIBLE = ("PrimalInfeasible", "AlmostPrimalInfeasible", "infeasible",
                "infeasible_inaccurate")
 
 
+@functools.cache
+def _usable(solver: str) -> bool:
+    """Whether a cvxpy conic solver actually solves a tiny SOCP (installed and licensed)."""
+    import cvxpy as cp
+    x = cp.Variable(3)
+    prob = cp.Problem(cp.Minimize(cp.sum_squares(x)), [cp.SOC(x[2], x[:2]), x[2] >= 1.0])
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            prob.solve(solver=solver)
+    except Exception:               # missing licence, broken install, ...
+        return False
+    return prob.status in ("optimal", "optimal_inaccurate")
+
+
 def available_socp_solvers() -> list[str]:
-    """``"clarabel-native"`` (if clarabel is installed) and cvxpy's installed conic solvers."""
+    """``"clarabel-native"`` (if clarabel is installed) and the conic solvers of cvxpy that
+    are installed *and usable* (a commercial solver without a licence is left out)."""
     out = []
     try:
         import clarabel  # noqa: F401
@@ -46,7 +64,7 @@ def available_socp_solvers() -> list[str]:
         pass
     import cvxpy as cp
     conic = {"CLARABEL", "SCS", "ECOS", "MOSEK", "CVXOPT", "GUROBI", "COPT"}
-    out += sorted(s.lower() for s in cp.installed_solvers() if s in conic)
+    out += sorted(s.lower() for s in cp.installed_solvers() if s in conic and _usable(s))
     return out
 
 
