@@ -332,7 +332,8 @@ def run(ctx) -> dict:
     ax.plot(x + 0.2, jac_cpu, "k_", ms=14, mew=2, label="values + Jacobian, CPU time")
     ax.axhline(TARGET_EVAL_S * 1e3, color="k", ls="--", lw=1, label="target 20 ms")
     ax.set_yscale("log")
-    ax.set_xticks(x, labels, rotation=20, ha="right", fontsize=8)
+    ticks = [k if "jacobian_s" in results[k] else f"{k} (values only)" for k in labels]
+    ax.set_xticks(x, ticks, rotation=20, ha="right", fontsize=8)
     ax.set_ylabel("time per evaluation [ms]")
     ax.set_title(f"{cfg['robot']}: {cfg['n_intervals']} intervals, order {cfg['order']}")
     ax.legend(fontsize=8)
