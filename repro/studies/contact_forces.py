@@ -187,6 +187,8 @@ def _plot_violations(ctx, df):
     ax[1].set_xlabel("μ")
     ax[1].set_ylabel("max over problems of (‖F_t‖ − μF_n)⁺ [% of m g]")
     ax[1].set_title("worst cone violation (colours as on the left)")
+    ax[1].text(0.02, 0.97, "(‖F_t‖ − μF_n)⁺ also counts pulling contacts\n(F_n < 0), "
+               "for which it grows with μ", transform=ax[1].transAxes, va="top", fontsize=7)
     ax[0].legend(fontsize=7)
     var = df.groupby(["variant", "stance"]).violates_eq8.mean().unstack()
     var = var.reindex(["pinv", "alpha=0.5", "alpha=4", "beta_hands=0.25", "beta_hands=4"])
