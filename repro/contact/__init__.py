@@ -3,11 +3,12 @@
 * :mod:`~repro.contact.contact`: :class:`Contact`, grasp matrix, wrench helpers;
 * :mod:`~repro.contact.closed_form`: the paper's closed form (Eqs. 9-15): scalar,
   batched over samples, constant map K (F = K·D2) and on jets;
-* :mod:`~repro.contact.planar`: the sagittal 2D variant (3×3 Ω);
+* :mod:`~repro.contact.planar`: the sagittal 2D variant (3×3 Ω, exact-cone planar QP);
 * :mod:`~repro.contact.cones`: Coulomb-cone checks and linearised pyramids;
 * :mod:`~repro.contact.qp`: Eq. 9's cost under linearised cones (qpsolvers backends);
 * :mod:`~repro.contact.socp`: exact cones (Clarabel native, cvxpy);
-* :mod:`~repro.contact.continuous`: Eq. 8 certified over an interval (Bernstein).
+* :mod:`~repro.contact.continuous`: Eq. 8 certified over an interval (Bernstein);
+* :mod:`~repro.contact.stances`: stances from geometry or from a robot model.
 
 Conventions: wrench ``D2 = [Mx, My, Mz, Fx, Fy, Fz]`` (world frame, moments
 about the world origin), forces (n, 3) in each contact's local frame
@@ -56,6 +57,7 @@ from repro.contact.planar import (
     closed_form_map_2d,
     grasp_matrix_2d,
     planar_to_3d,
+    solve_qp_2d,
     wrench_of_forces_2d,
 )
 from repro.contact.qp import ContactQP, available_qp_solvers, solve_qp
@@ -70,6 +72,6 @@ __all__ = [
     "friction_polynomial", "grasp_matrix", "grasp_matrix_2d", "hull_margins", "in_cone",
     "in_pyramid", "newton_euler_residual", "objective", "omega", "planar_to_3d",
     "pyramid_facets", "pyramid_rows", "sampled_margin", "scalar_margins", "skew", "solve_qp",
-    "solve_socp", "stance_arrays", "unilaterality_violation", "weight_wrench",
+    "solve_qp_2d", "solve_socp", "stance_arrays", "unilaterality_violation", "weight_wrench",
     "wrench_of_forces", "wrench_of_forces_2d",
 ]
