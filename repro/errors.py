@@ -64,3 +64,8 @@ class SolverError(ReproError):
 
 class ScenarioError(ReproError, ValueError):
     """A scenario file is invalid; the message names the offending field."""
+
+
+class OverdeterminedError(ScenarioError):
+    """A motion problem has more (or redundant) equality constraints than its
+    degrees of freedom allow; the message gives the counts and the rank."""

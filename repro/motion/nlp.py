@@ -1,0 +1,707 @@
+"""CasADi / IPOPT transcription of a :class:`repro.motion.problem.Problem`, and its solve.
+
+Derivative path: CasADi jets of the generic RNEA (:mod:`repro.dynamics`) on
+one evaluation point, symbolic in the ``degree + 1`` control points of its
+knot span (``P_w``) with the span's Taylor map ``T`` (numeric) and the
+phase's closed-form map ``K`` and contact frames ``A`` (numeric) as further
+inputs; ``Function.map`` over the points.  One point's function returns the
+order-n Taylor coefficients (about the point, local time τ [s]) of
+
+* Γ = Γ_free − [Σ_i J_iᵀ A_i K_i D2]_actuated (n_act) [N·m]: the joint
+  torques with the closed-form contact forces (Eq. 7 first row, Eqs. 9-15);
+* the local contact forces F_i = K_i D2 (t, n) of every robot contact point [N];
+* the pose (x, z, sin pitch) of every robot contact frame and the (x, z) of
+  every contact point [m];
+* and ∫_0^h Σ Γ² dτ [N²·m²·s], exact for the order-n polynomial (full-degree
+  product, :func:`repro.polynomials.poly_mul` / ``poly_integral``).
+
+This is the jets-of-the-generic-RNEA path of :mod:`repro.dynamics.paths`
+(``"casadi"``) extended by the contact-force term Jᵀ F, which that module
+does not provide (it returns Γ_free and D2 only).
+
+Constraint rows per method (``constraints.method``):
+
+* ``taylor`` (the paper, Eqs. 2-5) and ``taylor_model``: Bernstein
+  coefficients of the Taylor polynomials on every interval (torque within
+  ±Γ_max; friction μF_n ∓ F_t >= 0 and F_n >= fmin on the Bernstein control
+  points of the force vector — the planar cone is polyhedral, so this is the
+  sound vector-hull condition of :mod:`repro.contact.continuous`, exact cone;
+  contact drift |b − target| <= ε).  ``taylor_model`` tightens the torque
+  limits per interval by rigorous remainder margins in an outer loop
+  (:func:`repro.continuous.certified_margin_loop`) until the final solution
+  certifies;
+* ``chebyshev``: the same on the interpolant at order + 1 Chebyshev nodes per
+  interval (values → Bernstein by one constant matrix);
+* ``grid``: the values at ``grid_samples`` uniform times (the baseline).
+
+Rows are scaled: torques by Γ_max, forces by m·g, drift by ε.  Position limits
+are variable bounds on the control points of the actuated joints, velocity
+limits linear rows on the derivative control points (convex hull, §1).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from repro import bernstein
+from repro.errors import InputError, SolverError
+from repro.motion.problem import Family, Problem
+
+G = 9.81  # [m/s²]
+
+
+# --------------------------------------------------------------------------- point function
+def point_maps(spline, t: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Windows and Taylor maps of the spline at times t (the span on the right at a knot).
+
+    Returns:
+        (first control point (m,), T (m, order + 3, degree + 1)) with
+        q^{(k)}(t)/k! = T[:, k] @ P[first : first + degree + 1].
+    """
+    t = np.asarray(t, dtype=float)
+    d = spline.degree
+    span = np.asarray(spline.span_index(t), dtype=int)
+    M = spline.taylor_map(t, order + 2)
+    idx = span[:, None] + np.arange(d + 1)[None, :]
+    return span, np.take_along_axis(M, idx[:, None, :], axis=2)
+
+
+def _obj(m: ca.SX, rows: list[int], factors: list[float]) -> np.ndarray:
+    nq = m.size2()
+    out = np.empty((len(rows), nq), dtype=object)
+    for a, (k, f) in enumerate(zip(rows, factors, strict=True)):
+        for j in range(nq):
+            out[a, j] = m[k, j] * f
+    return out
+
+
+def point_function(prob: Problem, order: int, h: float) -> ca.Function:
+    """CasADi function of one evaluation point (see the module docstring).
+
+    Inputs: ``P`` ((degree+1)·nq), ``T`` ((order+3)·(degree+1)), ``K``
+    (2·n_pts·3, row-major (2 n_pts, 3)), ``A`` (n_pts·4, row-major (n_pts, 2, 2)).
+    Outputs (degree-major, entry k·m + r): ``gam`` ((order+1)·n_act),
+    ``fl`` ((order+1)·2 n_pts), ``pose`` ((order+1)·3 n_frames),
+    ``pts`` ((order+1)·2 n_pts), ``cost`` (1).
+    """
+    from repro.dynamics import ContactPoint, frame_placement, generalized_contact_forces, split
+    from repro.polynomials import poly_integral, poly_mul
+    from repro.taylor import Jet, stack
+
+    robot = prob.robot
+    model = robot.model
+    n, d, nq = order, prob.spline.degree, robot.nq
+    nb, na = robot.n_base, robot.n_actuated
+    npt = len(prob.points)
+    frames = list(robot.contact_frames)
+    Pw = ca.SX.sym("P", (d + 1) * nq)
+    Tw = ca.SX.sym("T", (n + 3) * (d + 1))
+    Kw = ca.SX.sym("K", 2 * npt * 3)
+    Aw = ca.SX.sym("A", npt * 4)
+    Pm = ca.reshape(Pw, nq, d + 1).T
+    Tm = ca.reshape(Tw, d + 1, n + 3).T
+    Qc = ca.mtimes(Tm, Pm)  # (n + 3, nq)
+    qj = Jet(_obj(Qc, list(range(n + 1)), [1.0] * (n + 1)))
+    vj = Jet(_obj(Qc, list(range(1, n + 2)), [float(k + 1) for k in range(n + 1)]))
+    aj = Jet(_obj(Qc, list(range(2, n + 3)), [float((k + 1) * (k + 2)) for k in range(n + 1)]))
+    g, w = split(model, qj, vj, aj)
+    wc = w.coefficients  # (n + 1, 6): D2 = [Mx, My, Mz, Fx, Fy, Fz]
+    d2 = [wc[:, 1], wc[:, 3], wc[:, 5]]  # planar [My, Fx, Fz]
+    K = [[Kw[r * 3 + j] for j in range(3)] for r in range(2 * npt)]
+    A = [[[Aw[p * 4 + a * 2 + b] for b in range(2)] for a in range(2)] for p in range(npt)]
+    fl = np.empty((n + 1, npt, 2), dtype=object)
+    fw = np.empty((n + 1, npt, 3), dtype=object)
+    for k in range(n + 1):
+        for p in range(npt):
+            loc = [sum((K[2 * p + c][j] * d2[j][k] for j in range(3)), ca.SX(0.0))
+                   for c in range(2)]
+            fl[k, p] = loc
+            fx = A[p][0][0] * loc[0] + A[p][0][1] * loc[1]
+            fz = A[p][1][0] * loc[0] + A[p][1][1] * loc[1]
+            fw[k, p] = [fx, ca.SX(0.0), fz]
+    pts = [ContactPoint(pt.frame, pt.local) for pt in prob.points]
+    gcf = generalized_contact_forces(model, qj, pts, Jet(fw))
+    gam = g - gcf[nb:]
+    gc = np.asarray(gam.coefficients)  # (n + 1, na)
+    poses = []
+    for f in frames:
+        R, pos = frame_placement(model, qj, robot.contact_frames[f].frame)
+        poses.append(stack([pos[0], pos[2], R[0, 2]], axis=0))
+    pose_c = np.asarray(stack(poses, axis=0).coefficients).reshape(n + 1, -1)
+    from repro.dynamics import contact_point_positions
+
+    P3 = contact_point_positions(model, qj, pts)  # (npt, 3)
+    pc = np.asarray(P3.coefficients)[:, :, [0, 2]].reshape(n + 1, -1)
+    # exact ∫_0^h Σ_r Γ_r(τ)² dτ of the order-n polynomials
+    cost = ca.SX(0.0)
+    if h > 0:
+        for r in range(na):
+            a = gc[:, r]
+            sq = poly_mul(a, a)
+            cost = cost + poly_integral(sq, 0.0, h)
+    f = ca.Function(
+        f"motion_point_o{order}", [Pw, Tw, Kw, Aw],
+        [ca.vertcat(*gc.reshape(-1)), ca.vertcat(*fl.reshape(-1)),
+         ca.vertcat(*pose_c.reshape(-1)), ca.vertcat(*pc.reshape(-1)), cost],
+        ["P", "T", "K", "A"], ["gam", "fl", "pose", "pts", "cost"])
+    return f
+
+
+# --------------------------------------------------------------------------- transcription
+@dataclass
+class PointSet:
+    """Evaluation points of one mapped point function: times [s], phase, inputs."""
+
+    times: np.ndarray
+    phase: np.ndarray
+    order: int
+    outputs: dict[str, ca.MX] = field(default_factory=dict)
+
+
+@dataclass
+class Transcription:
+    """The NLP: ``min f(x)`` s.t. ``lbg <= g(x) <= ubg``, ``lbx <= x <= ubx``.
+
+    Attributes:
+        x: MX symbol (n_ctrl·nq) (control points, C order); f, g: MX expressions.
+        lbg, ubg: numpy bounds of g; families: constraint families; slices:
+            family name -> slice of g.
+        equality_rows: indices of rows with lbg == ubg.
+        torque_slice: rows of the torque family; torque_layout: their shape
+            (n_points_or_intervals, k, n_act) before flattening (C order).
+        cost_scale: the objective is cost / cost_scale.
+        functions: compiled CasADi functions (``g``, ``f``, ``cost``, ``jac_eq``).
+    """
+
+    x: ca.MX
+    f: ca.MX
+    g: ca.MX
+    lbg: np.ndarray
+    ubg: np.ndarray
+    families: list[Family]
+    slices: dict[str, slice]
+    equality_rows: np.ndarray
+    torque_slice: slice | None
+    torque_layout: tuple[int, ...] | None
+    torque_limit: np.ndarray
+    cost_scale: float
+    build_time: float
+    functions: dict[str, ca.Function] = field(default_factory=dict)
+
+    def equality_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Dense Jacobian of the equality rows at x (rows, n_params)."""
+        if "jac_eq" not in self.functions:
+            ge = self.g[self.equality_rows.tolist()]
+            self.functions["jac_eq"] = ca.Function("jac_eq", [self.x],
+                                                   [ca.jacobian(ge, self.x)])
+        return np.asarray(ca.DM(self.functions["jac_eq"](x)).full())
+
+    def torque_bounds(self, lower_t: np.ndarray | None, upper_t: np.ndarray | None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """lbg, ubg with the torque rows replaced by per-interval limits (N, n_act) [N·m]."""
+        lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        if self.torque_slice is None:
+            raise InputError("torque_bounds: the problem has no torque rows")
+        N, k, na = self.torque_layout
+        lim = self.torque_limit
+        if upper_t is not None:
+            u = np.broadcast_to((np.asarray(upper_t) / lim)[:, None, :], (N, k, na))
+            ubg[self.torque_slice] = u.ravel()
+        if lower_t is not None:
+            lo = np.broadcast_to((np.asarray(lower_t) / lim)[:, None, :], (N, k, na))
+            lbg[self.torque_slice] = lo.ravel()
+        return lbg, ubg
+
+
+def _kron_rows(M: np.ndarray, m: int) -> ca.DM:
+    """Linear map sending degree-major coefficients (k·m + r) to Bernstein (j·m + r)."""
+    return ca.DM(np.kron(M.T, np.eye(m)))
+
+
+def _map_points(prob: Problem, x: ca.MX, times: np.ndarray, order: int, h: float,
+                phase: np.ndarray, cache: dict) -> dict[str, ca.MX]:
+    key = (order, h)
+    if key not in cache:
+        cache[key] = point_function(prob, order, h)
+    f = cache[key]
+    sp = prob.spline
+    d, nq = sp.degree, prob.nq
+    first, T = point_maps(sp, times, order)
+    idx = (first[:, None, None] + np.arange(d + 1)[None, :, None]) * nq \
+        + np.arange(nq)[None, None, :]
+    m = len(times)
+    W = ca.reshape(x[idx.reshape(-1).tolist()], (d + 1) * nq, m)
+    Tn = ca.DM(T.reshape(m, -1).T)
+    Ks = np.stack([prob.phases[p].K.reshape(-1) for p in phase], axis=1)
+    As = np.stack([prob.phases[p].A.reshape(-1) for p in phase], axis=1)
+    fm = f.map(m, "serial")
+    out = fm(P=W, T=Tn, K=ca.DM(Ks), A=ca.DM(As))
+    return out
+
+
+def transcribe(prob: Problem) -> Transcription:
+    """Build the CasADi NLP of a problem (see the module docstring)."""
+    t_start = time.perf_counter()
+    sc = prob.scenario
+    cons = sc.constraints
+    robot = prob.robot
+    na, nq, nb = robot.n_actuated, robot.nq, robot.n_base
+    n = cons["order"]
+    N = prob.n_intervals
+    h = prob.h
+    method = cons["method"]
+    npt = len(prob.points)
+    frames = list(robot.contact_frames)
+    mg = robot.total_mass * G
+    mu = sc.physics["mu"]
+    fmin = sc.physics["fmin"]
+    eps = cons["drift_tolerance"]
+    x = ca.MX.sym("x", prob.n_params)
+    cache: dict = {}
+    starts = prob.edges[:-1]
+    iv = _map_points(prob, x, starts, n, h, prob.interval_phase, cache)
+    Mb = bernstein.conversion_matrix(n, h)  # p = a @ Mb
+    tau_max = np.asarray(robot.torque_limit, dtype=float)
+
+    # ---- values used by the constraint families, per method
+    if method in ("taylor", "taylor_model"):
+        def bern(name: str, m: int) -> ca.MX:
+            return ca.mtimes(_kron_rows(Mb, m), iv[name])  # ((n+1) m, N)
+        src_phase = prob.interval_phase
+        n_pts_eval, k_per = N, n + 1
+        gam_b, fl_b = bern("gam", na), bern("fl", 2 * npt)
+        pose_b, pts_b = bern("pose", 3 * len(frames)), bern("pts", 2 * npt)
+        label = f"Bernstein coefficients of the order-{n} Taylor polynomials, {N} intervals"
+    elif method == "chebyshev":
+        from repro.continuous import ChebyshevBernstein
+
+        cb = ChebyshevBernstein(n, prob.edges)
+        nodes = cb.nodes(sc.duration)  # (N, n+1)
+        # values -> Bernstein matrix: p[j] = Σ_i v[i] V[i, j]
+        V = cb.from_values(np.tile(np.eye(n + 1)[None], (N, 1, 1)))[0].T  # (n+1 nodes, n+1)
+        ph = np.repeat(prob.interval_phase, n + 1)
+        pv = _map_points(prob, x, nodes.reshape(-1), 0, 0.0, ph, cache)
+
+        def bern(name: str, m: int) -> ca.MX:
+            vals = ca.reshape(pv[name], m * (n + 1), N)  # column i: node-major (node·m + r)
+            return ca.mtimes(_kron_rows(V, m), vals)
+        src_phase = prob.interval_phase
+        n_pts_eval, k_per = N, n + 1
+        gam_b, fl_b = bern("gam", na), bern("fl", 2 * npt)
+        pose_b, pts_b = bern("pose", 3 * len(frames)), bern("pts", 2 * npt)
+        label = (f"Bernstein coefficients of the degree-{n} Chebyshev interpolants, "
+                 f"{N} intervals")
+    else:  # grid
+        G_n = cons["grid_samples"]
+        ts = np.linspace(0.0, sc.duration, G_n)
+        ph = prob.phase_at(ts)
+        pv = _map_points(prob, x, ts, 0, 0.0, ph, cache)
+        src_phase = ph
+        n_pts_eval, k_per = G_n, 1
+        gam_b, fl_b, pose_b, pts_b = pv["gam"], pv["fl"], pv["pose"], pv["pts"]
+        label = f"values at {G_n} uniform samples"
+
+    fam: list[Family] = []
+    g_parts: list[ca.MX] = []
+    lb_parts: list[np.ndarray] = []
+    ub_parts: list[np.ndarray] = []
+    slices: dict[str, slice] = {}
+    count = 0
+
+    def add(name: str, kind: str, expr: ca.MX, lb: np.ndarray, ub: np.ndarray, unit: str,
+            desc: str) -> None:
+        nonlocal count
+        r = int(expr.numel())
+        if r == 0:
+            return
+        g_parts.append(ca.vec(expr))
+        lb_parts.append(np.asarray(lb, dtype=float).ravel())
+        ub_parts.append(np.asarray(ub, dtype=float).ravel())
+        slices[name] = slice(count, count + r)
+        count += r
+        fam.append(Family(name, kind, r, unit, desc))
+
+    fam.append(Family("position", "bounds", int(np.isfinite(prob.lbx[:, nb:]).sum()
+                                                + np.isfinite(prob.ubx[:, nb:]).sum()),
+                      "rad", "joint position limits on the control points (convex hull)"))
+    fam.append(Family("boundary", "fixed", int(prob.fixed.sum()), "m, rad",
+                      "control points fixed by the start/end key postures (rest: 3 each)"))
+    if cons["velocity_limits"]:
+        vl = np.concatenate([np.full(nb, np.inf), robot.velocity_limit])
+        Av, bv = prob.spline.limit_constraints(-vl, vl, derivative=1, dim=nq)
+        import scipy.sparse as sps
+
+        Avc = sps.csc_matrix(Av)
+        Adm = ca.DM(ca.Sparsity(Avc.shape[0], Avc.shape[1], Avc.indptr.tolist(),
+                                Avc.indices.tolist()), Avc.data.tolist())
+        add("velocity", "linear", ca.mtimes(Adm, x), np.full(len(bv), -np.inf), bv, "rad/s",
+            "joint velocity limits on the derivative's control points (convex hull)")
+
+    torque_slice = torque_layout = None
+    if cons["torque_limits"]:
+        scale = ca.DM(np.tile(1.0 / tau_max, k_per))
+        expr = gam_b * ca.repmat(scale, 1, n_pts_eval)
+        add("torque", "inequality", expr, -np.ones(n_pts_eval * k_per * na),
+            np.ones(n_pts_eval * k_per * na), "N·m / Γ_max", f"|Γ| <= Γ_max on the {label}")
+        torque_slice = slices.get("torque")
+        torque_layout = (n_pts_eval, k_per, na)
+
+    if cons["friction"]:
+        # rows per evaluation point: active points only
+        sel_t, sel_n = [], []
+        for i in range(n_pts_eval):
+            act = np.flatnonzero(prob.phases[src_phase[i]].active)
+            for k in range(k_per):
+                for p in act:
+                    base = i * k_per * 2 * npt + k * 2 * npt + 2 * p
+                    sel_t.append(base)
+                    sel_n.append(base + 1)
+        flv = ca.vec(fl_b) / mg
+        Ft, Fn = flv[sel_t], flv[sel_n]
+        add("friction", "inequality", ca.vertcat(mu * Fn - Ft, mu * Fn + Ft),
+            np.zeros(2 * len(sel_t)), np.full(2 * len(sel_t), np.inf), "N / (m g)",
+            f"μ F_n ∓ F_t >= 0 (exact planar Coulomb cone) on the {label}")
+        add("unilaterality", "inequality", Fn, np.full(len(sel_n), fmin / mg),
+            np.full(len(sel_n), np.inf), "N / (m g)", f"F_n >= fmin = {fmin} N on the {label}")
+
+    mode = cons["contact"]
+    coords = cons["contact_coordinates"]
+    if mode != "none":
+        # per contact, per phase where active: rows of pose / pts outputs and targets
+        def contact_rows(cd, coord_mode):
+            """(row offsets within one point's block, targets, scale) for a contact."""
+            if coord_mode == "pose" and cd.flat:
+                fi = frames.index(cd.frame)
+                offs = [3 * fi + c for c in range(3)]
+                tgt = cd.pose_target
+                sc_ = np.array([eps, eps, eps / cd.half_length])
+                return "pose", offs, tgt, sc_
+            offs, tgt = [], []
+            for j, pi in enumerate(cd.point_index):
+                offs += [2 * pi, 2 * pi + 1]
+                tgt += [cd.targets[j, 0], cd.targets[j, 2]]
+            return "pts", offs, np.array(tgt), np.full(len(offs), eps)
+
+        if mode in ("bernstein", "eq6"):
+            m_pose, m_pts = 3 * len(frames), 2 * npt
+            sel = {"pose": [], "pts": []}
+            tg = {"pose": [], "pts": []}
+            scl = {"pose": [], "pts": []}
+            zero_k = {"pose": [], "pts": []}
+            ne, kk, phs = (n_pts_eval, k_per, src_phase) if mode == "bernstein" else \
+                (N, n + 1, prob.interval_phase)
+            for i in range(ne):
+                ph_ = prob.phases[phs[i]]
+                for ck in ph_.contacts:
+                    cd = prob.contacts[ck]
+                    which, offs, tgt, sc_ = contact_rows(cd, coords)
+                    mm = m_pose if which == "pose" else m_pts
+                    for k in range(kk):
+                        for o, tv, s in zip(offs, tgt, sc_, strict=True):
+                            sel[which].append(i * kk * mm + k * mm + o)
+                            tg[which].append(tv)
+                            scl[which].append(s)
+                            zero_k[which].append(k)
+            for which in ("pose", "pts"):
+                if not sel[which]:
+                    continue
+                s = np.array(scl[which])
+                tv = np.array(tg[which])
+                if mode == "bernstein":
+                    src = pose_b if which == "pose" else pts_b
+                    e = (ca.vec(src)[sel[which]] - ca.DM(tv)) / ca.DM(s)
+                    add(f"contact_{which}", "inequality", e, -np.ones(len(s)), np.ones(len(s)),
+                        "m / ε", f"|contact {which} − target| <= ε = {eps} m on the {label}")
+                else:  # eq6: Taylor coefficients of the interval function
+                    src = iv[which]
+                    k = np.array(zero_k[which])
+                    tgt = np.where(k == 0, tv, 0.0)
+                    e = (ca.vec(src)[sel[which]] - ca.DM(tgt)) / ca.DM(s)
+                    z = np.zeros(len(s))
+                    add(f"contact_{which}", "equality", e, z, z, "m / ε",
+                        f"Eq. 6 literally: a_0 = target, a_k = 0 (k = 1..{n}) on every "
+                        f"interval")
+        elif mode == "edges":
+            ph_e = prob.phase_at(prob.edges)
+            pe = _map_points(prob, x, prob.edges, 0, 0.0, ph_e, cache)
+            m_pose, m_pts = 3 * len(frames), 2 * npt
+            sel = {"pose": [], "pts": []}
+            tg = {"pose": [], "pts": []}
+            scl = {"pose": [], "pts": []}
+            for e_i, te in enumerate(prob.edges):
+                for ph_ in prob.phases:
+                    if not (ph_.start - 1e-12 <= te <= ph_.end + 1e-12):
+                        continue
+                    for ck in ph_.contacts:
+                        cd = prob.contacts[ck]
+                        which, offs, tgt, sc_ = contact_rows(cd, coords)
+                        mm = m_pose if which == "pose" else m_pts
+                        for o, tv, s in zip(offs, tgt, sc_, strict=True):
+                            r = e_i * mm + o
+                            if r in sel[which]:
+                                continue  # a contact active on both sides of a switch
+                            sel[which].append(r)
+                            tg[which].append(tv)
+                            scl[which].append(s)
+            for which in ("pose", "pts"):
+                if not sel[which]:
+                    continue
+                s = np.array(scl[which])
+                tv = np.array(tg[which])
+                e = (ca.vec(pe[which])[sel[which]] - ca.DM(tv)) / ca.DM(s)
+                z = np.zeros(len(s))
+                add(f"contact_{which}", "equality", e, z, z, "m / ε",
+                    "contact coordinate = target at every interval edge of its phases")
+
+    # ---- cost
+    kind = sc.cost["kind"]
+    if kind == "torque":
+        cost = ca.sum2(iv["cost"])
+        cost_scale = (mg * 1.0) ** 2 * sc.duration
+    else:
+        Gm = prob.spline.gram(2)
+        Pm = ca.reshape(x, nq, prob.spline.n_ctrl).T  # (n_ctrl, nq)
+        cost = ca.sum2(ca.sum1(Pm * ca.mtimes(ca.DM(Gm), Pm)))
+        cost_scale = sc.duration
+    g = ca.vertcat(*g_parts) if g_parts else ca.MX(0, 1)
+    lbg = np.concatenate(lb_parts) if lb_parts else np.zeros(0)
+    ubg = np.concatenate(ub_parts) if ub_parts else np.zeros(0)
+    eq = np.flatnonzero(lbg == ubg)
+    tr = Transcription(x, cost / cost_scale, g, lbg, ubg, fam, slices, eq, torque_slice,
+                       torque_layout, tau_max, cost_scale, time.perf_counter() - t_start)
+    tr.functions["cost"] = ca.Function("cost", [x], [cost])
+    tr.functions["g"] = ca.Function("g", [x], [g])
+    return tr
+
+
+# --------------------------------------------------------------------------- solve
+@dataclass
+class Solution:
+    """Outcome of one IPOPT solve.
+
+    Attributes:
+        status: IPOPT return status (e.g. "Solve_Succeeded", "Infeasible_Problem_Detected").
+        success: IPOPT reported success (Solve_Succeeded or Solved_To_Acceptable_Level).
+        P: control points (n_ctrl, nq) of the last iterate [m, rad].
+        cost: unscaled cost (∫ΣΓ² dt [N²·m²·s] or ∫Σq̈² dt).
+        iterations: IPOPT iterations; solve_time: wall time [s];
+        t_function: time in function evaluations [s] (CasADi stats: f, g, their
+            derivatives and the Hessian); t_linear_algebra: the rest of IPOPT's
+            time (dominated by the MUMPS factorisations) [s];
+        max_violation: scaled max bound violation of g at the solution, per family.
+        log: path of the IPOPT log file; derivative_check: parsed derivative-checker
+            report (None if not run).
+    """
+
+    status: str
+    success: bool
+    P: np.ndarray
+    cost: float
+    iterations: int
+    solve_time: float
+    t_function: float
+    t_linear_algebra: float
+    max_violation: dict[str, float]
+    log: str
+    derivative_check: dict | None = None
+    multistart_costs: list[float] = field(default_factory=list)
+    rounds: Any = None
+    extras: dict = field(default_factory=dict)
+
+
+def _parse_derivative_check(text: str) -> dict:
+    m = re.search(r"Derivative checker detected (\d+) error", text)
+    ok = "No errors detected by derivative checker" in text
+    errors = int(m.group(1)) if m else (0 if ok else -1)
+    return {"ran": ("Starting derivative checker" in text), "errors": errors,
+            "no_errors_message": ok}
+
+
+def _parse_timing(text: str) -> dict[str, float]:
+    out = {}
+    for key, lab in (("function_evaluations", r"Function Evaluations\.*:\s+([\d.]+)"),
+                     ("linear_system_factorization",
+                      r"LinearSystemFactorization\.*:\s+([\d.]+)"),
+                     ("linear_system_backsolve", r"LinearSystemBackSolve\.*:\s+([\d.]+)"),
+                     ("overall", r"OverallAlgorithm\.*:\s+([\d.]+)")):
+        m = re.search(lab, text)
+        if m:
+            out[key] = float(m.group(1))
+    return out
+
+
+class Solver:
+    """An IPOPT solver built once for a transcription (re-solved with new bounds).
+
+    Args:
+        prob: the problem; log_dir: where IPOPT logs go (default: a temp dir);
+        show_progress: print IPOPT's iteration table (iterations, objective,
+            constraint violation) to the console.
+        overrides: solver options overriding the scenario's (same keys).
+    """
+
+    def __init__(self, prob: Problem, log_dir: str | Path | None = None,
+                 show_progress: bool = False, **overrides: Any):
+        self.prob = prob
+        self.opts = {**prob.scenario.solver, **overrides}
+        self.log_dir = Path(log_dir) if log_dir is not None else Path(tempfile.mkdtemp(
+            prefix="repro_ipopt_"))
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.show_progress = show_progress
+        self.count = 0
+        tr = prob.nlp
+        self.nlp = {"x": tr.x, "f": tr.f, "g": tr.g}
+
+    def _solver(self, log: Path) -> ca.Function:
+        o = self.opts
+        ip = {
+            "linear_solver": o["linear_solver"], "max_iter": int(o["max_iter"]),
+            "tol": float(o["tol"]), "acceptable_tol": float(o["acceptable_tol"]),
+            "hessian_approximation": o["hessian"], "print_level": int(o["print_level"])
+            if self.show_progress else 0,
+            "output_file": str(log), "file_print_level": 5,
+            "print_timing_statistics": "yes", "nlp_scaling_method": "gradient-based",
+            "fixed_variable_treatment": "make_parameter", "sb": "yes",
+            "mu_strategy": "adaptive",
+        }
+        if o["derivative_test"] != "none":
+            ip["derivative_test"] = o["derivative_test"]
+            ip["derivative_test_print_all"] = "no"
+            ip["derivative_test_tol"] = float(o["derivative_test_tol"])
+            ip["derivative_test_perturbation"] = float(o["derivative_test_perturbation"])
+        return ca.nlpsol("motion", "ipopt", self.nlp,
+                         {"ipopt": ip, "print_time": False, "error_on_fail": False,
+                          "expand": bool(o.get("expand", True))})
+
+    def solve(self, x0: np.ndarray | None = None, lbg: np.ndarray | None = None,
+              ubg: np.ndarray | None = None) -> Solution:
+        """One IPOPT run from x0 (default: the problem's initial guess)."""
+        prob, tr = self.prob, self.prob.nlp
+        x0 = prob.x0.reshape(-1) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+        lbg = tr.lbg if lbg is None else lbg
+        ubg = tr.ubg if ubg is None else ubg
+        self.count += 1
+        log = self.log_dir / f"ipopt_{self.count:02d}.log"
+        solver = self._solver(log)
+        lbx, ubx = prob.lbx.reshape(-1), prob.ubx.reshape(-1)
+        x0 = np.clip(x0, lbx, ubx)
+        t0 = time.perf_counter()
+        res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        wall = time.perf_counter() - t0
+        st = solver.stats()
+        xs = np.asarray(res["x"]).ravel()
+        status = str(st.get("return_status", "unknown"))
+        success = bool(st.get("success", False)) or status in ("Solve_Succeeded",
+                                                               "Solved_To_Acceptable_Level")
+        t_fun = sum(float(v) for k, v in st.items()
+                    if k.startswith("t_wall_nlp_") and isinstance(v, (int, float)))
+        text = log.read_text() if log.exists() else ""
+        timing = _parse_timing(text)
+        if "function_evaluations" in timing:
+            t_fun = timing["function_evaluations"]
+        g = np.asarray(res["g"]).ravel()
+        viol = {}
+        for name, sl in tr.slices.items():
+            v = np.maximum(g[sl] - ubg[sl], lbg[sl] - g[sl])
+            viol[name] = float(np.max(v)) if v.size else 0.0
+        cost = float(tr.functions["cost"](xs))
+        dc = _parse_derivative_check(text) if self.opts["derivative_test"] != "none" else None
+        return Solution(status, success, xs.reshape(prob.spline.n_ctrl, prob.nq), cost,
+                        int(st.get("iter_count", -1)), wall, t_fun, max(wall - t_fun, 0.0),
+                        viol, str(log), dc, extras={"timing": timing})
+
+
+def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool = False,
+          seed: int = 0, **overrides: Any) -> Solution:
+    """Solve a problem with its scenario's method (``taylor_model``: the margin loop).
+
+    Multi-start (``solver.multistart = k > 0``): k further solves from the initial
+    guess perturbed by seeded Gaussian noise (σ = ``multistart_scale`` [m, rad]) on
+    the free control points; the best successful solve is returned and
+    ``multistart_costs`` lists every start's cost (NaN for failed starts).
+    """
+    s = Solver(prob, log_dir, show_progress, **overrides)
+    method = prob.scenario.constraints["method"]
+    if method == "taylor_model":
+        sol = _margin_loop(prob, s)
+    else:
+        sol = s.solve()
+    k = int(s.opts["multistart"])
+    if k > 0 and method != "taylor_model":
+        rng = np.random.default_rng(seed)
+        costs = [sol.cost if sol.success else math.nan]
+        best = sol
+        free = ~prob.fixed.reshape(-1)
+        for _ in range(k):
+            x0 = prob.x0.reshape(-1).copy()
+            x0[free] += rng.normal(0.0, s.opts["multistart_scale"], int(free.sum()))
+            si = s.solve(x0)
+            costs.append(si.cost if si.success else math.nan)
+            if si.success and (not best.success or si.cost < best.cost):
+                best = si
+        best.multistart_costs = costs
+        sol = best
+    return sol
+
+
+def _margin_loop(prob: Problem, s: Solver) -> Solution:
+    """taylor_model: Taylor-Bernstein torque rows with per-interval limits tightened by
+    rigorous remainder margins, re-solved until the final solution certifies."""
+    from repro.continuous import certified_margin_loop
+    from repro.motion.trajectory import from_solution
+    from repro.motion.verify import torque_function
+
+    tr = prob.nlp
+    cons = prob.scenario.constraints
+    tau = tr.torque_limit
+    sols: list[Solution] = []
+
+    def solve_fn(lower_t, upper_t, previous):
+        lbg, ubg = tr.torque_bounds(lower_t, upper_t)
+        x0 = None if previous is None else previous.P
+        sol = s.solve(x0, lbg, ubg)
+        sols.append(sol)
+        if not sol.success:
+            raise SolverError("taylor_model: IPOPT failed inside the margin loop",
+                              sol.status)
+        return sol
+
+    def quantity(sol):
+        return torque_function(from_solution(prob, sol.P))
+
+    try:
+        res = certified_margin_loop(
+            solve_fn, quantity, prob.edges, -tau, tau, order=cons["order"],
+            dim=prob.robot.n_actuated, max_rounds=cons["margin_rounds"],
+            inflate=cons["margin_inflate"], certify_order=cons["certify_order"],
+            certify_max_depth=cons["certify_max_depth"])
+    except SolverError:
+        last = sols[-1]
+        last.extras["margin_loop"] = "solver_failed"
+        last.rounds = len(sols)
+        return last
+    sol = res.solution if res.solution is not None else sols[-1]
+    sol.rounds = res.rounds
+    sol.extras["margin_loop"] = res.status
+    sol.extras["margin_max"] = float(max(res.margin_hi.max(), -res.margin_lo.min()))
+    sol.iterations = int(sum(x.iterations for x in sols))
+    sol.solve_time = float(sum(x.solve_time for x in sols))
+    sol.t_function = float(sum(x.t_function for x in sols))
+    sol.t_linear_algebra = float(sum(x.t_linear_algebra for x in sols))
+    if res.status != "certified":
+        sol.success = False
+        sol.status = f"{sol.status}; margin loop {res.status}"
+    return sol
+
+
+__all__ = ["PointSet", "Solution", "Solver", "Transcription", "point_function", "point_maps",
+           "solve", "transcribe"]

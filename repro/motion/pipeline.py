@@ -1,0 +1,110 @@
+"""The whole chain for one scenario: build -> solve -> trajectory file -> verify -> report.
+
+A failed solve (IPOPT status other than success, or a ``taylor_model`` margin
+loop that does not certify) is reported as failed with its status; its
+trajectory is still saved and verified (so the failure can be inspected), but
+:attr:`MotionResult.success` is False and tables must not present it as a result.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from repro.motion import nlp, problem, report, trajectory, verify
+from repro.motion.scenario import Scenario
+
+
+@dataclass
+class MotionResult:
+    """Outcome of :func:`run_scenario`.
+
+    Attributes:
+        scenario, problem, solution, trajectory, verification: the pieces.
+        dynamic: :func:`repro.motion.report.dynamic_report`.
+        trajectory_path: the saved JSON sidecar (or None).
+        build_time, verify_time: [s].
+    """
+
+    scenario: Scenario
+    problem: problem.Problem
+    solution: nlp.Solution
+    trajectory: trajectory.Trajectory
+    verification: verify.Verification
+    dynamic: dict[str, Any]
+    trajectory_path: Path | None
+    build_time: float
+    verify_time: float
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return bool(self.solution.success)
+
+    def row(self) -> dict[str, Any]:
+        """One tidy row for the comparison tables."""
+        sc, s, v = self.scenario, self.solution, self.verification
+        c = sc.constraints
+        params = {"taylor": f"order={c['order']},intervals={self.problem.n_intervals}",
+                  "taylor_model": f"order={c['order']},intervals={self.problem.n_intervals}",
+                  "chebyshev": f"order={c['order']},intervals={self.problem.n_intervals}",
+                  "grid": f"samples={c['grid_samples']}"}[c["method"]]
+        vd = v.to_dict()
+        return {
+            "scenario": sc.name, "constraint_method": c["method"], "parameters": params,
+            "n_ctrl": sc.spline["n_ctrl"], "n_variables": self.problem.n_params,
+            "n_constraints": int(self.problem.nlp.lbg.size),
+            "status": s.status, "success": s.success, "solve_time_s": s.solve_time,
+            "iterations": s.iterations, "t_function_s": s.t_function,
+            "t_linear_algebra_s": s.t_linear_algebra, "cost": s.cost,
+            "viol_torque_Nm": vd["max_violation_torque"],
+            "viol_position_rad": vd["max_violation_position"],
+            "viol_velocity_rad_s": vd["max_violation_velocity"],
+            "viol_friction_N": vd["max_violation_friction"],
+            "viol_unilaterality_N": vd["max_violation_unilaterality"],
+            "drift_m": vd["max_drift_m"],
+            "certificate": vd["certificate"],
+            "cert_undecided": (vd["certificate_counts"] or {}).get("undecided"),
+            "socp_infeasible_samples": vd["socp"]["infeasible"],
+            "cop_margin_min_m": min(vd["cop_margin_m"].values()) if vd["cop_margin_m"]
+            else float("nan"),
+            "max_amplitude_rad": self.dynamic["max_amplitude_rad"],
+            "com_excursion_m": self.dynamic["com_excursion_m"],
+            "dynamic_ratio": self.dynamic["dynamic_ratio_peak"],
+            "active_torque_limits": ";".join(self.dynamic["active_torque_limits"]) or "none",
+        }
+
+
+def run_scenario(sc: Scenario, out_dir: str | Path | None = None, show_progress: bool = False,
+                 seed: int = 0, certificate: bool = True) -> MotionResult:
+    """Build, solve, save (``out_dir/trajectory.{npz,json}`` and the IPOPT logs), verify.
+
+    Args:
+        sc: the scenario.
+        out_dir: where the trajectory and logs go (None: a temporary log dir, no file).
+        show_progress: IPOPT's iteration table on the console.
+        seed: multi-start seed.
+        certificate: run the rigorous certificate in the verification.
+    """
+    t0 = time.perf_counter()
+    pb = problem.build(sc)
+    bt = time.perf_counter() - t0
+    log_dir = None if out_dir is None else Path(out_dir) / "ipopt"
+    sol = nlp.solve(pb, log_dir=log_dir, show_progress=show_progress, seed=seed)
+    info = {"status": sol.status, "success": sol.success, "iterations": sol.iterations,
+            "solve_time_s": sol.solve_time, "cost": sol.cost}
+    tr = trajectory.from_solution(pb, sol.P, info)
+    path = tr.save(out_dir) if out_dir is not None else None
+    t0 = time.perf_counter()
+    vs = sc.verify
+    v = verify.verify(tr, rate=vs["rate"], certify_order=vs["certify_order"],
+                      certify_max_depth=vs["certify_max_depth"], socp_every=vs["socp_every"],
+                      certificate=certificate)
+    vt = time.perf_counter() - t0
+    dyn = report.dynamic_report(v.samples, pb.robot.name)
+    return MotionResult(sc, pb, sol, tr, v, dyn, path, bt, vt)
+
+
+__all__ = ["MotionResult", "run_scenario"]

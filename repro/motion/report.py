@@ -1,0 +1,52 @@
+"""What makes a motion dynamic rather than quasi-static, and which limits it uses.
+
+From the dense samples of :func:`repro.motion.verify.sample`:
+
+* amplitude: per joint max − min of q [rad]; CoM excursion: largest distance
+  of the CoM from its initial position [m];
+* ``dynamic_ratio``: peak over time of ‖D2 − D2_static‖ / ‖D2_static‖ with
+  moments taken about the CoM: D2_static is the weight (0 moment, force m·g)
+  and D2 − D2_static = −(dL_G/dt, m·a_G) (centroidal momentum rate,
+  Pinocchio), so the ratio is ‖(dL_G/dt [N·m], m·a_G [N])‖ / (m·g [N])
+  (a quasi-static motion has a ratio near 0);
+* active torque limits: joints whose peak |Γ_j| reaches ``active_fraction``
+  (default 0.98) of Γ_max,j.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from repro import models
+from repro.motion.verify import Samples
+
+G = 9.81  # [m/s²]
+
+
+def dynamic_report(samples: Samples, robot_name: str, active_fraction: float = 0.98
+                   ) -> dict[str, Any]:
+    """Amplitude, CoM excursion, dynamic ratio and active torque limits of a motion."""
+    robot = models.load(robot_name)
+    nb = robot.n_base
+    q = samples.q[:, nb:]
+    amp = q.max(axis=0) - q.min(axis=0)
+    com_exc = float(np.max(np.linalg.norm(samples.com - samples.com[0], axis=1)))
+    m = robot.total_mass
+    ratio = np.linalg.norm(samples.dhg, axis=1) / (m * G)
+    peak = np.max(np.abs(samples.gamma), axis=0) / np.asarray(robot.torque_limit)
+    active = [n for n, p in zip(robot.joint_names, peak, strict=True) if p >= active_fraction]
+    return {
+        "amplitude_rad": {n: float(a) for n, a in zip(robot.joint_names, amp, strict=True)},
+        "max_amplitude_rad": float(amp.max()),
+        "com_excursion_m": com_exc,
+        "dynamic_ratio_peak": float(ratio.max()),
+        "dynamic_ratio_time_s": float(samples.t[int(np.argmax(ratio))]),
+        "peak_torque_ratio": {n: float(p) for n, p in zip(robot.joint_names, peak,
+                                                             strict=True)},
+        "active_torque_limits": active,
+    }
+
+
+__all__ = ["dynamic_report"]

@@ -1,0 +1,504 @@
+"""Scenario files: a motion declared as data (TOML) -> a validated :class:`Scenario`.
+
+A scenario file fixes every physical parameter before any solve (robot,
+duration [s], friction coefficient μ, contact surfaces, phase times [s]) and
+the numerical choices (B-spline degree and size, constraint method and its
+parameters, cost, solver options).  Layout (every table optional unless
+marked *required*; defaults in :data:`DEFAULTS`)::
+
+    name = "2d-flexing"                  # required
+    description = "..."
+    robot = "hrp2_2d"                    # required, a repro.models name
+    duration = 3.0                       # required [s]
+
+    [spline]       degree = 3; n_ctrl = 12
+    [physics]      mu = 0.3; beta = 1.0; alpha = 1.0; fmin = 1.0   # fmin [N]
+    [postures.<key>]                     # key postures (repro.postures)
+        posture = "half_sitting"; time = 0.0; params = { ... }
+    [boundary]     start = "<key>"; end = "<key>"; rest = true
+    [contacts.<key>]                     # a contact: robot contact frame + where
+        frame = "sole"; posture = "<key>"          # points where the posture puts them
+        # or: points = [[x, z], ...] explicit world points [m] (2D) / [[x, y, z], ...] (3D)
+        normal = [0.0, 1.0]              # surface normal (x, z) (2D) or (x, y, z) (3D)
+        beta = 3.0                       # optional: this contact's β in Eq. 9
+    [[phases]]     start = 0.0; end = 1.0; contacts = ["feet"]
+    [constraints]  method = "taylor"; order = 4; intervals_per_span = 2; ...
+    [cost]         kind = "torque"
+    [solver]       max_iter = 300; tol = 1e-6; hessian = "exact"; ...
+    [quick]        # overrides applied by load(..., quick=True), same keys
+
+Invalid files raise :class:`repro.errors.ScenarioError` whose message names
+the offending field (dotted path, e.g. ``constraints.order``).
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from repro.errors import ScenarioError
+
+#: Constraint evaluators for the torque (and force / drift) families.
+METHODS = ("taylor", "grid", "chebyshev", "taylor_model")
+#: How contact equalities are imposed (see :mod:`repro.motion.problem`).
+CONTACT_MODES = ("bernstein", "edges", "eq6", "none")
+CONTACT_COORDINATES = ("pose", "points")
+FORCE_MODES = ("closed_form", "qp_forces")
+COSTS = ("torque", "acceleration")
+HESSIANS = ("exact", "limited-memory")
+DERIVATIVE_TESTS = ("none", "first-order", "second-order", "only-second-order")
+
+DEFAULTS: dict[str, Any] = {
+    "description": "",
+    "spline": {"degree": 3, "n_ctrl": 12},
+    "physics": {"mu": None, "beta": 1.0, "alpha": 1.0, "fmin": 1.0},
+    "boundary": {"start": None, "end": None, "rest": True},
+    "constraints": {
+        "method": "taylor", "order": 4, "intervals_per_span": 2, "expansion": "start",
+        "grid_samples": 61, "position_limits": True, "velocity_limits": True,
+        "torque_limits": True, "friction": True, "forces": "closed_form",
+        "contact": "bernstein", "contact_coordinates": "pose", "drift_tolerance": 1e-5,
+        "margin_rounds": 5, "margin_inflate": 1.25, "certify_order": 6,
+        "certify_max_depth": 6,
+    },
+    "cost": {"kind": "torque"},
+    "solver": {"max_iter": 300, "tol": 1e-6, "acceptable_tol": 1e-4, "hessian": "exact",
+               "derivative_test": "none", "derivative_test_tol": 1e-4,
+               "derivative_test_perturbation": 1e-8, "linear_solver": "mumps", "multistart": 0,
+               "multistart_scale": 0.05, "print_level": 5, "expand": True},
+    "verify": {"rate": 1000.0, "socp_every": 1, "certify_order": 6, "certify_max_depth": 6},
+}
+
+
+@dataclass(frozen=True)
+class KeyPosture:
+    """A key posture of :mod:`repro.postures` at a time [s] (initial guess, boundary)."""
+
+    key: str
+    posture: str
+    time: float
+    params: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class ContactSpec:
+    """A contact: a robot contact frame on a surface.
+
+    Attributes:
+        key: name used by the phases.
+        frame: contact-frame name of the robot (``robot.contact_frames``).
+        posture: key posture whose contact points define the targets (or None).
+        points: explicit world points [m] (or None).
+        normal: surface normal (into the robot), world (x, z) in 2D / (x, y, z) in 3D.
+        beta: weight β of this contact's forces in Eq. 9 (None: ``physics.beta``);
+            a larger β gives the contact a smaller share of the load.
+    """
+
+    key: str
+    frame: str
+    posture: str | None
+    points: tuple[tuple[float, ...], ...] | None
+    normal: tuple[float, ...]
+    beta: float | None = None
+
+
+@dataclass(frozen=True)
+class Phase:
+    """A time span [s] with the set of active contacts (keys of ``contacts``)."""
+
+    start: float
+    end: float
+    contacts: tuple[str, ...]
+
+
+@dataclass
+class Scenario:
+    """A validated scenario (see the module docstring for the file layout).
+
+    Attributes mirror the file; ``settings`` holds the merged tables
+    ``spline, physics, boundary, constraints, cost, solver, verify`` (dicts) and
+    ``source`` the file path (or None).
+    """
+
+    name: str
+    description: str
+    robot: str
+    duration: float
+    postures: dict[str, KeyPosture]
+    contacts: dict[str, ContactSpec]
+    phases: list[Phase]
+    settings: dict[str, dict[str, Any]] = field(default_factory=dict)
+    source: str | None = None
+    quick: bool = False
+
+    @property
+    def spline(self) -> dict[str, Any]:
+        return self.settings["spline"]
+
+    @property
+    def physics(self) -> dict[str, Any]:
+        return self.settings["physics"]
+
+    @property
+    def constraints(self) -> dict[str, Any]:
+        return self.settings["constraints"]
+
+    @property
+    def cost(self) -> dict[str, Any]:
+        return self.settings["cost"]
+
+    @property
+    def solver(self) -> dict[str, Any]:
+        return self.settings["solver"]
+
+    @property
+    def boundary(self) -> dict[str, Any]:
+        return self.settings["boundary"]
+
+    @property
+    def verify(self) -> dict[str, Any]:
+        return self.settings["verify"]
+
+    def with_overrides(self, **tables: dict[str, Any]) -> Scenario:
+        """A copy with some settings replaced, validated again, e.g.
+        ``sc.with_overrides(constraints={"method": "grid", "grid_samples": 31})``."""
+        raw = self.to_dict()
+        for t, vals in tables.items():
+            if t not in DEFAULTS or not isinstance(DEFAULTS[t], dict):
+                tables_ = sorted(k for k, v in DEFAULTS.items() if isinstance(v, dict))
+                raise ScenarioError(f"{t}: not an overridable table (one of {tables_})")
+            raw.setdefault(t, {}).update(vals)
+        return from_dict(raw, source=self.source)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as a plain dict (the TOML layout, quick overrides applied)."""
+        d: dict[str, Any] = {"name": self.name, "description": self.description,
+                             "robot": self.robot, "duration": self.duration}
+        d["postures"] = {k: {"posture": p.posture, "time": p.time, "params": dict(p.params)}
+                         for k, p in self.postures.items()}
+        cs = {}
+        for k, c in self.contacts.items():
+            e: dict[str, Any] = {"frame": c.frame, "normal": list(c.normal)}
+            if c.posture is not None:
+                e["posture"] = c.posture
+            if c.points is not None:
+                e["points"] = [list(p) for p in c.points]
+            if c.beta is not None:
+                e["beta"] = c.beta
+            cs[k] = e
+        d["contacts"] = cs
+        d["phases"] = [{"start": p.start, "end": p.end, "contacts": list(p.contacts)}
+                       for p in self.phases]
+        for t, v in self.settings.items():
+            d[t] = copy.deepcopy(v)
+        return d
+
+
+# --------------------------------------------------------------------------- validation
+def _num(v: Any, where: str, *, positive: bool = False, nonneg: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ScenarioError(f"{where}: expected a number, got {v!r}")
+    x = float(v)
+    if x != x or x in (float("inf"), float("-inf")):
+        raise ScenarioError(f"{where}: must be finite, got {v!r}")
+    if positive and x <= 0:
+        raise ScenarioError(f"{where}: must be > 0, got {v!r}")
+    if nonneg and x < 0:
+        raise ScenarioError(f"{where}: must be >= 0, got {v!r}")
+    return x
+
+
+def _int(v: Any, where: str, minimum: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ScenarioError(f"{where}: expected an integer, got {v!r}")
+    if v < minimum:
+        raise ScenarioError(f"{where}: must be >= {minimum}, got {v!r}")
+    return int(v)
+
+
+def _choice(v: Any, where: str, options: tuple[str, ...]) -> str:
+    if v not in options:
+        raise ScenarioError(f"{where}: must be one of {', '.join(options)}; got {v!r}")
+    return v
+
+
+def _bool(v: Any, where: str) -> bool:
+    if not isinstance(v, bool):
+        raise ScenarioError(f"{where}: expected true or false, got {v!r}")
+    return v
+
+
+def _table(raw: dict, key: str) -> dict:
+    v = raw.get(key, {})
+    if not isinstance(v, dict):
+        raise ScenarioError(f"{key}: expected a table, got {type(v).__name__}")
+    return v
+
+
+def _merge(raw: dict, key: str) -> dict:
+    t = _table(raw, key)
+    unknown = set(t) - set(DEFAULTS[key])
+    if unknown:
+        raise ScenarioError(f"{key}.{sorted(unknown)[0]}: unknown field "
+                            f"(known: {', '.join(sorted(DEFAULTS[key]))})")
+    out = copy.deepcopy(DEFAULTS[key])
+    out.update(t)
+    return out
+
+
+def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
+    s = {k: _merge(raw, k) for k in ("spline", "physics", "boundary", "constraints", "cost",
+                                     "solver", "verify")}
+    sp = s["spline"]
+    sp["degree"] = _int(sp["degree"], "spline.degree", 3)
+    sp["n_ctrl"] = _int(sp["n_ctrl"], "spline.n_ctrl", sp["degree"] + 1)
+    ph = s["physics"]
+    if ph["mu"] is not None:
+        ph["mu"] = _num(ph["mu"], "physics.mu", nonneg=True)
+    for k in ("beta", "alpha"):
+        ph[k] = _num(ph[k], f"physics.{k}", positive=True)
+    ph["fmin"] = _num(ph["fmin"], "physics.fmin", nonneg=True)
+    b = s["boundary"]
+    b["rest"] = _bool(b["rest"], "boundary.rest")
+    c = s["constraints"]
+    c["method"] = _choice(c["method"], "constraints.method", METHODS)
+    c["order"] = _int(c["order"], "constraints.order", 1)
+    c["intervals_per_span"] = _int(c["intervals_per_span"], "constraints.intervals_per_span", 1)
+    c["expansion"] = _choice(c["expansion"], "constraints.expansion", ("start",))
+    c["grid_samples"] = _int(c["grid_samples"], "constraints.grid_samples", 2)
+    for k in ("position_limits", "velocity_limits", "torque_limits", "friction"):
+        c[k] = _bool(c[k], f"constraints.{k}")
+    c["forces"] = _choice(c["forces"], "constraints.forces", FORCE_MODES)
+    c["contact"] = _choice(c["contact"], "constraints.contact", CONTACT_MODES)
+    c["contact_coordinates"] = _choice(c["contact_coordinates"],
+                                       "constraints.contact_coordinates", CONTACT_COORDINATES)
+    c["drift_tolerance"] = _num(c["drift_tolerance"], "constraints.drift_tolerance",
+                                positive=True)
+    c["margin_rounds"] = _int(c["margin_rounds"], "constraints.margin_rounds", 1)
+    c["margin_inflate"] = _num(c["margin_inflate"], "constraints.margin_inflate", positive=True)
+    if c["margin_inflate"] < 1:
+        raise ScenarioError("constraints.margin_inflate: must be >= 1")
+    c["certify_order"] = _int(c["certify_order"], "constraints.certify_order", 1)
+    c["certify_max_depth"] = _int(c["certify_max_depth"], "constraints.certify_max_depth", 0)
+    s["cost"]["kind"] = _choice(s["cost"]["kind"], "cost.kind", COSTS)
+    so = s["solver"]
+    so["max_iter"] = _int(so["max_iter"], "solver.max_iter", 1)
+    so["tol"] = _num(so["tol"], "solver.tol", positive=True)
+    so["acceptable_tol"] = _num(so["acceptable_tol"], "solver.acceptable_tol", positive=True)
+    so["hessian"] = _choice(so["hessian"], "solver.hessian", HESSIANS)
+    so["derivative_test"] = _choice(so["derivative_test"], "solver.derivative_test",
+                                    DERIVATIVE_TESTS)
+    so["derivative_test_tol"] = _num(so["derivative_test_tol"], "solver.derivative_test_tol",
+                                     positive=True)
+    so["derivative_test_perturbation"] = _num(so["derivative_test_perturbation"],
+                                              "solver.derivative_test_perturbation",
+                                              positive=True)
+    so["expand"] = _bool(so.get("expand", True), "solver.expand")
+    if not isinstance(so["linear_solver"], str):
+        raise ScenarioError("solver.linear_solver: expected a string")
+    so["multistart"] = _int(so["multistart"], "solver.multistart", 0)
+    so["multistart_scale"] = _num(so["multistart_scale"], "solver.multistart_scale",
+                                  nonneg=True)
+    so["print_level"] = _int(so["print_level"], "solver.print_level", 0)
+    v = s["verify"]
+    v["rate"] = _num(v["rate"], "verify.rate", positive=True)
+    if v["rate"] < 1000.0:
+        raise ScenarioError("verify.rate: dense verification samples at >= 1000 Hz")
+    v["socp_every"] = _int(v["socp_every"], "verify.socp_every", 1)
+    v["certify_order"] = _int(v["certify_order"], "verify.certify_order", 1)
+    v["certify_max_depth"] = _int(v["certify_max_depth"], "verify.certify_max_depth", 0)
+    return s
+
+
+def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = False) -> Scenario:
+    """Validate a parsed scenario (the TOML layout) into a :class:`Scenario`.
+
+    With ``quick=True`` the ``[quick]`` table's sub-tables override the
+    corresponding fields (e.g. ``[quick.spline] n_ctrl = 6``).
+
+    Raises:
+        ScenarioError: naming the offending field.
+    """
+    if not isinstance(raw, dict):
+        raise ScenarioError("scenario: expected a table at the top level")
+    raw = copy.deepcopy(raw)
+    q = raw.pop("quick", None)
+    if quick and q is not None:
+        if not isinstance(q, dict):
+            raise ScenarioError("quick: expected a table of overrides")
+        for k, v in q.items():
+            if isinstance(v, dict) and isinstance(raw.get(k), dict):
+                raw[k].update(v)
+            else:
+                raw[k] = v
+    known = {"name", "description", "robot", "duration", "postures", "contacts", "phases",
+             *[k for k, v in DEFAULTS.items() if isinstance(v, dict)]}
+    unknown = set(raw) - known
+    if unknown:
+        raise ScenarioError(f"{sorted(unknown)[0]}: unknown top-level field "
+                            f"(known: {', '.join(sorted(known))})")
+    for k in ("name", "robot", "duration"):
+        if k not in raw:
+            raise ScenarioError(f"{k}: required field missing")
+    name = raw["name"]
+    if not isinstance(name, str) or not name:
+        raise ScenarioError(f"name: expected a non-empty string, got {name!r}")
+    robot = raw["robot"]
+    from repro import models
+
+    if robot not in models.names():
+        raise ScenarioError(f"robot: unknown model {robot!r}; available: "
+                            f"{', '.join(models.names())}")
+    duration = _num(raw["duration"], "duration", positive=True)
+    desc = raw.get("description", "")
+    if not isinstance(desc, str):
+        raise ScenarioError("description: expected a string")
+    settings = _validate_settings(raw, duration)
+
+    # key postures
+    from repro import postures as _postures
+
+    post: dict[str, KeyPosture] = {}
+    for k, p in _table(raw, "postures").items():
+        where = f"postures.{k}"
+        if not isinstance(p, dict):
+            raise ScenarioError(f"{where}: expected a table")
+        bad = set(p) - {"posture", "time", "params"}
+        if bad:
+            raise ScenarioError(f"{where}.{sorted(bad)[0]}: unknown field (posture, time, params)")
+        pn = p.get("posture")
+        if pn not in _postures.names():
+            raise ScenarioError(f"{where}.posture: unknown posture {pn!r}; available: "
+                                f"{', '.join(_postures.names())}")
+        t = _num(p.get("time", 0.0), f"{where}.time")
+        if not 0.0 <= t <= duration:
+            raise ScenarioError(f"{where}.time: {t} s outside [0, duration = {duration}]")
+        params = p.get("params", {})
+        if not isinstance(params, dict):
+            raise ScenarioError(f"{where}.params: expected a table")
+        post[k] = KeyPosture(k, pn, t, dict(params))
+    b = settings["boundary"]
+    for side in ("start", "end"):
+        if b[side] is not None and b[side] not in post:
+            raise ScenarioError(f"boundary.{side}: unknown key posture {b[side]!r}; "
+                                f"defined: {', '.join(post) or '(none)'}")
+
+    # contacts
+    dim = 2 if robot.endswith("_2d") else 3
+    rm = models.load(robot)
+    cons: dict[str, ContactSpec] = {}
+    for k, c in _table(raw, "contacts").items():
+        where = f"contacts.{k}"
+        if not isinstance(c, dict):
+            raise ScenarioError(f"{where}: expected a table")
+        bad = set(c) - {"frame", "posture", "points", "normal", "beta"}
+        if bad:
+            raise ScenarioError(f"{where}.{sorted(bad)[0]}: unknown field "
+                                f"(frame, posture, points, normal, beta)")
+        beta_c = c.get("beta")
+        if beta_c is not None:
+            beta_c = _num(beta_c, f"{where}.beta", positive=True)
+        fr = c.get("frame")
+        if fr not in rm.contact_frames:
+            raise ScenarioError(f"{where}.frame: {fr!r} is not a contact frame of {robot}; "
+                                f"available: {', '.join(rm.contact_frames)}")
+        pk = c.get("posture")
+        pts = c.get("points")
+        if (pk is None) == (pts is None):
+            raise ScenarioError(f"{where}: give exactly one of 'posture' or 'points'")
+        if pk is not None and pk not in post:
+            raise ScenarioError(f"{where}.posture: unknown key posture {pk!r}")
+        if pts is not None:
+            if not isinstance(pts, list) or not pts:
+                raise ScenarioError(f"{where}.points: expected a list of points")
+            n_pts = len(rm.contact_frames[fr].points)
+            if len(pts) != n_pts:
+                raise ScenarioError(f"{where}.points: frame {fr} has {n_pts} points, "
+                                    f"got {len(pts)}")
+            pts = tuple(tuple(_num(x, f"{where}.points") for x in pt) for pt in pts)
+            if any(len(pt) != dim for pt in pts):
+                raise ScenarioError(f"{where}.points: each point needs {dim} coordinates")
+        nrm = c.get("normal")
+        if not isinstance(nrm, list) or len(nrm) != dim:
+            raise ScenarioError(f"{where}.normal: expected a list of {dim} numbers")
+        nrm_t = tuple(_num(x, f"{where}.normal") for x in nrm)
+        if sum(x * x for x in nrm_t) == 0:
+            raise ScenarioError(f"{where}.normal: must be non-zero")
+        cons[k] = ContactSpec(k, fr, pk, pts, nrm_t, beta_c)
+
+    # phases
+    phases_raw = raw.get("phases")
+    if not isinstance(phases_raw, list) or not phases_raw:
+        raise ScenarioError("phases: expected a non-empty array of tables [[phases]]")
+    phases: list[Phase] = []
+    prev_end = 0.0
+    for i, p in enumerate(phases_raw):
+        where = f"phases[{i}]"
+        if not isinstance(p, dict):
+            raise ScenarioError(f"{where}: expected a table")
+        bad = set(p) - {"start", "end", "contacts"}
+        if bad:
+            raise ScenarioError(f"{where}.{sorted(bad)[0]}: unknown field (start, end, contacts)")
+        s0 = _num(p.get("start"), f"{where}.start")
+        s1 = _num(p.get("end"), f"{where}.end")
+        if abs(s0 - prev_end) > 1e-12 * duration:
+            raise ScenarioError(f"{where}.start: phases must be contiguous from 0; "
+                                f"expected {prev_end}, got {s0}")
+        if s1 <= s0:
+            raise ScenarioError(f"{where}.end: must be > start ({s0}), got {s1}")
+        cl = p.get("contacts")
+        if not isinstance(cl, list) or not cl:
+            raise ScenarioError(f"{where}.contacts: a multi-contact motion has at least one "
+                                f"contact in every phase (no flying phase)")
+        for ck in cl:
+            if ck not in cons:
+                raise ScenarioError(f"{where}.contacts: unknown contact {ck!r}; defined: "
+                                    f"{', '.join(cons) or '(none)'}")
+        if len(set(cl)) != len(cl):
+            raise ScenarioError(f"{where}.contacts: duplicate contact")
+        phases.append(Phase(s0, s1, tuple(cl)))
+        prev_end = s1
+    if abs(prev_end - duration) > 1e-12 * duration:
+        raise ScenarioError(f"phases[{len(phases) - 1}].end: the last phase must end at the "
+                            f"duration {duration}, got {prev_end}")
+    if settings["physics"]["mu"] is None:
+        if rm.mu is None:
+            raise ScenarioError("physics.mu: required (the robot states no friction coefficient)")
+        settings["physics"]["mu"] = float(rm.mu)
+    return Scenario(name, desc, robot, duration, post, cons, phases, settings, source, quick)
+
+
+def load(path: str | Path, quick: bool = False) -> Scenario:
+    """Read and validate a scenario TOML file (``quick``: apply its ``[quick]`` overrides).
+
+    Raises:
+        ScenarioError: unreadable file, TOML syntax error, or an invalid field
+            (the message names it).
+    """
+    p = Path(path)
+    try:
+        raw = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file {str(p)!r} not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{p.name}: TOML syntax error: {exc}") from None
+    return from_dict(raw, source=str(p), quick=quick)
+
+
+def scenario_dir() -> Path:
+    """Directory of the shipped scenario files (``experiments/scenarios``)."""
+    return Path(__file__).resolve().parents[2] / "experiments" / "scenarios"
+
+
+def shipped(name: str, quick: bool = False) -> Scenario:
+    """A shipped scenario by file stem (e.g. ``"2d-flexing"``)."""
+    from repro.errors import NotFoundError
+
+    d = scenario_dir()
+    files = {f.stem: f for f in d.glob("*.toml")}
+    if name not in files:
+        raise NotFoundError("scenario", name, files)
+    return load(files[name], quick=quick)

@@ -1,0 +1,205 @@
+"""repro.motion: scenario files, build checks, NLP derivatives, solve, verification, CLI.
+
+References: Pinocchio (pin.rnea, frame Jacobians) for the verification,
+repro.dynamics.split as an independent D2, central finite differences for the
+NLP derivatives, Clarabel SOCP for balance.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import tomllib
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from repro.errors import OverdeterminedError, ScenarioError
+from repro.motion import nlp, pipeline, problem, scenario, trajectory, verify
+
+FLEX = scenario.scenario_dir() / "2d-flexing.toml"
+
+
+def raw_flexing() -> dict:
+    return tomllib.loads(FLEX.read_text())
+
+
+# --------------------------------------------------------------------------- scenario files
+@pytest.mark.parametrize("edit, field", [
+    (lambda r: r["constraints"].update(order=0), "constraints.order"),
+    (lambda r: r["constraints"].update(method="magic"), "constraints.method"),
+    (lambda r: r["spline"].update(degree=2), "spline.degree"),
+    (lambda r: r["physics"].update(mu=-0.1), "physics.mu"),
+    (lambda r: r.update(duration=-1.0), "duration"),
+    (lambda r: r.update(robot="nao"), "robot"),
+    (lambda r: r["phases"][1].update(start=1.3), "phases[1].start"),
+    (lambda r: r["phases"][1].update(contacts=["feet", "knees"]), "phases[1].contacts"),
+    (lambda r: r["contacts"]["hands"].update(frame="nose"), "contacts.hands.frame"),
+    (lambda r: r["postures"]["start"].update(posture="flying"), "postures.start.posture"),
+    (lambda r: r["solver"].update(hessian="bfgs"), "solver.hessian"),
+    (lambda r: r["constraints"].update(typo=1), "constraints.typo"),
+    (lambda r: r.update(extra=1), "extra"),
+    (lambda r: r.update(verify={"rate": 100.0}), "verify.rate"),
+])
+def test_bad_scenario_fields_name_the_field(edit, field):
+    raw = raw_flexing()
+    edit(raw)
+    with pytest.raises(ScenarioError) as err:
+        scenario.from_dict(raw)
+    assert str(err.value).startswith(field), str(err.value)
+
+
+def test_scenario_quick_overrides_and_roundtrip():
+    full = scenario.load(FLEX)
+    quick = scenario.load(FLEX, quick=True)
+    raw = raw_flexing()
+    assert full.spline["n_ctrl"] == raw["spline"]["n_ctrl"]
+    assert quick.spline["n_ctrl"] == raw["quick"]["spline"]["n_ctrl"]
+    assert quick.physics["mu"] == 0.3 == full.physics["mu"]
+    again = scenario.from_dict(quick.to_dict())
+    assert again.to_dict() == quick.to_dict()
+    with pytest.raises(ScenarioError, match=r"^phases\[0\]\.end: contact switch"):
+        # a switch that is not an interval edge is refused at build time
+        raw2 = copy.deepcopy(raw)
+        raw2["phases"][0]["end"] = raw2["phases"][1]["start"] = 1.25
+        problem.build(scenario.from_dict(raw2, quick=True))
+
+
+# --------------------------------------------------------------------------- build checks
+@pytest.fixture(scope="module")
+def quick_problem():
+    sc = scenario.load(FLEX, quick=True).with_overrides(solver={"hessian": "limited-memory"})
+    return problem.build(sc)
+
+
+def test_overdetermined_contact_raises_at_build():
+    sc = scenario.load(FLEX, quick=True)
+    with pytest.raises(OverdeterminedError, match="over-determined") as err:
+        problem.build(sc.with_overrides(constraints={"contact": "eq6"}))
+    msg = str(err.value)
+    rows, free = (int(x) for x in
+                  __import__("re").search(r"(\d+) equality rows .* for (\d+) free", msg).groups())
+    assert rows > free
+    # every point of the flat sole instead of its pose: redundant rows (rank-deficient)
+    with pytest.raises(OverdeterminedError, match="rank") as err2:
+        problem.build(sc.with_overrides(constraints={"contact": "edges",
+                                                     "contact_coordinates": "points"}))
+    assert "redundant" in str(err2.value)
+    # even the pose at every edge is redundant here: the sole's pitch is linear in q
+    # (sum of the chain's angles) and a spline with 9 free control points cannot take
+    # 11 independent values; the rank check reports it
+    with pytest.raises(OverdeterminedError, match=r"rank 41 .*2 redundant"):
+        problem.build(sc.with_overrides(constraints={"contact": "edges"}))
+    # the default (Bernstein bounds |drift| <= eps) has no equality rows
+    pb = problem.build(sc)
+    assert pb.n_equalities == 0 and pb.dof == int((~pb.fixed).sum()) > 0
+
+
+def test_transcription_matches_pinocchio_verification(quick_problem):
+    """The NLP's point function (CasADi jets of the generic RNEA, closed-form forces)
+    equals the independent Pinocchio verification at arbitrary times."""
+    pb = quick_problem
+    rng = np.random.default_rng(3)
+    P = pb.x0 + rng.normal(0.0, 0.02, pb.x0.shape) * ~pb.fixed
+    tr = trajectory.from_solution(pb, P)
+    s = verify.sample(tr)
+    idx = np.arange(0, len(s.t), 173)
+    x = ca.MX.sym("x", pb.n_params)
+    out = nlp._map_points(pb, x, s.t[idx], 0, 0.0, s.phase[idx], {})
+    f = ca.Function("f", [x], [out["gam"], out["fl"]])
+    gam, fl = (np.asarray(v) for v in f(P.reshape(-1)))
+    scale = np.abs(s.gamma).max()
+    assert np.abs(gam.T - s.gamma[idx]).max() < 1e-9 * scale
+    assert np.abs(fl.T.reshape(len(idx), -1, 2) - s.forces[idx]).max() < 1e-8
+    # generic TorqueFunction (used by the certificate) on floats
+    tf = verify.torque_function(tr)
+    mid = s.t[idx][(s.t[idx] > 0) & (s.t[idx] < tr.duration)]
+    keep = np.isin(s.t, mid) & np.isin(np.arange(len(s.t)), idx)
+    assert np.abs(tf(s.t[keep]) - s.gamma[keep]).max() < 1e-9 * scale
+    # D2 from Pinocchio's base rows equals repro.dynamics.split's world wrench
+    from repro.dynamics import split
+
+    _, w = split(pb.robot.model, s.q[idx], s.v[idx], s.a[idx])
+    assert np.abs(w[:, [1, 3, 5]] - s.d2[idx]).max() < 1e-9 * np.abs(s.d2).max()
+
+
+def test_nlp_derivatives_match_finite_differences(quick_problem):
+    """CasADi's Jacobian of g and gradient of f vs central differences (h = 1e-6)."""
+    pb = quick_problem
+    tr = pb.nlp
+    rng = np.random.default_rng(0)
+    x = (pb.x0 + rng.normal(0.0, 0.01, pb.x0.shape) * ~pb.fixed).reshape(-1)
+    J = ca.Function("J", [tr.x], [ca.jacobian(tr.g, tr.x), ca.gradient(tr.f, tr.x)])
+    Jx, gf = (np.asarray(ca.DM(v).full()) for v in J(x))
+    fg, ff = tr.functions["g"], ca.Function("f", [tr.x], [tr.f])
+    h = 1e-6
+    free = np.flatnonzero(~pb.fixed.reshape(-1))
+    cols = rng.choice(free, size=12, replace=False)
+    for j in cols:
+        e = np.zeros_like(x)
+        e[j] = h
+        dg = (np.asarray(fg(x + e)).ravel() - np.asarray(fg(x - e)).ravel()) / (2 * h)
+        df = (float(ff(x + e)) - float(ff(x - e))) / (2 * h)
+        assert np.abs(dg - Jx[:, j]).max() <= 1e-6 * max(1.0, np.abs(Jx[:, j]).max())
+        assert abs(df - gf[j, 0]) <= 1e-6 * max(1e-3, abs(gf[j, 0]))
+
+
+def test_ipopt_derivative_checker_runs(quick_problem):
+    """IPOPT's own checker (derivative_test = first-order) runs and is parsed."""
+    s = nlp.Solver(quick_problem, max_iter=1, derivative_test="first-order")
+    sol = s.solve()
+    dc = sol.derivative_check
+    assert dc["ran"] and dc["errors"] >= 0
+    assert "Starting derivative checker" in open(sol.log).read()
+
+
+def test_infeasible_scenario_reports_infeasibility():
+    sc = scenario.load(FLEX, quick=True).with_overrides(
+        physics={"fmin": 2000.0}, solver={"hessian": "limited-memory", "max_iter": 300})
+    sol = nlp.solve(problem.build(sc))
+    assert not sol.success
+    assert sol.status == "Infeasible_Problem_Detected"
+
+
+# --------------------------------------------------------------------------- solve + verify
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    """Quick flexing with the rigorous method (taylor_model) and 3 intervals per span."""
+    sc = scenario.load(FLEX, quick=True).with_overrides(
+        solver={"hessian": "limited-memory"},
+        constraints={"method": "taylor_model", "intervals_per_span": 3})
+    out = tmp_path_factory.mktemp("flex")
+    return pipeline.run_scenario(sc, out_dir=out)
+
+
+def test_quick_solve_certifies_and_has_small_drift(solved):
+    r = solved
+    assert r.success, r.solution.status
+    assert r.solution.extras["margin_loop"] == "certified"
+    v = r.verification
+    assert v.certificate_summary["status"] == "proved"
+    assert v.certificate_summary["undecided"] == 0 == v.certificate_summary["violated"]
+    drift = v.margins["drift"]
+    print(f"measured contact drift: {drift:.3e} m")
+    assert 0 < drift < 1e-4
+    # torque limits verified by dense Pinocchio sampling too; some limit is active
+    assert v.max_violation["torque"] <= 1e-6
+    assert r.dynamic["active_torque_limits"]
+    assert v.socp["infeasible"] == 0 and v.socp["feasible"] == v.socp["samples"]
+
+
+def test_saved_trajectory_reverifies_through_cli(solved, capsys):
+    from repro.cli import main
+
+    path = solved.trajectory_path
+    tr = trajectory.load(path)
+    assert np.array_equal(tr.control_points, solved.trajectory.control_points)
+    assert json.loads(path.read_text())["format"] == "repro-trajectory"
+    assert main(["verify", str(path.parent)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    ref = solved.verification.to_dict()
+    for k in ("max_violation_torque", "max_violation_friction", "max_drift_m",
+              "max_violation_unilaterality", "certificate"):
+        assert out[k] == ref[k], k
+    assert out["socp"] == ref["socp"]
