@@ -225,3 +225,27 @@ def test_zero_weight_and_bad_inputs_raise():
         apply_map(np.zeros((5, 6)), np.zeros(6))
     with pytest.raises(ValueError):           # InputError is a ValueError
         closed_form_2d([Contact2D.from_normal([0, 0], [0, 1], 0.5)] * 2, np.zeros(4))
+
+
+def test_stances_from_models_match_their_contact_points():
+    import repro.models as models
+    from repro.contact.stances import planar_stance_from_model, stance_from_model
+    r = models.load("hrp2")
+    cs = stance_from_model(r, r.q0, ["l_sole", "r_sole", "l_hand"], 0.3, {"l_sole": 1.0,
+                           "r_sole": 1.0, "l_hand": 2.0}, 1.5, world_normal=(0, 0, 1))
+    pts = np.vstack([r.contact_points(r.q0, n) for n in ("l_sole", "r_sole", "l_hand")])
+    assert np.allclose([c.position for c in cs], pts)
+    assert [c.beta for c in cs] == [1.0] * 8 + [2.0] and all(c.alpha == 1.5 for c in cs)
+    assert np.allclose([c.normal for c in cs], [0, 0, 1])
+    # sole frames' own normals at half-sitting are the floor's
+    cs2 = stance_from_model(r, r.q0, ["l_sole"], 0.3)
+    assert np.allclose([c.normal for c in cs2], [0, 0, 1], atol=1e-4)
+    r2 = models.load("hrp2_2d")
+    pc = planar_stance_from_model(r2, r2.q0, ["sole"], 0.3)
+    p3 = r2.contact_points(r2.q0, "sole")
+    assert np.allclose([c.position for c in pc], p3[:, [0, 2]])
+    # the robot standing still: the closed form carries its weight on the soles
+    from repro.contact import weight_wrench
+    F = closed_form(cs2 + stance_from_model(r, r.q0, ["r_sole"], 0.3),
+                    weight_wrench(r.total_mass, r.com(r.q0)))
+    assert F[:, 2].sum() == pytest.approx(r.total_mass * 9.81, rel=1e-6)

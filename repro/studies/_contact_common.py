@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from repro.contact import Contact, weight_wrench
-from repro.contact.stances import planar_stance_from_model, stance_from_model
+from repro.contact.stances import stance_from_model
 from repro.errors import SolverError
 
 #: Table in front of the robot, relative to the centre of the feet [m]:
@@ -202,14 +202,6 @@ def robot_stance(robot, q, hands: bool, mu: float, beta_hands: float = 1.0,
         names = names + HANDS
     beta = {n: (beta_hands if n in HANDS else 1.0) for n in names}
     return stance_from_model(robot, q, names, mu, beta, alpha, world_normal=(0.0, 0.0, 1.0))
-
-
-def planar_stance(robot2d, q, which: str, mu: float, beta_hands: float = 1.0,
-                  alpha: float = 1.0):
-    names = {"feet": ("sole",), "feet_hand": ("sole", "hand"), "seat_feet": ("seat", "sole")}
-    nm = names[which]
-    beta = {n: (beta_hands if n == "hand" else 1.0) for n in nm}
-    return planar_stance_from_model(robot2d, q, nm, mu, beta, alpha)
 
 
 def static_wrench(robot, q) -> np.ndarray:
