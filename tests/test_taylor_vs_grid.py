@@ -51,7 +51,7 @@ def test_taylor_vs_grid_convergence_slopes(tvg):
     assert len(be) >= 5 and np.all(np.abs(be["measured_slope"] - 2.0) < 0.3)
     for q in ("taylor_truncation", "chebyshev_interpolation"):
         s = sl[sl["quantity"] == q]
-        assert len(s) >= 5 and np.all(np.abs(s["measured_slope"] - s["expected_slope"]) < 0.5)
+        assert len(s) >= 5 and np.all(np.abs(s["measured_slope"] - s["expected_slope"]) < 0.35)
     # rigorous remainder ~ h^(n+1) on the smooth sum of sines (on the Runge function the wide
     # intervals are pre-asymptotic: interval overestimation shrinks faster than h^(n+1))
     tm = sl[(sl["quantity"] == "taylor_model_remainder") & (sl["function"] == "sines")]

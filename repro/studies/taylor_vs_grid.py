@@ -271,9 +271,10 @@ def convergence(functions: list[TestFunction], cfg: dict) -> tuple[pd.DataFrame,
     piece of f, both near an interior extremum c (used through sign * f so it
     is a maximum):
 
-    * approximation errors on [a0, a0 + h] with a fixed start a0 = c - 0.3 h_max
-      (a generic expansion point: at the extremum itself odd derivatives of a
-      symmetric f vanish and the rates would be one order higher):
+    * approximation errors: the maximum over three intervals [a_j, a_j + h],
+      a_j = a0 + s_j (h_max - h), a0 = c - 0.4 h_max, s_j in (0, 0.37, 0.71)
+      (several generic expansion points: at one point a derivative of f may
+      vanish by accident, e.g. at a symmetric extremum, which raises the rate):
       ``taylor_truncation`` max |f - P_n| (P_n the order-n Taylor polynomial at
       the interval start; expected slope n + 1), ``chebyshev_interpolation``
       max |f - I_n| (n + 1), ``taylor_model_remainder`` max |remainder
@@ -289,7 +290,7 @@ def convergence(functions: list[TestFunction], cfg: dict) -> tuple[pd.DataFrame,
     for fn in functions:
         c, h_max, d, sign = _convergence_site(fn, cfg["n_dense"])
         scale = float(np.abs(fn.values(np.linspace(0, fn.duration, 201))[:, d]).max())
-        a0 = c - 0.3 * h_max
+        a0 = c - 0.4 * h_max
         for k in range(cfg["conv_levels"]):
             h = h_max * 2.0 ** (-k)
             a = c - 0.4 * h
@@ -297,35 +298,43 @@ def convergence(functions: list[TestFunction], cfg: dict) -> tuple[pd.DataFrame,
             def g_ex(t, a=a, fn=fn, d=d, sign=sign):
                 return sign * fn.f(t + a)[:, d: d + 1]
 
-            def g_tr(t, fn=fn, d=d, sign=sign, a0=a0):
-                return sign * fn.f(t + a0)[:, d: d + 1]
+            starts = [a0 + sj * (h_max - h) for sj in (0.0, 0.37, 0.71)]
+
+            def g_at(start, fn=fn, d=d, sign=sign):
+                return lambda t: sign * fn.f(t + start)[:, d: d + 1]
 
             tau = np.linspace(0.0, h, 257)
-            fv_tr = sign * fn.values(a0 + tau)[:, d]
             tmin, _, tmax, _ = true_extrema(fn, a, a + h, n_dense=257, dims=[d])
             fmax = tmax if sign > 0 else -tmin
             for n in cfg["conv_orders"]:
                 tb = rc.TaylorBernstein(n, 1)
-                coef_tr = tb.taylor_coefficients(g_tr, h)[0, 0]
                 coef_ex = tb.taylor_coefficients(g_ex, h)[0, 0]
                 p_t = bernstein.power_to_bernstein(coef_ex, h)
-                p_c = rc.ChebyshevBernstein(n, 1).bernstein_coefficients(g_tr, h)[0, 0]
-                interp = bernstein.evaluate_bernstein(p_c, tau, h)
-                vals = {
-                    "taylor_truncation": float(
-                        np.abs(fv_tr - np.polynomial.Polynomial(coef_tr)(tau)).max()),
-                    "chebyshev_interpolation": float(np.abs(fv_tr - interp).max()),
-                    "bernstein_excess": float(p_t.max() - _poly_max(coef_ex, h)),
-                    "taylor_bernstein_excess": float(abs(p_t.max() - fmax[d])),
-                }
-                if tm_ok:
-                    # points where interval arithmetic cannot enclose f (DomainError or an
-                    # infinite enclosure) are left out or infinite; the slope uses finite ones
-                    tm = rc.make_evaluator("taylor_model", order=n, intervals=1)
+                vals = {"taylor_truncation": 0.0, "chebyshev_interpolation": 0.0}
+                tm = rc.make_evaluator("taylor_model", order=n, intervals=1) if tm_ok else None
+                for start in starts:
+                    g_tr = g_at(start)
+                    fv_tr = sign * fn.values(start + tau)[:, d]
+                    coef_tr = tb.taylor_coefficients(g_tr, h)[0, 0]
+                    p_c = rc.ChebyshevBernstein(n, 1).bernstein_coefficients(g_tr, h)[0, 0]
+                    vals["taylor_truncation"] = max(vals["taylor_truncation"], float(
+                        np.abs(fv_tr - np.polynomial.Polynomial(coef_tr)(tau)).max()))
+                    vals["chebyshev_interpolation"] = max(vals["chebyshev_interpolation"], float(
+                        np.abs(fv_tr - bernstein.evaluate_bernstein(p_c, tau, h)).max()))
+                    if tm is not None and hasattr(tm, "remainder"):
+                        # an enclosure that fails (DomainError) leaves the point out; an
+                        # infinite one is kept as inf (the slope uses finite values only)
+                        try:
+                            r = float(np.max(np.abs(np.asarray(tm.remainder(g_tr, h),
+                                                               dtype=float))))
+                            vals["taylor_model_remainder"] = max(
+                                vals.get("taylor_model_remainder", 0.0), r)
+                        except DomainError:
+                            pass
+                vals["bernstein_excess"] = float(p_t.max() - _poly_max(coef_ex, h))
+                vals["taylor_bernstein_excess"] = float(abs(p_t.max() - fmax[d]))
+                if tm is not None:
                     try:
-                        if hasattr(tm, "remainder"):
-                            vals["taylor_model_remainder"] = float(
-                                np.max(np.abs(np.asarray(tm.remainder(g_tr, h), dtype=float))))
                         _, hi_m = tm.bounds(g_ex, h)
                         vals["taylor_model_excess"] = float(hi_m.max() - fmax[d])
                     except DomainError:
@@ -573,6 +582,31 @@ def findings(df: pd.DataFrame, miss: pd.DataFrame, slopes: pd.DataFrame) -> tupl
                          + f" ({failed['status'].iloc[0]}). On `runge` the cause is the "
                          "dependency problem of interval arithmetic: x·x over an interval "
                          "containing 0 is [-w², w²], so 1 + 25 x² straddles 0 on wide intervals.")
+    rep = []
+    grid_ns = df.loc[df["method"] == "grid", "n_samples"].dropna().astype(int)
+    n_rep = int(grid_ns.iloc[np.argmin(np.abs(grid_ns.to_numpy() - 100))]) if len(grid_ns) else 0
+    for fname in dict.fromkeys(df["function"]):
+        for fam, cond in (("grid", df["n_samples"] == n_rep),
+                          ("taylor", (df["order"] == 4) & (df["intervals"] == 16)
+                           & (df["expansion"] == "start")),
+                          ("taylor", (df["order"] == 4) & (df["intervals"] == 16)
+                           & (df["expansion"] == "mid")),
+                          ("chebyshev", (df["order"] == 4) & (df["intervals"] == 16)),
+                          ("taylor_model", (df["order"] == 4) & (df["intervals"] == 16))):
+            r = df[(df["function"] == fname) & (df["method"] == fam) & cond.fillna(False)]
+            if len(r):
+                r = r.iloc[0]
+                par = (f"N={r['n_samples']}" if fam == "grid" else
+                       f"n=4, k=16{', ' + r['expansion'] if fam == 'taylor' else ''}")
+                rep.append({"function": fname, "method": fam, "parameters": par,
+                            "under [% of range]": 100 * r["under_rel"],
+                            "over [% of range]": 100 * r["over_rel"],
+                            "time [ms]": 1e3 * r["time_s"]})
+    if rep:
+        lines.append("")
+        lines.append(f"Representative settings (order 4 on 16 intervals; grid N = {n_rep}):")
+        lines.append("")
+        lines.append(to_markdown(pd.DataFrame(rep)))
     lines.append("")
     lines.append("Miss rate (limit just below the true peak of every joint; percentage of "
                  "trajectories declared feasible although they violate it):")
