@@ -15,7 +15,7 @@ PKG := pyproject.toml $(shell find repro -name '*.py' -not -path '*/__pycache__/
 RUN = MPLBACKEND=Agg $(PY)
 
 .DEFAULT_GOAL := help
-.PHONY: help venv all test lint clean check \
+.PHONY: help venv all test lint clean check check-reference \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
         bench-dynamics
 
@@ -36,6 +36,14 @@ all: bspline-hull taylor-vs-grid models contact-forces ## regenerate every figur
 
 test: $(STAMP) ## run the test suite (includes --quick runs of the experiments)
 	MPLBACKEND=Agg $(PY) -m pytest -q
+
+# CI accuracy checks (repro/checks.py): quick runs of the experiments compared with the
+# committed quick-run references paper_results/checks/reference.json (run by .ci/run).
+check: $(STAMP) ## CI accuracy checks: quick runs vs committed references (fails on a drift)
+	$(RUN) -m repro.cli check --jobs 2
+
+check-reference: $(STAMP) ## re-record paper_results/checks/reference.json (after a deliberate change)
+	$(RUN) -m repro.cli check --jobs 2 --write-reference
 
 lint: $(STAMP) ## ruff on the package, tests and experiments
 	$(VENV)/bin/ruff check repro tests experiments
