@@ -85,3 +85,18 @@ bench-contact: $(STAMP) ## benchmark: contact test set (closed form, QP backends
 
 bench-dynamics: $(STAMP) ## benchmark: generic/jet RNEA and derivative paths
 	$(RUN) experiments/bench_dynamics.py
+
+# Issue 11: Drake's KinematicTrajectoryOptimization (effort bounds at N sample
+# times) versus repro's taylor / taylor_model torque rows on the same fixed-base
+# problems, every solution verified by Pinocchio at 10 kHz and certified.
+# Needs the optional group peers (drake).  Figures figures/peer_drake_*.png,
+# tables paper_results/peer_drake/.
+.PHONY: peer-drake
+PEERS_STAMP := $(VENV)/.peers-installed
+$(PEERS_STAMP): $(STAMP)
+	$(PY) -m pip install -q -e '.[peers]'
+	touch $@
+
+peer-drake: paper_results/peer_drake/run.json ## issue 11: Drake sampled effort bounds vs repro continuous bounds
+paper_results/peer_drake/run.json: experiments/peer_drake.py $(PKG) $(PEERS_STAMP)
+	$(RUN) experiments/peer_drake.py
