@@ -15,7 +15,7 @@ PKG := pyproject.toml $(shell find repro -name '*.py' -not -path '*/__pycache__/
 RUN = MPLBACKEND=Agg $(PY)
 
 .DEFAULT_GOAL := help
-.PHONY: help venv all test lint clean check check-reference \
+.PHONY: help venv all test lint clean check check-reference report \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
         bench-dynamics
 
@@ -44,6 +44,11 @@ check: $(STAMP) ## CI accuracy checks: quick runs vs committed references (fails
 
 check-reference: $(STAMP) ## re-record paper_results/checks/reference.json (after a deliberate change)
 	$(RUN) -m repro.cli check --jobs 2 --write-reference
+
+# paper_results/REPORT.md: every claim of the paper with its evidence, figure, numbers
+# and verdict, generated from the committed results files (never edited by hand).
+report: $(STAMP) ## generate paper_results/REPORT.md from the results files
+	$(RUN) -m repro.report
 
 lint: $(STAMP) ## ruff on the package, tests and experiments
 	$(VENV)/bin/ruff check repro tests experiments
