@@ -104,9 +104,15 @@ class FixedBaseNLP:
         local = (0.0, h) if expansion == "start" else (-0.5 * h, 0.5 * h)
         conv = bernstein.conversion_matrix(n, interval=local)  # p = a @ conv
         # one interval: window control points and Taylor map -> scaled Bernstein coefficients
+        # the Taylor coefficients of q of order > degree vanish inside a knot span: only
+        # rows 0..d of the Taylor map are symbolic, the others are exact zeros (CasADi
+        # then drops every product with them: a much smaller graph)
         Pw = ca.SX.sym("P", (d + 1) * nj)
-        Tw = ca.SX.sym("T", (n + 3) * (d + 1))
-        Qc = ca.mtimes(ca.reshape(Tw, d + 1, n + 3).T, ca.reshape(Pw, nj, d + 1).T)
+        Tw = ca.SX.sym("T", (d + 1) * (d + 1))
+        if np.max(np.abs(tmaps[:, d + 1:, :]), initial=0.0) != 0.0:
+            raise InputError("Taylor maps of order > degree are not zero")  # never expected
+        Qd = ca.mtimes(ca.reshape(Tw, d + 1, d + 1).T, ca.reshape(Pw, nj, d + 1).T)
+        Qc = ca.vertcat(Qd, ca.SX.zeros(n + 3 - (d + 1), nj))  # (n + 3, nj)
         k = np.arange(n + 1, dtype=float)
         qj = sx_jet(Qc[0:n + 1, :], n, nj)
         vj = sx_jet(ca.mtimes(ca.diag(ca.DM(k + 1)), Qc[1:n + 2, :]), n, nj)
@@ -118,7 +124,7 @@ class FixedBaseNLP:
         x = ca.MX.sym("x", prob.n_ctrl * nj)
         X = ca.reshape(x, nj, prob.n_ctrl)  # column c = P_c
         W = ca.horzcat(*[ca.vec(X[:, int(c):int(c) + d + 1]) for c in first])
-        Tall = ca.DM(tmaps.reshape(N, -1).T)
+        Tall = ca.DM(np.ascontiguousarray(tmaps[:, :d + 1, :]).reshape(N, -1).T)
         g_tau = ca.vec(fmap(W, Tall))  # index i (n+1) nj + k nj + j
         A, b = sp.limit_constraints(-prob.velocity_limit, prob.velocity_limit, derivative=1)
         A = A.tocoo()

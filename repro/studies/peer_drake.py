@@ -23,6 +23,7 @@ tools are measured in the same run (same process, sequentially).
 from __future__ import annotations
 
 import time
+from functools import partial
 
 import numpy as np
 import pandas as pd
@@ -44,9 +45,10 @@ DEFAULT_SEED = 11
 FULL = {"problems": ["arm2", "arm3", "hrp2_lean"], "samples": [4, 8, 16, 32, 64, 128],
         "drake_solvers": ["default", "ipopt"], "order": 4, "per_span": 2,
         "expansion": "mid", "rate": 10_000.0, "certify_order": 6, "certify_max_depth": 6,
-        "max_rounds": 6, "inflate": 1.25, "n_ctrl": {}}
+        "max_rounds": 6, "inflate": 1.25, "n_ctrl": {}, "timing_repeats": 3,
+        "repro_ipopt": {"mu_strategy": "adaptive"}}
 QUICK = {**FULL, "problems": ["arm2", "hrp2_lean"], "samples": [4, 16],
-         "drake_solvers": ["default"], "n_ctrl": {}}
+         "drake_solvers": ["default"], "n_ctrl": {}, "timing_repeats": 1}
 
 
 def _row(prob: pp.PeerProblem, sol, ver) -> dict:
@@ -87,6 +89,8 @@ def _summary(df: pd.DataFrame) -> pd.DataFrame:
         ok = dr[dr.max_torque_violation_pct < 1.0]
         n1 = ok.sort_values("N").iloc[0] if len(ok) else None
         med = float(np.median(dr.solve_time_s))
+        di = g[(g.tool == "drake") & (g.solver == "Ipopt")]
+        ip = di[di.N == n1.N] if n1 is not None and len(di) else di.iloc[:0]
         rows.append({
             "problem": name, "drake_solver": dr.solver.iloc[0],
             "repro_certificate": t.certificate, "repro_solve_s": t.solve_time_s,
@@ -99,6 +103,9 @@ def _summary(df: pd.DataFrame) -> pd.DataFrame:
             "ratio_total_time_at_N_1pct": (np.nan if n1 is None else
                                            t.total_time_s / n1.total_time_s),
             "drake_cost_at_N_1pct": np.nan if n1 is None else n1.cost,
+            "ratio_repro_to_drake_ipopt_at_N_1pct": (float(t.solve_time_s
+                                                           / ip.solve_time_s.iloc[0])
+                                                     if len(ip) else np.nan),
             "drake_max_violation_pct_smallest_N": float(
                 dr.sort_values("N").iloc[0].max_torque_violation_pct),
             "drake_max_violation_pct_largest_N": float(
@@ -109,37 +116,51 @@ def _summary(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _figure_torques(ctx, probs, sols, path_name: str) -> None:
-    fig, axes = plt.subplots(len(probs), 1, figsize=(9.0, 3.2 * len(probs)), squeeze=False)
-    for ax, prob in zip(axes[:, 0], probs, strict=True):
+def _figure_torques(ctx, probs, sols, df: pd.DataFrame, path_name: str) -> None:
+    """Left: τ_j(t) of the most loaded joint against its limit; right: max_j |τ_j|/τ_max,j
+    zoomed around 1.  Drake at its smallest N and at the first N under 1 % (SNOPT),
+    repro taylor_model; dots: Drake's sample times."""
+    fig, axes = plt.subplots(len(probs), 2, figsize=(13.0, 3.3 * len(probs)), squeeze=False,
+                             gridspec_kw={"width_ratios": [1.25, 1.0]})
+    rate = ctx.config["rate"]
+    for (ax, zx), prob in zip(axes, probs, strict=True):
         mine = [s for s in sols if s.problem == prob.name]
         drake = [s for s in mine if s.tool == "drake" and s.solver == "SNOPT"] or \
             [s for s in mine if s.tool == "drake"]
         drake = sorted(drake, key=lambda s: s.params["N"])
-        picks = [drake[0]] + ([drake[len(drake) // 2]] if len(drake) > 2 else [])
+        g = df[(df.problem == prob.name) & (df.tool == "drake") & (df.solver == drake[0].solver)]
+        ok = sorted(g[g.max_torque_violation_pct < 1.0].N)
+        picks = [drake[0]] + [s for s in drake[1:] if ok and s.params["N"] == ok[0]]
         tm = [s for s in mine if s.method == "taylor_model"]
-        # the joint with the largest relative torque in the coarsest Drake solution
-        _, _, _, _, tau0 = dense_torques(prob, picks[0].P, ctx.config["rate"])
+        _, _, _, _, tau0 = dense_torques(prob, picks[0].P, rate)
         j = int(np.argmax(np.max(np.abs(tau0) / prob.torque_limit, axis=0)))
         lim = prob.torque_limit[j]
-        colors = ["tab:red", "tab:orange"]
-        for s, c in zip(picks, colors, strict=False):
-            t, _, _, _, tau = dense_torques(prob, s.P, ctx.config["rate"])
-            ax.plot(t, tau[:, j], color=c, lw=1.3,
-                    label=f"Drake, effort bounds at N = {s.params['N']} ({s.solver})")
-            ts = s.sample_times
-            ax.plot(ts, np.interp(ts, t, tau[:, j]), "o", color=c, ms=4)
-        for s in tm:
-            t, _, _, _, tau = dense_torques(prob, s.P, ctx.config["rate"])
-            ax.plot(t, tau[:, j], color="tab:blue", lw=1.6,
-                    label=f"repro taylor_model ({s.status.split(' ')[0]})")
+        curves = [(s, c, f"Drake, effort bounds at N = {s.params['N']} ({s.solver})")
+                  for s, c in zip(picks, ["tab:red", "tab:orange"], strict=False)]
+        curves += [(s, "tab:blue", f"repro taylor_model ({s.status.split(' ')[0]})")
+                   for s in tm]
+        for s, c, label in curves:
+            t, _, _, _, tau = dense_torques(prob, s.P, rate)
+            ratio = np.max(np.abs(tau) / prob.torque_limit[None, :], axis=1)
+            ax.plot(t, tau[:, j], color=c, lw=1.4, label=label)
+            zx.plot(t, ratio, color=c, lw=1.2, label=label)
+            if s.sample_times is not None:
+                ts = s.sample_times
+                ax.plot(ts, np.interp(ts, t, tau[:, j]), "o", color=c, ms=4)
+                zx.plot(ts, np.interp(ts, t, ratio), "o", color=c, ms=4)
         ax.axhline(lim, color="k", ls="--", lw=1.0)
         ax.axhline(-lim, color="k", ls="--", lw=1.0, label=f"limit ±{lim:g} N·m")
-        ax.set_title(f"{prob.name}: joint '{prob.joint_names[j]}' (dots: Drake's sample times)")
-        ax.set_xlabel("t [s]")
+        zx.axhline(1.0, color="k", ls="--", lw=1.0, label="limit")
+        zx.set_ylim(0.97, 1.03)
+        ax.set_title(f"{prob.name}: joint '{prob.joint_names[j]}' (dots: Drake's sample times)",
+                     fontsize=10)
+        zx.set_title(f"{prob.name}: max over joints of |τ|/τ_max (zoom)", fontsize=10)
         ax.set_ylabel("τ [N·m]")
+        zx.set_ylabel("|τ|/τ_max [-]")
+        for a in (ax, zx):
+            a.set_xlabel("t [s]")
+            a.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
-        ax.grid(alpha=0.3)
     fig.tight_layout()
     savefig(fig, ctx.figure(path_name))
 
@@ -156,13 +177,14 @@ def _figure_sweep(ctx, df: pd.DataFrame, path_name: str) -> None:
                 continue
             ax.semilogx(d.N, np.maximum(d.max_torque_violation_pct, 1e-4), m, base=2,
                         label=f"Drake {solver}")
-            bx.loglog(d.N, d.solve_time_s, m, base=2, label=f"Drake {solver}")
+            bx.semilogx(d.N, d.solve_time_s, m, base=2, label=f"Drake {solver}")
+            bx.set_yscale("log")
         for method, c in (("taylor", "tab:green"), ("taylor_model", "tab:blue")):
             r = g[(g.tool == "repro") & (g.method == method)]
             if len(r):
-                bx.axhline(r.solve_time_s.iloc[0], color=c, label=f"repro {method}")
+                bx.axhline(r.solve_time_s.iloc[0], color=c, label=f"repro {method} (solve)")
                 ax.axhline(max(r.max_torque_violation_pct.iloc[0], 1e-4), color=c, ls=":",
-                           label=f"repro {method}")
+                           label=f"repro {method} ({r.certificate.iloc[0]})")
         ax.axhline(1.0, color="k", lw=0.8, ls="--")
         ax.set_yscale("log")
         ax.set_title(f"{name}: verified violation (10 kHz)")
@@ -194,21 +216,36 @@ def run(ctx) -> dict:
         if name in cfg["n_ctrl"]:
             prob = prob.with_settings(n_ctrl=cfg["n_ctrl"][name])
         probs.append(prob)
-        # repro: one NLP, both methods
-        nlp = fb.FixedBaseNLP(prob, cfg["order"], cfg["per_span"], cfg["expansion"])
-        for method in ("taylor", "taylor_model"):
-            s = fb.solve(prob, method, cfg["order"], cfg["per_span"], cfg["expansion"],
-                         max_rounds=cfg["max_rounds"], inflate=cfg["inflate"],
-                         certify_order=cfg["certify_order"],
-                         certify_max_depth=cfg["certify_max_depth"], nlp=nlp)
-            sols.append(s)
-            rows.append(_row(prob, s, verify(prob, s.P, nlp.edges, **vkw)))
+        # repro: one NLP, both methods; Drake: one plant, every (solver, N)
+        nlp = fb.FixedBaseNLP(prob, cfg["order"], cfg["per_span"], cfg["expansion"],
+                              ipopt_options=cfg["repro_ipopt"])
         pc = dk.build_plant(prob)
-        for solver in cfg["drake_solvers"]:
-            for N in cfg["samples"]:
-                s = dk.solve(prob, int(N), solver, pc)
-                sols.append(s)
-                rows.append(_row(prob, s, verify(prob, s.P, nlp.edges, **vkw)))
+        rkw = dict(max_rounds=cfg["max_rounds"], inflate=cfg["inflate"],
+                   certify_order=cfg["certify_order"],
+                   certify_max_depth=cfg["certify_max_depth"], nlp=nlp)
+        jobs = [(partial(fb.solve, prob, m, cfg["order"], cfg["per_span"], cfg["expansion"],
+                         **rkw), True) for m in ("taylor", "taylor_model")]
+        jobs += [(partial(dk.solve, prob, int(N), sv, pc), sv == "default")
+                 for sv in cfg["drake_solvers"] for N in cfg["samples"]]
+        times: list[list[float]] = [[] for _ in jobs]
+        first: list = [None] * len(jobs)
+        # timing repeats interleave the two tools (load drifts hit both alike)
+        for r in range(cfg["timing_repeats"]):
+            for k, (job, repeat) in enumerate(jobs):
+                if r and not repeat:
+                    continue
+                s = job()
+                times[k].append(s.solve_time)
+                if first[k] is None:
+                    first[k] = s
+        for k, s in enumerate(first):
+            s.extra["solve_times"] = times[k]
+            s.solve_time = float(np.median(times[k]))
+            sols.append(s)
+            row = _row(prob, s, verify(prob, s.P, nlp.edges, **vkw))
+            row["timing_runs"] = len(times[k])
+            row["solve_time_min_s"] = float(np.min(times[k]))
+            rows.append(row)
     df = pd.DataFrame(rows)
     note = ("All solutions verified by the same code: scipy B-spline + Pinocchio rnea at "
             f"{cfg['rate']:g} Hz (violation of |τ| <= τ_max in N·m and % of the limit), "
@@ -217,25 +254,29 @@ def run(ctx) -> dict:
             f"{cfg['certify_order']}, depth {cfg['certify_max_depth']}) on the repro "
             "intervals. build_time = problem construction (CasADi graph + IPOPT for repro; "
             "URDF parse is shared and excluded for Drake), solve_time = solver call(s) "
-            "(taylor_model: every round, margins and in-loop certificates). Same process, "
-            "sequential runs. Drake " + dk.version())
+            "(taylor_model: every round, margins and in-loop certificates), the median of "
+            "timing_runs solves (repro and Drake with its default solver repeated, interleaved; "
+            "Drake IPOPT once). Same process. Drake " + dk.version())
     write_table(df, ctx.results_dir / "results.csv",
                 title="peer-drake: Drake sampled effort bounds vs repro continuous bounds",
                 note=note)
     summ = _summary(df)
     write_table(summ, ctx.results_dir / "summary.csv",
                 title="peer-drake: repro taylor_model vs Drake (default solver), same run",
-                note="ratio = repro taylor_model solve time / Drake solve time; N_under_1pct "
+                note="ratio = repro taylor_model solve time / Drake solve time (default solver "
+                     "SNOPT; the _ipopt column: Drake with IPOPT, the NLP solver repro uses; "
+                     "medians of the timing runs, loaded 2-core machine); N_under_1pct "
                      "= smallest N of the sweep whose verified violation is < 1 % of the "
                      "limit (NaN: none).  Aims of issue 11: ratio to the median <= 3, "
                      "ratio at N_under_1pct < 1.")
-    _figure_torques(ctx, probs, sols, "peer_drake_torques.png")
+    _figure_torques(ctx, probs, sols, df, "peer_drake_torques.png")
     _figure_sweep(ctx, df, "peer_drake_sweep.png")
     out = {"wall_time_s": time.perf_counter() - t_start, "runs": len(df)}
     for r in summ.to_dict("records"):
         p = r["problem"]
         for k in ("repro_certificate", "repro_solve_s", "ratio_repro_to_drake_median",
                   "N_under_1pct", "ratio_repro_to_drake_at_N_1pct",
+                  "ratio_repro_to_drake_ipopt_at_N_1pct",
                   "drake_max_violation_pct_smallest_N", "drake_certified_runs"):
             v = r[k]
             out[f"{p}.{k}"] = v if isinstance(v, str) else float(v)
