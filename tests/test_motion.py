@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from repro.errors import OverdeterminedError, ScenarioError
-from repro.motion import nlp, pipeline, problem, scenario, trajectory, verify
+from repro.motion import nlp, problem, scenario, trajectory, verify
 
 FLEX = scenario.scenario_dir() / "2d-flexing.toml"
 
@@ -69,12 +69,14 @@ def test_scenario_quick_overrides_and_roundtrip():
 # --------------------------------------------------------------------------- build checks
 @pytest.fixture(scope="module")
 def quick_problem():
-    sc = scenario.load(FLEX, quick=True).with_overrides(solver={"hessian": "limited-memory"})
+    sc = scenario.load(FLEX, quick=True).with_overrides(
+        constraints={"method": "taylor", "intervals_per_span": 1})
     return problem.build(sc)
 
 
 def test_overdetermined_contact_raises_at_build():
-    sc = scenario.load(FLEX, quick=True)
+    sc = scenario.load(FLEX, quick=True).with_overrides(
+        constraints={"method": "taylor", "intervals_per_span": 1})
     with pytest.raises(OverdeterminedError, match="over-determined") as err:
         problem.build(sc.with_overrides(constraints={"contact": "eq6"}))
     msg = str(err.value)
@@ -156,7 +158,8 @@ def test_ipopt_derivative_checker_runs(quick_problem):
 
 def test_infeasible_scenario_reports_infeasibility():
     sc = scenario.load(FLEX, quick=True).with_overrides(
-        physics={"fmin": 2000.0}, solver={"hessian": "limited-memory", "max_iter": 300})
+        physics={"fmin": 2000.0}, solver={"max_iter": 300},
+        constraints={"method": "taylor", "intervals_per_span": 1})
     sol = nlp.solve(problem.build(sc))
     assert not sol.success
     assert sol.status == "Infeasible_Problem_Detected"
@@ -165,41 +168,54 @@ def test_infeasible_scenario_reports_infeasibility():
 # --------------------------------------------------------------------------- solve + verify
 @pytest.fixture(scope="module")
 def solved(tmp_path_factory):
-    """Quick flexing with the rigorous method (taylor_model) and 3 intervals per span."""
-    sc = scenario.load(FLEX, quick=True).with_overrides(
-        solver={"hessian": "limited-memory"},
-        constraints={"method": "taylor_model", "intervals_per_span": 3})
+    """The 2d-flexing experiment, quick (taylor_model, 3 intervals per span), into tmp."""
+    from repro import studies
+
     out = tmp_path_factory.mktemp("flex")
-    return pipeline.run_scenario(sc, out_dir=out)
+    summary = studies.run("2d-flexing", out=out, quick=True, show_progress=False)
+    res = out / "paper_results" / "2d_flexing_quick"
+    return {"summary": summary, "dir": res, "out": out}
 
 
 def test_quick_solve_certifies_and_has_small_drift(solved):
-    r = solved
-    assert r.success, r.solution.status
-    assert r.solution.extras["margin_loop"] == "certified"
-    v = r.verification
-    assert v.certificate_summary["status"] == "proved"
-    assert v.certificate_summary["undecided"] == 0 == v.certificate_summary["violated"]
-    drift = v.margins["drift"]
-    print(f"measured contact drift: {drift:.3e} m")
-    assert 0 < drift < 1e-4
-    # torque limits verified by dense Pinocchio sampling too; some limit is active
-    assert v.max_violation["torque"] <= 1e-6
-    assert r.dynamic["active_torque_limits"]
-    assert v.socp["infeasible"] == 0 and v.socp["feasible"] == v.socp["samples"]
+    import pandas as pd
+
+    summ = solved["summary"]
+    row = pd.read_csv(solved["dir"] / "results.csv").iloc[0]
+    assert bool(row["success"]), row["status"]
+    assert row["constraint_method"] == "taylor_model"
+    assert row["certificate"] == "proved" and row["cert_undecided"] == 0
+    print(f"measured contact drift: {row['drift_m']:.3e} m")
+    assert 0 < row["drift_m"] < 1e-4
+    # dense Pinocchio sampling agrees with the certificate; a torque limit is active
+    assert row["viol_torque_Nm"] <= 1e-6
+    assert row["viol_friction_N"] == 0 and row["viol_unilaterality_N"] == 0
+    assert "chest" in row["active_torque_limits"]
+    assert row["socp_infeasible_samples"] == 0
+    assert summ["certificate"] == "proved" and summ["success"]
+    rounds = pd.read_csv(solved["dir"] / "margin_rounds.csv")
+    assert rounds["proved"].iloc[-1] == 6 * 36  # every (interval, joint) proved
+    for f in ("snapshots", "joints", "torques", "forces"):
+        assert (solved["out"] / "figures" / f"2d_flexing_{f}_quick.png").stat().st_size > 1e4
 
 
 def test_saved_trajectory_reverifies_through_cli(solved, capsys):
     from repro.cli import main
 
-    path = solved.trajectory_path
+    path = solved["dir"] / "trajectory.json"
     tr = trajectory.load(path)
-    assert np.array_equal(tr.control_points, solved.trajectory.control_points)
+    z = np.load(solved["dir"] / "trajectory.npz")
+    assert np.array_equal(tr.control_points, z["control_points"])
     assert json.loads(path.read_text())["format"] == "repro-trajectory"
-    assert main(["verify", str(path.parent)]) == 0
+    ref = verify.verify(tr).to_dict()
+    assert main(["verify", str(path)]) == 0
     out = json.loads(capsys.readouterr().out)
-    ref = solved.verification.to_dict()
+    import pandas as pd
+
+    row = pd.read_csv(solved["dir"] / "results.csv").iloc[0]
     for k in ("max_violation_torque", "max_violation_friction", "max_drift_m",
               "max_violation_unilaterality", "certificate"):
         assert out[k] == ref[k], k
     assert out["socp"] == ref["socp"]
+    assert np.isclose(out["max_drift_m"], row["drift_m"], rtol=1e-5)
+    assert out["certificate"] == row["certificate"]

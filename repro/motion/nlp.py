@@ -493,10 +493,13 @@ class Solution:
         success: IPOPT reported success (Solve_Succeeded or Solved_To_Acceptable_Level).
         P: control points (n_ctrl, nq) of the last iterate [m, rad].
         cost: unscaled cost (∫ΣΓ² dt [N²·m²·s] or ∫Σq̈² dt).
-        iterations: IPOPT iterations; solve_time: wall time [s];
-        t_function: time in function evaluations [s] (CasADi stats: f, g, their
-            derivatives and the Hessian); t_linear_algebra: the rest of IPOPT's
-            time (dominated by the MUMPS factorisations) [s];
+        iterations: IPOPT iterations; solve_time: wall time of the solver call [s]
+            (includes CasADi's one-off set-up: SX expansion, sparsity patterns,
+            ``extras["t_setup"]``);
+        t_function: time in function evaluations [s] (IPOPT's timing statistics:
+            f, g, their derivatives and the Hessian); t_linear_algebra: the rest of
+            IPOPT's own time (the KKT factorisations and solves with MUMPS, and IPOPT's
+            bookkeeping) [s];
         max_violation: scaled max bound violation of g at the solution, per family.
         log: path of the IPOPT log file; derivative_check: parsed derivative-checker
             report (None if not run).
@@ -615,9 +618,11 @@ class Solver:
             viol[name] = float(np.max(v)) if v.size else 0.0
         cost = float(tr.functions["cost"](xs))
         dc = _parse_derivative_check(text) if self.opts["derivative_test"] != "none" else None
+        t_ipopt = timing.get("overall", wall)
         return Solution(status, success, xs.reshape(prob.spline.n_ctrl, prob.nq), cost,
-                        int(st.get("iter_count", -1)), wall, t_fun, max(wall - t_fun, 0.0),
-                        viol, str(log), dc, extras={"timing": timing})
+                        int(st.get("iter_count", -1)), wall, t_fun, max(t_ipopt - t_fun, 0.0),
+                        viol, str(log), dc,
+                        extras={"timing": timing, "t_setup": max(wall - t_ipopt, 0.0)})
 
 
 def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool = False,
@@ -697,6 +702,7 @@ def _margin_loop(prob: Problem, s: Solver) -> Solution:
     sol.solve_time = float(sum(x.solve_time for x in sols))
     sol.t_function = float(sum(x.t_function for x in sols))
     sol.t_linear_algebra = float(sum(x.t_linear_algebra for x in sols))
+    sol.extras["t_setup"] = float(sum(x.extras.get("t_setup", 0.0) for x in sols))
     if res.status != "certified":
         sol.success = False
         sol.status = f"{sol.status}; margin loop {res.status}"

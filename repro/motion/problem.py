@@ -86,6 +86,7 @@ class ContactData:
     pose_target: np.ndarray
     half_length: float
     beta: float = 1.0
+    alpha: float = 1.0
 
     @property
     def flat(self) -> bool:
@@ -330,10 +331,10 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
         n3 = n3 / np.linalg.norm(n3)
         contacts[k] = ContactData(k, c.frame, frame_points[c.frame], world, n3, pose_t,
                                   float(max(np.linalg.norm(local, axis=1).max(), 1e-3)),
-                                  scenario.physics["beta"] if c.beta is None else c.beta)
+                                  scenario.physics["beta"] if c.beta is None else c.beta,
+                                  scenario.physics["alpha"] if c.alpha is None else c.alpha)
 
     mu = scenario.physics["mu"]
-    alpha = scenario.physics["alpha"]
     n_pts = len(points)
     interval_phase = np.zeros(len(edges) - 1, dtype=int)
     mids = 0.5 * (edges[:-1] + edges[1:])
@@ -349,7 +350,8 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
             cd = contacts[k]
             R = _frame_from_normal_2d(cd.normal)
             for j, pi in enumerate(cd.point_index):
-                c2d.append(Contact2D(cd.targets[j, [0, 2]], R, mu, cd.beta, alpha, f"{k}[{j}]"))
+                c2d.append(Contact2D(cd.targets[j, [0, 2]], R, mu, cd.beta, cd.alpha,
+                                     f"{k}[{j}]"))
                 idx.append(pi)
                 A[pi] = R
         try:

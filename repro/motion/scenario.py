@@ -95,6 +95,8 @@ class ContactSpec:
         normal: surface normal (into the robot), world (x, z) in 2D / (x, y, z) in 3D.
         beta: weight β of this contact's forces in Eq. 9 (None: ``physics.beta``);
             a larger β gives the contact a smaller share of the load.
+        alpha: weight α of its tangential forces (None: ``physics.alpha``); a larger α
+            keeps its force closer to the normal.
     """
 
     key: str
@@ -103,6 +105,7 @@ class ContactSpec:
     points: tuple[tuple[float, ...], ...] | None
     normal: tuple[float, ...]
     beta: float | None = None
+    alpha: float | None = None
 
 
 @dataclass(frozen=True)
@@ -188,6 +191,8 @@ class Scenario:
                 e["points"] = [list(p) for p in c.points]
             if c.beta is not None:
                 e["beta"] = c.beta
+            if c.alpha is not None:
+                e["alpha"] = c.alpha
             cs[k] = e
         d["contacts"] = cs
         d["phases"] = [{"start": p.start, "end": p.end, "contacts": list(p.contacts)}
@@ -394,10 +399,13 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
         where = f"contacts.{k}"
         if not isinstance(c, dict):
             raise ScenarioError(f"{where}: expected a table")
-        bad = set(c) - {"frame", "posture", "points", "normal", "beta"}
+        bad = set(c) - {"frame", "posture", "points", "normal", "beta", "alpha"}
         if bad:
             raise ScenarioError(f"{where}.{sorted(bad)[0]}: unknown field "
-                                f"(frame, posture, points, normal, beta)")
+                                f"(frame, posture, points, normal, beta, alpha)")
+        alpha_c = c.get("alpha")
+        if alpha_c is not None:
+            alpha_c = _num(alpha_c, f"{where}.alpha", positive=True)
         beta_c = c.get("beta")
         if beta_c is not None:
             beta_c = _num(beta_c, f"{where}.beta", positive=True)
@@ -427,7 +435,7 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
         nrm_t = tuple(_num(x, f"{where}.normal") for x in nrm)
         if sum(x * x for x in nrm_t) == 0:
             raise ScenarioError(f"{where}.normal: must be non-zero")
-        cons[k] = ContactSpec(k, fr, pk, pts, nrm_t, beta_c)
+        cons[k] = ContactSpec(k, fr, pk, pts, nrm_t, beta_c, alpha_c)
 
     # phases
     phases_raw = raw.get("phases")

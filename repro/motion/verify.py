@@ -96,7 +96,7 @@ def _stances(traj: Trajectory, robot: models.RobotModel) -> _Stances:
                                  f"{len(ids)} points")
             for j, pi in enumerate(ids):
                 cs.append(Contact2D(tg[j, [0, 2]], R, cm["mu"], c.get("beta", cm["beta"]),
-                                    cm["alpha"],
+                                    c.get("alpha", cm["alpha"]),
                                     f"{c['key']}[{j}]"))
                 idx.append(pi)
                 A[i, pi] = R
