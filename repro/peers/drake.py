@@ -55,10 +55,14 @@ def available() -> bool:
 
 
 def version() -> str:
-    """Drake's version string."""
-    import pydrake
+    """Drake's version string (of the installed ``drake`` distribution)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as _version
 
-    return str(getattr(pydrake, "__version__", "unknown"))
+    try:
+        return _version("drake")
+    except PackageNotFoundError:
+        return "unknown (pydrake not installed from PyPI)"
 
 
 def build_plant(prob: PeerProblem):

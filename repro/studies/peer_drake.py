@@ -11,7 +11,11 @@ Issue 11.  The same fixed-base problems (:mod:`repro.peers.problems`: planar
 * by ``repro`` (:mod:`repro.peers.fixed_base`, IPOPT through CasADi) with the
   paper's Taylor-Bernstein rows (``taylor``) and their rigorous version
   (``taylor_model``: limits tightened by the Taylor-model remainder margins
-  until the certificate proves them).
+  until the certificate proves them).  Main setting: order-4 Taylor polynomials
+  about each interval's midpoint, 2 intervals per knot span (the remainder of
+  a midpoint expansion is ~2^5 smaller); the paper's own setting (expansion at
+  the interval start) is run once too, with 4 intervals per span
+  (``expansion`` column "start").
 
 Every solution is verified by the same code (:func:`repro.peers.verify.verify`):
 Pinocchio's RNEA on a 10 kHz grid (max torque violation in N·m and in % of the
@@ -46,9 +50,12 @@ FULL = {"problems": ["arm2", "arm3", "hrp2_lean"], "samples": [4, 8, 16, 32, 64,
         "drake_solvers": ["default", "ipopt"], "order": 4, "per_span": 2,
         "expansion": "mid", "rate": 10_000.0, "certify_order": 6, "certify_max_depth": 6,
         "max_rounds": 6, "inflate": 1.25, "n_ctrl": {}, "timing_repeats": 3,
-        "repro_ipopt": {"mu_strategy": "adaptive"}}
+        "repro_ipopt": {"mu_strategy": "adaptive"},
+        # the paper's own expansion point (interval start), finer intervals; solved once
+        "paper_variant": {"expansion": "start", "per_span": 4}}
 QUICK = {**FULL, "problems": ["arm2", "hrp2_lean"], "samples": [4, 16],
-         "drake_solvers": ["default"], "n_ctrl": {}, "timing_repeats": 1}
+         "drake_solvers": ["default"], "n_ctrl": {}, "timing_repeats": 1,
+         "paper_variant": None}
 
 
 def _row(prob: pp.PeerProblem, sol, ver) -> dict:
@@ -56,6 +63,7 @@ def _row(prob: pp.PeerProblem, sol, ver) -> dict:
         "problem": prob.name, "tool": sol.tool, "method": sol.method, "solver": sol.solver,
         "N": sol.params.get("N", np.nan), "order": sol.params.get("order", np.nan),
         "intervals": sol.params.get("intervals", np.nan),
+        "expansion": sol.params.get("expansion", ""),
         "rounds": sol.params.get("rounds", np.nan), "n_ctrl": prob.n_ctrl,
         "success": sol.success, "status": sol.status,
         "build_time_s": sol.build_time, "solve_time_s": sol.solve_time,
@@ -75,11 +83,11 @@ def _row(prob: pp.PeerProblem, sol, ver) -> dict:
     }
 
 
-def _summary(df: pd.DataFrame) -> pd.DataFrame:
+def _summary(df: pd.DataFrame, main: str) -> pd.DataFrame:
     """Per problem: repro taylor_model against Drake (default solver) in the same run."""
     rows = []
     for name, g in df.groupby("problem", sort=False):
-        tm = g[(g.tool == "repro") & (g.method == "taylor_model")]
+        tm = g[(g.tool == "repro") & (g.method == "taylor_model") & (g.expansion == main)]
         dr = g[(g.tool == "drake") & (g.solver == "SNOPT")]
         if dr.empty:
             dr = g[g.tool == "drake"]
@@ -131,7 +139,8 @@ def _figure_torques(ctx, probs, sols, df: pd.DataFrame, path_name: str) -> None:
         g = df[(df.problem == prob.name) & (df.tool == "drake") & (df.solver == drake[0].solver)]
         ok = sorted(g[g.max_torque_violation_pct < 1.0].N)
         picks = [drake[0]] + [s for s in drake[1:] if ok and s.params["N"] == ok[0]]
-        tm = [s for s in mine if s.method == "taylor_model"]
+        tm = [s for s in mine if s.method == "taylor_model"
+              and s.params["expansion"] == ctx.config["expansion"]]
         _, _, _, _, tau0 = dense_torques(prob, picks[0].P, rate)
         j = int(np.argmax(np.max(np.abs(tau0) / prob.torque_limit, axis=0)))
         lim = prob.torque_limit[j]
@@ -180,7 +189,8 @@ def _figure_sweep(ctx, df: pd.DataFrame, path_name: str) -> None:
             bx.semilogx(d.N, d.solve_time_s, m, base=2, label=f"Drake {solver}")
             bx.set_yscale("log")
         for method, c in (("taylor", "tab:green"), ("taylor_model", "tab:blue")):
-            r = g[(g.tool == "repro") & (g.method == method)]
+            r = g[(g.tool == "repro") & (g.method == method)
+                  & (g.expansion == ctx.config["expansion"])]
             if len(r):
                 bx.axhline(r.solve_time_s.iloc[0], color=c, label=f"repro {method} (solve)")
                 ax.axhline(max(r.max_torque_violation_pct.iloc[0], 1e-4), color=c, ls=":",
@@ -227,6 +237,13 @@ def run(ctx) -> dict:
                          **rkw), True) for m in ("taylor", "taylor_model")]
         jobs += [(partial(dk.solve, prob, int(N), sv, pc), sv == "default")
                  for sv in cfg["drake_solvers"] for N in cfg["samples"]]
+        pv = cfg["paper_variant"]
+        if pv:
+            nlp_p = fb.FixedBaseNLP(prob, cfg["order"], pv["per_span"], pv["expansion"],
+                                    ipopt_options=cfg["repro_ipopt"])
+            jobs += [(partial(fb.solve, prob, m, cfg["order"], pv["per_span"], pv["expansion"],
+                              **{**rkw, "nlp": nlp_p}), False)
+                     for m in ("taylor", "taylor_model")]
         times: list[list[float]] = [[] for _ in jobs]
         first: list = [None] * len(jobs)
         # timing repeats interleave the two tools (load drifts hit both alike)
@@ -260,7 +277,7 @@ def run(ctx) -> dict:
     write_table(df, ctx.results_dir / "results.csv",
                 title="peer-drake: Drake sampled effort bounds vs repro continuous bounds",
                 note=note)
-    summ = _summary(df)
+    summ = _summary(df, cfg["expansion"])
     write_table(summ, ctx.results_dir / "summary.csv",
                 title="peer-drake: repro taylor_model vs Drake (default solver), same run",
                 note="ratio = repro taylor_model solve time / Drake solve time (default solver "
