@@ -15,7 +15,7 @@ PKG := pyproject.toml $(shell find repro -name '*.py' -not -path '*/__pycache__/
 RUN = MPLBACKEND=Agg $(PY)
 
 .DEFAULT_GOAL := help
-.PHONY: help venv all test lint clean check check-reference report \
+.PHONY: help venv all test lint clean check check-reference report ablations paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
         bench-dynamics
 
@@ -44,6 +44,23 @@ check: $(STAMP) ## CI accuracy checks: quick runs vs committed references (fails
 
 check-reference: $(STAMP) ## re-record paper_results/checks/reference.json (after a deliberate change)
 	$(RUN) -m repro.cli check --jobs 2 --write-reference
+
+# Ablations (issue 10): resumable sweeps, one table paper_results/ablations/<name>.csv and one
+# figure figures/ablations_<name>.png each (Taylor order x intervals x expansion; Taylor vs
+# Chebyshev vs Taylor model; QP backend for the forces; mu and beta/alpha; 2D motion factors).
+# JOBS=N worker processes; DASK=tcp://host:8786 runs the cases on a Dask cluster;
+# cases already in a table are skipped: FRESH=1 recomputes.
+JOBS ?= 2
+ablations: $(STAMP) ## ablation sweeps (resumable; JOBS=N, DASK=ADDRESS, FRESH=1)
+	$(RUN) experiments/ablations.py --jobs $(JOBS) $(if $(DASK),--dask $(DASK)) \
+	  $(if $(FRESH),--fresh)
+
+# Everything at full resolution: every experiment and benchmark at default settings, the
+# ablations, then the report.
+paper: ## everything at full resolution + ablations + report (long)
+	$(MAKE) all bench-bounds bench-contact bench-dynamics
+	$(MAKE) ablations
+	$(MAKE) report
 
 # paper_results/REPORT.md: every claim of the paper with its evidence, figure, numbers
 # and verdict, generated from the committed results files (never edited by hand).

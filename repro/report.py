@@ -306,19 +306,19 @@ def _once_efficiency(r: Results) -> Evidence:
 
 
 def _eq6(r: Results) -> Evidence:
-    d = r.csv("ablations", "motion_2d.csv", "ablation", "value", "status")
-    c = d[d.ablation == "contact"]
-    if c.empty:
+    d = r.csv("ablations", "motion_2d.csv", "ablation", "value", "ipopt_status", "success")
+    c = d[d.ablation.isin(["base", "contact"])]
+    if not (d.ablation == "contact").any():
         raise Missing("paper_results/ablations/motion_2d.csv: contact rows")
     lines = ["- Eq. 6 taken literally (a_0 = C, a_i = 0 for every Taylor coefficient of every "
              "contact coordinate on every interval) versus the minimal-coordinate forms, quick "
              "2d-flexing (`paper_results/ablations/motion_2d.csv`):"]
     for _, row in c.iterrows():
-        lines.append(f"  - `{row.value}`: {row.status}"
-                     + (f"; drift {g(row.drift_m)} m, cost {g(row.cost)}"
+        lines.append(f"  - contact = `{row.contact}`: {row.ipopt_status}"
+                     + (f"; verified drift {g(row.drift_m)} m, cost {g(row.cost)}"
                         if bool(row.get("success", False)) else "")
                      + (f" — {row.note}" if isinstance(row.get("note"), str) and row.note else ""))
-    lit = c[c.value == "eq6"]
+    lit = c[c.contact == "eq6"]
     rejected = len(lit) and not bool(lit.iloc[0].get("success", False))
     return Evidence("reproduced with caveats" if rejected else "reproduced", lines, [], [
         "Eq. 6 cannot be imposed literally in the NLP: it over-determines the problem "
@@ -586,6 +586,19 @@ def ablation_sections(r: Results) -> list[str]:
             out.append(note)
             out.append("")
         out.append(f"Table: [`ablations/{f.name}`](ablations/{f.name}).")
+        slug = "ablation_" + f.stem
+        try:
+            x = r.run(slug)
+            flat = {k: v for k, v in x.get("extra", {}).items()
+                    if isinstance(v, (int, float, str, bool)) and k != "table"}
+            sw = x.get("extra", {}).get("sweep", {})
+            out.append("")
+            out.append(f"Summary (`{slug}/run.json`, {x.get('date', '')}, "
+                       f"{sw.get('cases', '?')} cases, {sw.get('errors', '?')} errors): "
+                       + "; ".join(f"{k} = {g(v) if not isinstance(v, str) else v}"
+                                   for k, v in flat.items()) + ".")
+        except Missing:
+            pass
         if fig:
             out += ["", f"![{title}]({fig})"]
         out.append("")

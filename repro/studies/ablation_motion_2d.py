@@ -1,0 +1,149 @@
+"""Ablation ``ablation-motion-2d``: one factor at a time on the quick 2D flexing motion.
+
+Base: the shipped ``2d-flexing`` scenario with its quick settings (hrp2_2d; its
+torque-limit method and order, closed-form forces with continuous
+friction/unilaterality, contact on minimal coordinates as Bernstein drift
+bounds; every row records the settings it used).  Each case changes one setting through
+:meth:`repro.motion.scenario.Scenario.with_overrides` and runs the whole chain
+(:func:`repro.motion.pipeline.run_scenario`: IPOPT solve, dense 1 kHz
+verification with Pinocchio, rigorous certificate of the torque limits):
+
+* ``method``: the continuous torque evaluator (``taylor`` = the paper, ``grid``,
+  ``chebyshev``, ``taylor_model``);
+* ``order``: Taylor order; ``n_ctrl``: number of B-spline control points;
+  ``degree``: B-spline degree;
+* ``contact``: how the contact equalities are imposed (``bernstein`` drift bounds,
+  ``edges`` equalities at interval edges, ``eq6`` = the paper's Eq. 6 literally,
+  which over-determines the NLP: the build raises and the row says so).
+
+Measured: IPOPT status, solve time [s], iterations, cost, verified maximum
+violations (torque [N·m], position [rad], velocity [rad/s], friction and
+unilaterality [N]), contact drift [m], certificate verdict.  Not ablated here
+because :mod:`repro.motion` does not offer them (yet): the derivative path
+(CasADi jets versus Chebyshev-from-Pinocchio), time-varying β, and forces as
+decision variables (``constraints.forces = "qp_forces"`` is accepted by the
+scenario validation but not used by the transcription).
+Table ``paper_results/ablations/motion_2d.csv``, figure ``figures/ablations_motion_2d.png``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from repro import sweeps
+from repro.errors import OverdeterminedError, ScenarioError
+from repro.plotting import plt, savefig
+from repro.studies import RunContext
+from repro.studies._ablations_common import figure_path, table_path
+
+NAME = "ablation-motion-2d"
+DESCRIPTION = ("ablation: constraint method, Taylor order, control points, B-spline degree, "
+               "contact equalities (Eq. 6) on the quick 2D flexing motion")
+DEFAULT_SEED = 0
+
+#: ablation -> (scenario table, key, values); the base value of each is the scenario's own
+FACTORS = {
+    "method": ("constraints", "method", ["taylor", "grid", "chebyshev", "taylor_model"]),
+    "order": ("constraints", "order", [3, 5]),
+    "n_ctrl": ("spline", "n_ctrl", [12, 18]),
+    "degree": ("spline", "degree", [4, 5]),
+    "contact": ("constraints", "contact", ["edges", "eq6"]),
+}
+
+
+def cases(quick: bool) -> list[dict]:
+    """The base and one case per factor value that differs from the base scenario's."""
+    from repro.motion import scenario
+
+    common = {"scenario": "2d-flexing", "quick_scenario": True, "run_certificate": not quick}
+    if quick:
+        return [{"ablation": "base", "value": "base", **common},
+                {"ablation": "contact", "value": "eq6", **common}]
+    sc = scenario.shipped(common["scenario"], quick=True)
+    out = [{"ablation": "base", "value": "base", **common}]
+    for name, (table, key, vals) in FACTORS.items():
+        own = sc.settings[table][key]
+        out += [{"ablation": name, "value": v, **common} for v in vals if v != own]
+    return out
+
+
+def measure(p: dict, seed: int) -> dict:
+    """Build, solve, verify one variant (a build-time rejection is a result, not an error)."""
+    from repro.motion import pipeline, scenario
+
+    sc = scenario.shipped(p["scenario"], quick=p["quick_scenario"])
+    if p["ablation"] != "base":
+        table, key, _ = FACTORS[p["ablation"]]
+        sc = sc.with_overrides(**{table: {key: p["value"]}})
+    base = {"constraint_method": sc.constraints["method"], "order": sc.constraints["order"],
+            "n_ctrl": sc.spline["n_ctrl"], "degree": sc.spline["degree"],
+            "contact": sc.constraints["contact"]}
+    try:
+        res = pipeline.run_scenario(sc, out_dir=None, seed=seed, certificate=p["run_certificate"])
+    except (OverdeterminedError, ScenarioError) as exc:
+        return {**base, "ipopt_status": f"not built: {type(exc).__name__}", "success": False,
+                "note": str(exc)[:300]}
+    row = res.row()
+    keep = ("solve_time_s", "iterations", "cost", "viol_torque_Nm", "viol_position_rad",
+            "viol_velocity_rad_s", "viol_friction_N", "viol_unilaterality_N", "drift_m",
+            "certificate", "n_variables", "n_constraints")
+    return {**base, "ipopt_status": row["status"], "success": bool(row["success"]),
+            **{k: row[k] for k in keep}, "note": ""}
+
+
+def figure(df: pd.DataFrame, path) -> None:
+    ok = df[(df.status == "ok")].copy()
+    for c in ("solve_time_s", "cost", "viol_torque_Nm", "drift_m"):
+        if c not in ok:
+            ok[c] = np.nan          # no case solved: the panels stay empty
+    ok["label"] = [f"{a}={v}" if a != "base" else f"base ({m}, n={o})"
+                   for a, v, m, o in zip(ok.ablation, ok.value, ok.constraint_method, ok.order,
+                                         strict=True)]
+    solved = ok[ok.success.astype(bool)]
+    fig, ax = plt.subplots(1, 4, figsize=(16, 0.32 * len(ok) + 2), sharey=True)
+    y = np.arange(len(ok))
+    idx = {lab: i for i, lab in enumerate(ok.label)}
+    ys = [idx[lab] for lab in solved.label]
+    ax[0].barh(ys, solved.solve_time_s, color="tab:blue")
+    ax[0].set_xlabel("IPOPT solve time [s]")
+    ax[1].barh(ys, solved.cost, color="tab:green")
+    ax[1].set_xlabel("cost ∫‖Γ‖² dt")
+    ax[2].barh(ys, np.maximum(solved.viol_torque_Nm.astype(float), 1e-12), color="tab:red")
+    ax[2].set_xscale("log")
+    ax[2].set_xlabel("verified torque violation [N·m] (1e-12 = none)")
+    ax[3].barh(ys, np.maximum(solved.drift_m.astype(float), 1e-12), color="tab:purple")
+    ax[3].set_xscale("log")
+    ax[3].set_xlabel("verified contact drift [m]")
+    for lab, st in zip(ok.label, ok.ipopt_status, strict=True):
+        if lab not in set(solved.label):
+            ax[0].text(0, idx[lab], f"  {st}", va="center", fontsize=7, color="0.3")
+    ax[0].set_yticks(y, ok.label, fontsize=8)
+    fig.suptitle("Ablation on the quick 2d-flexing motion (one factor at a time; dense 1 kHz "
+                 "verification)", fontsize=10)
+    fig.tight_layout()
+    savefig(fig, path)
+
+
+def run(ctx: RunContext) -> dict:
+    ctx.config.update({"base": "2d-flexing (quick settings)",
+                       "factors": {k: v[2] for k, v in FACTORS.items()},
+                       "certificate": not ctx.quick})
+    sw = sweeps.Sweep(NAME, cases(ctx.quick), measure, table_path(ctx, "motion_2d"),
+                      seed=ctx.seed,
+                      title="Ablation: the quick 2D flexing motion, one factor at a time",
+                      note=("Base: the shipped 2d-flexing scenario with its quick settings "
+                            "(its method, order, control points, degree and contact mode are "
+                            "in every row; closed-form forces).  Violations verified densely "
+                            "at 1 kHz with Pinocchio; certificate: rigorous Taylor-model "
+                            "check of the torque limits.  contact = eq6 is the paper's Eq. 6 "
+                            "taken literally."))
+    df = sweeps.run_sweep(sw, show_progress=ctx.show_progress)
+    figure(df, figure_path(ctx, "motion_2d"))
+    ok = df[df.status == "ok"]
+    out = {"sweep": sweeps.summary(df), "table": str(sw.results),
+           "solved": int(ok.success.astype(bool).sum())}
+    eq6 = ok[(ok.ablation == "contact") & (ok.value.astype(str) == "eq6")]
+    if len(eq6):
+        out["eq6_status"] = str(eq6.ipopt_status.iloc[0])
+    return out
