@@ -98,10 +98,33 @@ def test_overdetermined_contact_raises_at_build():
     assert pb.n_equalities == 0 and pb.dof == int((~pb.fixed).sum()) > 0
 
 
-def test_transcription_matches_pinocchio_verification(quick_problem):
+@pytest.fixture(scope="module")
+def ramped_problem():
+    raw = raw_flexing()
+    raw["contacts"]["hands"]["ramp"] = 0.3
+    raw["contacts"]["feet"]["ramp"] = 0.3  # feet never switch: no effect
+    sc = scenario.from_dict(raw, quick=True).with_overrides(
+        constraints={"method": "taylor", "intervals_per_span": 1})
+    return problem.build(sc)
+
+
+def test_beta_ramp_lowers_the_arriving_contact_share(ramped_problem, quick_problem):
+    pr, pq = ramped_problem, quick_problem
+    first = pr.phases[1].intervals.min()
+    hand = pr.contacts["hands"].point_index[0]
+    w = np.array([560.0 * 0.15, 0.0, -560.0])  # weight at x = 0.15 m: [My, Fx, Fz]
+    fn_r = (pr.interval_K[first] @ w).reshape(-1, 2)[hand, 1]
+    fn_q = (pq.interval_K[first] @ w).reshape(-1, 2)[hand, 1]
+    assert fn_q > 50.0 and abs(fn_r) < 0.3 * fn_q  # beta x 10 on the first interval
+    mid = pr.phases[1].intervals[len(pr.phases[1].intervals) // 2]
+    assert np.allclose(pr.interval_K[mid], pq.interval_K[mid])  # nominal away from switches
+
+
+@pytest.mark.parametrize("which", ["plain", "ramped"])
+def test_transcription_matches_pinocchio_verification(which, quick_problem, ramped_problem):
     """The NLP's point function (CasADi jets of the generic RNEA, closed-form forces)
     equals the independent Pinocchio verification at arbitrary times."""
-    pb = quick_problem
+    pb = quick_problem if which == "plain" else ramped_problem
     rng = np.random.default_rng(3)
     P = pb.x0 + rng.normal(0.0, 0.02, pb.x0.shape) * ~pb.fixed
     tr = trajectory.from_solution(pb, P)

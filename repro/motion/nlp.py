@@ -241,7 +241,7 @@ def _map_points(prob: Problem, x: ca.MX, times: np.ndarray, order: int, h: float
     m = len(times)
     W = ca.reshape(x[idx.reshape(-1).tolist()], (d + 1) * nq, m)
     Tn = ca.DM(T.reshape(m, -1).T)
-    Ks = np.stack([prob.phases[p].K.reshape(-1) for p in phase], axis=1)
+    Ks = prob.K_at(times, phase).reshape(m, -1).T
     As = np.stack([prob.phases[p].A.reshape(-1) for p in phase], axis=1)
     fm = f.map(m, "serial")
     out = fm(P=W, T=Tn, K=ca.DM(Ks), A=ca.DM(As))
@@ -265,6 +265,9 @@ def transcribe(prob: Problem) -> Transcription:
     mu = sc.physics["mu"]
     fmin = sc.physics["fmin"]
     eps = cons["drift_tolerance"]
+    if cons["forces"] != "closed_form":
+        raise InputError(f"constraints.forces: {cons['forces']!r} (forces as decision "
+                         f"variables) is not implemented yet; use 'closed_form'")
     x = ca.MX.sym("x", prob.n_params)
     cache: dict = {}
     starts = prob.edges[:-1]
@@ -494,8 +497,9 @@ class Solution:
         P: control points (n_ctrl, nq) of the last iterate [m, rad].
         cost: unscaled cost (∫ΣΓ² dt [N²·m²·s] or ∫Σq̈² dt).
         iterations: IPOPT iterations; solve_time: wall time of the solver call [s]
-            (includes CasADi's one-off set-up: SX expansion, sparsity patterns,
-            ``extras["t_setup"]``);
+            (IPOPT's own time plus CasADi's overhead in the call, ``extras["t_setup"]``;
+            building the solver — SX expansion, derivative graphs — is not included:
+            ``extras["t_construct"]``);
         t_function: time in function evaluations [s] (IPOPT's timing statistics:
             f, g, their derivatives and the Hessian); t_linear_algebra: the rest of
             IPOPT's own time (the KKT factorisations and solves with MUMPS, and IPOPT's
@@ -594,7 +598,9 @@ class Solver:
         ubg = tr.ubg if ubg is None else ubg
         self.count += 1
         log = self.log_dir / f"ipopt_{self.count:02d}.log"
+        tc = time.perf_counter()
         solver = self._solver(log)
+        t_construct = time.perf_counter() - tc
         lbx, ubx = prob.lbx.reshape(-1), prob.ubx.reshape(-1)
         x0 = np.clip(x0, lbx, ubx)
         t0 = time.perf_counter()
@@ -622,7 +628,8 @@ class Solver:
         return Solution(status, success, xs.reshape(prob.spline.n_ctrl, prob.nq), cost,
                         int(st.get("iter_count", -1)), wall, t_fun, max(t_ipopt - t_fun, 0.0),
                         viol, str(log), dc,
-                        extras={"timing": timing, "t_setup": max(wall - t_ipopt, 0.0)})
+                        extras={"timing": timing, "t_setup": max(wall - t_ipopt, 0.0),
+                                "t_construct": t_construct})
 
 
 def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool = False,
@@ -703,6 +710,7 @@ def _margin_loop(prob: Problem, s: Solver) -> Solution:
     sol.t_function = float(sum(x.t_function for x in sols))
     sol.t_linear_algebra = float(sum(x.t_linear_algebra for x in sols))
     sol.extras["t_setup"] = float(sum(x.extras.get("t_setup", 0.0) for x in sols))
+    sol.extras["t_construct"] = float(sum(x.extras.get("t_construct", 0.0) for x in sols))
     if res.status != "certified":
         sol.success = False
         sol.status = f"{sol.status}; margin loop {res.status}"

@@ -87,6 +87,7 @@ class ContactData:
     half_length: float
     beta: float = 1.0
     alpha: float = 1.0
+    ramp: float = 0.0
 
     @property
     def flat(self) -> bool:
@@ -160,6 +161,7 @@ class Problem:
     lbx: np.ndarray
     ubx: np.ndarray
     fixed: np.ndarray
+    interval_K: np.ndarray | None = None
     families: list[Family] = field(default_factory=list)
     nlp: Any = None
     dof: int = 0
@@ -190,6 +192,16 @@ class Problem:
     def summary(self) -> pd.DataFrame:
         """Table of the constraint families (name, kind, rows, unit, description)."""
         return pd.DataFrame([f.__dict__ for f in self.families])
+
+    def K_at(self, t, phase) -> np.ndarray:
+        """Closed-form maps (m, 2 n_pts, 3) at times t evaluated with phases ``phase``
+        (the interval's map, β ramps included)."""
+        from repro.motion import weights
+
+        phase = np.asarray(phase, dtype=int)
+        first = np.array([self.phases[p].intervals.min() for p in phase])
+        last = np.array([self.phases[p].intervals.max() for p in phase])
+        return self.interval_K[weights.interval_of(self.edges, t, first, last)]
 
     def phase_at(self, t) -> np.ndarray:
         """Phase index at times t [s] (the phase on the right at a switch; the last at T)."""
@@ -332,7 +344,8 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
         contacts[k] = ContactData(k, c.frame, frame_points[c.frame], world, n3, pose_t,
                                   float(max(np.linalg.norm(local, axis=1).max(), 1e-3)),
                                   scenario.physics["beta"] if c.beta is None else c.beta,
-                                  scenario.physics["alpha"] if c.alpha is None else c.alpha)
+                                  scenario.physics["alpha"] if c.alpha is None else c.alpha,
+                                  c.ramp)
 
     mu = scenario.physics["mu"]
     n_pts = len(points)
@@ -367,6 +380,35 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
         interval_phase[ints] = i
         phases.append(PhaseData(ph.start, ph.end, ph.contacts, K, A, active, ints))
 
+    # per-interval closed-form maps (β ramps at the switches, repro.motion.weights)
+    from repro.motion import weights
+
+    facs = weights.interval_factors(edges, [(p.start, p.end, p.contacts) for p in phases],
+                                    {k: c.ramp for k, c in contacts.items()})
+    interval_K = np.empty((len(edges) - 1, 2 * n_pts, 3))
+    cache_K: dict = {}
+    for i, f in enumerate(facs):
+        ph = phases[interval_phase[i]]
+        key = (interval_phase[i], tuple(sorted(f.items())))
+        if key not in cache_K:
+            if all(v == 1.0 for v in f.values()):
+                cache_K[key] = ph.K
+            else:
+                c2d, idx = [], []
+                for k in ph.contacts:
+                    cd = contacts[k]
+                    R = _frame_from_normal_2d(cd.normal)
+                    for j, pi in enumerate(cd.point_index):
+                        c2d.append(Contact2D(cd.targets[j, [0, 2]], R, mu, cd.beta * f[k],
+                                             cd.alpha, f"{k}[{j}]"))
+                        idx.append(pi)
+                Kc = closed_form_map_2d(c2d)
+                Kf = np.zeros((2 * n_pts, 3))
+                for j, pi in enumerate(idx):
+                    Kf[2 * pi:2 * pi + 2] = Kc[2 * j:2 * j + 2]
+                cache_K[key] = Kf
+        interval_K[i] = cache_K[key]
+
     # variables, bounds, initial guess
     nq, nb = robot.nq, robot.n_base
     times = np.array([p.time for p in scenario.postures.values()])
@@ -397,7 +439,7 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
         raise ScenarioError("boundary: a key posture violates the joint position limits")
 
     prob = Problem(scenario, robot, spline, edges, h, interval_phase, points, contacts, phases,
-                   post, x0, lbx, ubx, fixed)
+                   post, x0, lbx, ubx, fixed, interval_K=interval_K)
     from repro.motion import nlp
 
     prob.nlp = nlp.transcribe(prob)

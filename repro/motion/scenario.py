@@ -97,6 +97,8 @@ class ContactSpec:
             a larger β gives the contact a smaller share of the load.
         alpha: weight α of its tangential forces (None: ``physics.alpha``); a larger α
             keeps its force closer to the normal.
+        ramp: [s] length of the β ramp at this contact's switches
+            (:mod:`repro.motion.weights`; 0: constant β, the paper's).
     """
 
     key: str
@@ -106,6 +108,7 @@ class ContactSpec:
     normal: tuple[float, ...]
     beta: float | None = None
     alpha: float | None = None
+    ramp: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -193,6 +196,8 @@ class Scenario:
                 e["beta"] = c.beta
             if c.alpha is not None:
                 e["alpha"] = c.alpha
+            if c.ramp:
+                e["ramp"] = c.ramp
             cs[k] = e
         d["contacts"] = cs
         d["phases"] = [{"start": p.start, "end": p.end, "contacts": list(p.contacts)}
@@ -399,10 +404,11 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
         where = f"contacts.{k}"
         if not isinstance(c, dict):
             raise ScenarioError(f"{where}: expected a table")
-        bad = set(c) - {"frame", "posture", "points", "normal", "beta", "alpha"}
+        bad = set(c) - {"frame", "posture", "points", "normal", "beta", "alpha", "ramp"}
         if bad:
             raise ScenarioError(f"{where}.{sorted(bad)[0]}: unknown field "
-                                f"(frame, posture, points, normal, beta, alpha)")
+                                f"(frame, posture, points, normal, beta, alpha, ramp)")
+        ramp_c = _num(c.get("ramp", 0.0), f"{where}.ramp", nonneg=True)
         alpha_c = c.get("alpha")
         if alpha_c is not None:
             alpha_c = _num(alpha_c, f"{where}.alpha", positive=True)
@@ -435,7 +441,7 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
         nrm_t = tuple(_num(x, f"{where}.normal") for x in nrm)
         if sum(x * x for x in nrm_t) == 0:
             raise ScenarioError(f"{where}.normal: must be non-zero")
-        cons[k] = ContactSpec(k, fr, pk, pts, nrm_t, beta_c, alpha_c)
+        cons[k] = ContactSpec(k, fr, pk, pts, nrm_t, beta_c, alpha_c, ramp_c)
 
     # phases
     phases_raw = raw.get("phases")

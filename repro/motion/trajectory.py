@@ -20,7 +20,8 @@ arrays as lists so that any language can read the motion from it alone)::
                  "contacts": [{"key": "feet", "frame": "sole",
                                "points_local": [[x, y, z], ...],   # in the frame [m]
                                "targets": [[x, y, z], ...],        # world [m]
-                               "normal": [nx, ny, nz], "beta": 1.0, "alpha": 1.0}]}, ...],
+                               "normal": [nx, ny, nz], "beta": 1.0, "alpha": 1.0,
+                               "ramp": 0.0}]}, ...],    # ramp: repro.motion.weights
      "edges": [...],          # interval edges of the constraints [s]
      "scenario": "...", "method": "...", "solve": {...}}   # provenance (free form)
 
@@ -158,7 +159,8 @@ def from_solution(prob, P: np.ndarray, solve_info: dict | None = None) -> Trajec
             cs.append({"key": k, "frame": cd.frame,
                        "points_local": [prob.points[i].local.tolist() for i in cd.point_index],
                        "targets": cd.targets.tolist(), "normal": cd.normal.tolist(),
-                       "beta": float(cd.beta), "alpha": float(cd.alpha)})
+                       "beta": float(cd.beta), "alpha": float(cd.alpha),
+                       "ramp": float(cd.ramp)})
         phases.append({"start": float(ph.start), "end": float(ph.end), "contacts": cs})
     cm = {k: sc.physics[k] for k in ("mu", "beta", "alpha", "fmin")}
     cm["forces"] = sc.constraints["forces"]

@@ -60,6 +60,19 @@ class _Stances:
     flat: list[list[tuple[str, list[int]]]]
     starts: np.ndarray
     ends: np.ndarray
+    edges: np.ndarray | None = None
+    interval_K: np.ndarray | None = None
+    first: np.ndarray | None = None
+    last: np.ndarray | None = None
+
+    def K_at(self, t: np.ndarray, phase: np.ndarray) -> np.ndarray:
+        """Closed-form maps (m, 2 n_pts, 3) at times t [s] with phases ``phase``."""
+        if self.interval_K is None:
+            return self.K[phase]
+        from repro.motion import weights
+
+        return self.interval_K[weights.interval_of(self.edges, t, self.first[phase],
+                                                   self.last[phase])]
 
 
 def _stances(traj: Trajectory, robot: models.RobotModel) -> _Stances:
@@ -111,7 +124,38 @@ def _stances(traj: Trajectory, robot: models.RobotModel) -> _Stances:
         flat.append(fl)
     starts = np.array([p["start"] for p in traj.phases])
     ends = np.array([p["end"] for p in traj.phases])
-    return _Stances(pts, K, A, active, targets, c2, flat, starts, ends)
+    st = _Stances(pts, K, A, active, targets, c2, flat, starts, ends)
+    ramps = {c["key"]: float(c.get("ramp", 0.0)) for ph in traj.phases for c in ph["contacts"]}
+    if any(r > 0 for r in ramps.values()):
+        from repro.motion import weights
+
+        if traj.edges is None:
+            raise InputError("edges: a trajectory with β ramps must store its interval edges")
+        e = np.asarray(traj.edges, dtype=float)
+        mids = 0.5 * (e[:-1] + e[1:])
+        iph = np.clip(np.searchsorted(starts, mids, side="right") - 1, 0, n_ph - 1)
+        facs = weights.interval_factors(
+            e, [(p["start"], p["end"], [c["key"] for c in p["contacts"]]) for p in traj.phases],
+            ramps)
+        iK = np.empty((len(mids), 2 * n_pts, 3))
+        for i, f in enumerate(facs):
+            k = iph[i]
+            if all(v == 1.0 for v in f.values()):
+                iK[i] = K[k]
+                continue
+            cs = [Contact2D(c.position, c.rotation, c.mu,
+                            c.beta * f[c.name.split("[")[0]], c.alpha, c.name)
+                  for c in c2[k]]
+            Kc = closed_form_map_2d(cs)
+            Kf = np.zeros((2 * n_pts, 3))
+            order = [pi for c in traj.phases[k]["contacts"] for pi in index[c["frame"]]]
+            for j, pi in enumerate(order):
+                Kf[2 * pi:2 * pi + 2] = Kc[2 * j:2 * j + 2]
+            iK[i] = Kf
+        st.edges, st.interval_K = e, iK
+        st.first = np.array([np.flatnonzero(iph == k).min() for k in range(n_ph)])
+        st.last = np.array([np.flatnonzero(iph == k).max() for k in range(n_ph)])
+    return st
 
 
 def _phase_at(st: _Stances, t: np.ndarray) -> np.ndarray:
@@ -172,7 +216,7 @@ class TorqueFunction:
         q, v, a = (horner(C) for C in self.C)
         g, w = split(self.robot.model, q, v, a)
         d2 = [w[:, 1], w[:, 3], w[:, 5]]
-        K, A = self.st.K[ph], self.st.A[ph]  # (m, 2n, 3), (m, n, 2, 2)
+        K, A = self.st.K_at(centre, ph), self.st.A[ph]  # (m, 2n, 3), (m, n, 2, 2)
         forces = []
         for p in range(len(self.cpoints)):
             loc = []
@@ -237,6 +281,7 @@ def sample(traj: Trajectory, rate: float = 1000.0) -> Samples:
     t, ph = t[o], ph[o]
     P = traj.control_points
     Q, V, Acc = (sp.evaluate(P, t, r) for r in range(3))
+    Ks = st.K_at(t, ph)
     model = robot.model
     data = model.createData()
     nb = robot.n_base
@@ -256,7 +301,7 @@ def sample(traj: Trajectory, rate: float = 1000.0) -> Samples:
         w = -np.array([my_o, tau[0], tau[1]])
         d2[i] = w
         k = ph[i]
-        Fl = (st.K[k] @ w).reshape(n_pts, 2)
+        Fl = (Ks[i] @ w).reshape(n_pts, 2)
         F[i] = Fl
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
