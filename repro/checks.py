@@ -35,8 +35,8 @@ Comparisons (``value`` now, ``reference`` from the file, ``tolerance``):
 A check whose reference is missing fails (``make check-reference`` records it),
 except checks marked ``reference_optional`` (those of components still landing),
 which are reported as skipped until their reference exists.  References are
-recorded only for committed code: a check that ``requires`` a module whose file
-git does not track gets no reference entry.
+recorded only for committed code: a check that ``requires`` a module whose package
+git does not track, or that has uncommitted changes, gets no reference entry.
 """
 
 from __future__ import annotations
@@ -101,9 +101,13 @@ class Output:
         """The CSV of the run holding all ``columns`` (``name``: that file only).
 
         Experiments rename files over time; looking a table up by its columns
-        keeps the checks about the numbers.
+        keeps the checks about the numbers.  A run whose summary has a ``table``
+        entry (the ablations: ``paper_results/ablations_quick/<name>.csv``) is
+        searched there too.
         """
         files = [self.directory / name] if name else sorted(self.directory.glob("*.csv"))
+        if not name and isinstance(self.summary.get("table"), str):
+            files.append(Path(self.summary["table"]))    # a run naming its table elsewhere
         for f in files:
             if not f.exists():
                 continue
@@ -592,6 +596,15 @@ CHECKS: list[Check] = [
     Check("probe-bernstein/enclosure-excess", "probe-bernstein",
           lambda o: o.get("mean_excess_rel"), "rel", 0.01,
           "mean over-estimation by Bernstein enclosures with an interior extremum (rel.)"),
+    # ---- ablations (issue 10): an entry per invariant of an ablation's quick run
+    Check("ablation-bounds/taylor-model-never-misses", "ablation-bounds",
+          lambda o: float(o.table("method", "worst_under_rel").query(
+              "method == 'taylor_model'").worst_under_rel.max()), "at_most", 0.0,
+          "worst under-estimation of the Taylor models over the ablation grid (rel. range)"),
+    Check("ablation-bounds/paper-bound-misses", "ablation-bounds",
+          lambda o: float(o.table("method", "worst_under_rel").query(
+              "method == 'taylor'").worst_under_rel.max()), "rel", 0.05,
+          "worst under-estimation of Taylor-Bernstein (paper) over the ablation grid"),
     # ---- certificates (Taylor models) on arm torques
     Check("bench-bounds/certify-proves-all", "bench-bounds",
           lambda o: int(o.table("proved", "violated", "undecided")[["violated", "undecided"]]
@@ -752,7 +765,7 @@ def _sources_of(checks: list[Check]) -> list[str]:
     # longest first, so a pool of 2 finishes early
     order = ["probe-motion-2d", "taylor-vs-grid", "bench-contact", "bench-dynamics",
              "contact-forces", "bspline-hull", "models", "probe-closed-form-pinv",
-             "bench-bounds", "probe-bernstein"]
+             "ablation-bounds", "bench-bounds", "probe-bernstein"]
     srcs = list(dict.fromkeys(c.experiment for c in checks))
     return sorted(srcs, key=lambda s: order.index(s) if s in order else len(order))
 
@@ -826,7 +839,8 @@ def reference_record(results: list[CheckResult], outputs: dict[str, Output],
 
 
 def _tracked(module: str) -> bool:
-    """Whether the source file of ``module`` is committed (tracked by git)."""
+    """Whether the package of ``module`` is committed and unmodified (git): references are
+    recorded only for code that CI will run."""
     import importlib.util
     import subprocess
 
@@ -835,11 +849,13 @@ def _tracked(module: str) -> bool:
         return False
     path = Path(spec.origin)
     try:
-        r = subprocess.run(["git", "ls-files", "--error-unmatch", path.name], cwd=path.parent,
-                           capture_output=True, timeout=10)
+        tracked = subprocess.run(["git", "ls-files", "--error-unmatch", path.name],
+                                 cwd=path.parent, capture_output=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "."], cwd=path.parent,
+                               capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return False
-    return r.returncode == 0
+    return tracked.returncode == 0 and dirty.returncode == 0 and not dirty.stdout.strip()
 
 
 def write_reference(path: Path, record: dict[str, Any]) -> Path:

@@ -317,15 +317,20 @@ def _eq6(r: Results) -> Evidence:
         lines.append(f"  - contact = `{row.contact}`: {row.ipopt_status}"
                      + (f"; verified drift {g(row.drift_m)} m, cost {g(row.cost)}"
                         if bool(row.get("success", False)) else "")
-                     + (f" — {row.note}" if isinstance(row.get("note"), str) and row.note else ""))
+                     + (f" — {row.note.split(' Impose')[0]}"
+                        if isinstance(row.get("note"), str) and row.note else ""))
     lit = c[c.contact == "eq6"]
     rejected = len(lit) and not bool(lit.iloc[0].get("success", False))
-    return Evidence("reproduced with caveats" if rejected else "reproduced", lines, [], [
-        "Eq. 6 cannot be imposed literally in the NLP: it over-determines the problem "
-        "(more equalities than the B-spline parameters can satisfy; the suite raises "
-        "OverdeterminedError with the counts).  The contact is imposed on minimal "
-        "coordinates (Bernstein bounds on the drift, or equalities at interval edges) and "
-        "the drift is measured."] if rejected else [])
+    solved = c[c.success.astype(bool)]
+    others = sorted(set(c.contact[~c.success.astype(bool)]) - {"eq6"})
+    cav = ("Eq. 6 cannot be imposed literally in the NLP: it over-determines the problem "
+           "(more equality rows than free B-spline parameters; the suite raises "
+           "OverdeterminedError with the counts).  The contact is imposed on minimal "
+           "coordinates instead (" + ", ".join(f"`{m}`" for m in solved.contact.unique())
+           + " solved") + (f"; {', '.join(f'`{m}`' for m in others)} over-determined too with "
+                           "these settings" if others else "") + ") and the drift is measured."
+    return Evidence("reproduced with caveats" if rejected else "reproduced", lines, [],
+                    [cav] if rejected else [])
 
 
 def _closed_form(r: Results) -> Evidence:
