@@ -290,7 +290,7 @@ def transcribe(prob: Problem) -> Transcription:
         cb = ChebyshevBernstein(n, prob.edges)
         nodes = cb.nodes(sc.duration)  # (N, n+1)
         # values -> Bernstein matrix: p[j] = Σ_i v[i] V[i, j]
-        V = cb.from_values(np.tile(np.eye(n + 1)[None], (N, 1, 1)))[0].T  # (n+1 nodes, n+1)
+        V = cb.from_values(np.tile(np.eye(n + 1)[None], (N, 1, 1)))[0]  # (n+1 nodes, n+1)
         ph = np.repeat(prob.interval_phase, n + 1)
         pv = _map_points(prob, x, nodes.reshape(-1), 0, 0.0, ph, cache)
 
@@ -701,19 +701,61 @@ def _margin_loop(prob: Problem, s: Solver) -> Solution:
         last.extras["margin_loop"] = "solver_failed"
         last.rounds = len(sols)
         return last
+    rounds = res.rounds
+    status = res.status
+    if status != "certified" and sols and sols[-1].success:
+        # fallback: the rigorous remainder margins leave no room (interval over-estimation
+        # of the whole-body dynamics); tighten instead by the certificate's proved
+        # excess (plus 1e-3 of the limit) where a (interval, joint) is not proved and
+        # re-solve.  Not a bound by itself: the final certificate decides.
+        from repro.continuous import certificate_summary, certify
+
+        lower_t = np.tile(-tau, (prob.n_intervals, 1))
+        upper_t = np.tile(tau, (prob.n_intervals, 1))
+        extra = []
+        cert = res.certificate
+        for r in range(cons["margin_rounds"]):
+            bad = cert[cert["verdict"] != "proved"]
+            for row in bad.itertuples():
+                d = cons["margin_inflate"] * max(row.worst_excess, 0.0) + 1e-3 * tau[row.dim]
+                if row.worst_value >= 0:
+                    upper_t[row.interval, row.dim] -= d
+                else:
+                    lower_t[row.interval, row.dim] += d
+            try:
+                sol_r = solve_fn(lower_t, upper_t, sols[-1])
+            except SolverError:
+                status = "solver_failed"
+                break
+            cert = certify(quantity(sol_r), prob.edges, -tau, tau,
+                           order=cons["certify_order"], max_depth=cons["certify_max_depth"])
+            summ = certificate_summary(cert)
+            extra.append({"round": len(rounds) + r, "fallback": "excess", **{
+                k: summ[k] for k in ("proved", "violated", "undecided")},
+                "max_excess": summ["max_excess"]})
+            if summ["status"] == "proved":
+                status = "certified"
+                break
+            status = "not_certified"
+        import pandas as pd
+
+        rounds = pd.concat([rounds.assign(fallback="remainder"), pd.DataFrame(extra)],
+                           ignore_index=True)
+        res.solution = sols[-1]
     sol = res.solution if res.solution is not None else sols[-1]
-    sol.rounds = res.rounds
-    sol.extras["margin_loop"] = res.status
+    sol.rounds = rounds
+    sol.extras["margin_loop"] = status
     sol.extras["margin_max"] = float(max(res.margin_hi.max(), -res.margin_lo.min()))
+    sol.extras["solves"] = len(sols)
     sol.iterations = int(sum(x.iterations for x in sols))
     sol.solve_time = float(sum(x.solve_time for x in sols))
     sol.t_function = float(sum(x.t_function for x in sols))
     sol.t_linear_algebra = float(sum(x.t_linear_algebra for x in sols))
     sol.extras["t_setup"] = float(sum(x.extras.get("t_setup", 0.0) for x in sols))
     sol.extras["t_construct"] = float(sum(x.extras.get("t_construct", 0.0) for x in sols))
-    if res.status != "certified":
+    if status != "certified":
         sol.success = False
-        sol.status = f"{sol.status}; margin loop {res.status}"
+        sol.status = f"{sol.status}; margin loop {status}"
     return sol
 
 
