@@ -423,16 +423,53 @@ def _flexing(r: Results) -> Evidence:
 
 
 def _motion_2d(r: Results) -> Evidence:
-    df = r.table_with("motion_2d", "scenario", "constraint_method", "success",
-                      "viol_torque_Nm", "certificate")
-    lines = ["- 2D case studies (`paper_results/motion_2d/`; the companion paper [3], whose "
-             "text is not public, so no number to compare):"]
-    for (sc, m), d in df.groupby(["scenario", "constraint_method"], sort=False):
+    cols = ("scenario", "constraint_method", "success", "viol_torque_Nm", "certificate")
+    frames = []
+    for slug in ["motion_2d"] + sorted(d.name for d in r.pr.glob("2d_*") if d.is_dir()):
+        try:
+            frames.append(r.table_with(slug, *cols).assign(source=slug))
+        except Missing:
+            continue
+    if not frames:
+        raise Missing("paper_results/motion_2d/ or paper_results/2d_*/ results with columns "
+                      f"{list(cols)}")
+    df = pd.concat(frames, ignore_index=True)
+    lines = ["- 2D multi-contact motions on `hrp2_2d` (reconstructions of the companion paper "
+             "[3], whose text is not public: no number to compare), every solution verified by "
+             "1 kHz Pinocchio sampling and the rigorous certificate of the torque limits:"]
+    for (src, sc, m), d in df.groupby(["source", "scenario", "constraint_method"], sort=False):
         ok = d[d.success.astype(bool)]
-        lines.append(f"  - {sc}, {m}: {len(ok)}/{len(d)} solved; max verified torque violation "
-                     f"{g(ok.viol_torque_Nm.max()) if len(ok) else 'n/a'} N·m; certificates "
-                     f"{', '.join(sorted(set(ok.certificate.astype(str))))}")
-    return Evidence("no number in the paper", lines)
+        lines.append(f"  - `{src}/` {sc}, {m}: {len(ok)}/{len(d)} solved"
+                     + (f"; max verified torque violation {g(ok.viol_torque_Nm.max())} N·m; "
+                        f"certificate {', '.join(sorted(set(ok.certificate.astype(str))))}"
+                        if len(ok) else ""))
+    solved = df[df.success.astype(bool)]
+    certified = solved[solved.certificate.astype(str) == "proved"]
+    paper = solved[solved.constraint_method == "taylor"]
+    cav = ["2D only, on a reconstructed lumped model; the 3D HRP-2 motion is C11."]
+    if len(paper) and (paper.certificate.astype(str) != "proved").any():
+        tm = solved[solved.constraint_method == "taylor_model"]
+        try:
+            ab = r.csv("ablations", "motion_2d.csv", "constraint_method", "success",
+                       "certificate")
+            ab = ab[ab.success.astype(bool) & (ab.constraint_method == "taylor_model")]
+        except Missing:
+            ab = tm.iloc[:0]
+        cav.append(f"With the paper's bounds (`taylor`) solutions violate the torque limits by "
+                   f"up to {g(paper.viol_torque_Nm.max())} N·m (dense verification; certificate "
+                   "not proved)"
+                   + (f"; every solved `taylor_model` motion certifies ({len(tm) + len(ab)} "
+                      "here and in `ablations/motion_2d.csv`)"
+                      if len(tm) + len(ab) and (pd.concat([tm, ab]).certificate.astype(str)
+                                               == "proved").all() else "")
+                   + (f", but {n_fail} `taylor_model` solve(s) above failed" if (n_fail := int(
+                       ((df.constraint_method == "taylor_model") & ~df.success.astype(bool))
+                       .sum())) else "") + ".")
+    verdict = "reproduced with caveats" if len(certified) else (
+        "not reproduced" if len(df) else "not yet run")
+    figs = [(f"{s_}_snapshots.png", f"{s_.replace('_', '-')}: snapshots")
+            for s_ in sorted({x.replace("-", "_") for x in df.scenario.astype(str)})]
+    return Evidence(verdict, lines, figs, cav)
 
 
 def _models(r: Results) -> Evidence:
@@ -475,8 +512,10 @@ CLAIMS: list[Claim] = [
     Claim("C11", "§3, Fig. 1", "A dynamic 3D multi-contact motion of HRP-2 (standing → both "
           "hands on an obstacle → back) is generated with these constraints and forces.",
           "`make flexing` (issue 9)", _flexing),
-    Claim("C12", "§3 / ref. [3]", "Multi-contact motions in 2D (companion paper).",
-          "`make 2d` (issue 8)", _motion_2d),
+    Claim("C12", "§3 / Conclusion / ref. [3]", "Dynamic multi-contact motions are generated "
+          "with continuous equality and inequality constraints and the contact forces (2D case "
+          "studies of the companion paper).", "`make 2d`, `make motion-2d` (issue 8)",
+          _motion_2d),
     Claim("C13", "§3, Eq. 7", "The full-body HRP-2 model with a floating base.",
           "`make models`", _models),
 ]

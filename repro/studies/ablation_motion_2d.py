@@ -14,15 +14,18 @@ verification with Pinocchio, rigorous certificate of the torque limits):
   ``degree``: B-spline degree;
 * ``contact``: how the contact equalities are imposed (``bernstein`` drift bounds,
   ``edges`` equalities at interval edges, ``eq6`` = the paper's Eq. 6 literally,
-  which over-determines the NLP: the build raises and the row says so).
+  which over-determines the NLP: the build raises and the row says so);
+* ``forces``: ``qp_forces`` (forces as decision variables; refused by
+  :mod:`repro.motion`, which implements the closed form only: the row records it);
+* ``hands_ramp``: time-varying β — the hands' weight ramped over that many seconds
+  around their contact switches (:mod:`repro.motion.weights`) instead of the
+  paper's constant β.
 
 Measured: IPOPT status, solve time [s], iterations, cost, verified maximum
 violations (torque [N·m], position [rad], velocity [rad/s], friction and
 unilaterality [N]), contact drift [m], certificate verdict.  Not ablated here
-because :mod:`repro.motion` does not offer them (yet): the derivative path
-(CasADi jets versus Chebyshev-from-Pinocchio), time-varying β, and forces as
-decision variables (``constraints.forces = "qp_forces"`` is accepted by the
-scenario validation but not used by the transcription).
+because :mod:`repro.motion` does not offer it (yet): the derivative path
+(CasADi jets versus Chebyshev-from-Pinocchio).
 Table ``paper_results/ablations/motion_2d.csv``, figure ``figures/ablations_motion_2d.png``.
 """
 
@@ -30,9 +33,10 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import NullFormatter
 
 from repro import sweeps
-from repro.errors import OverdeterminedError, ScenarioError
+from repro.errors import InputError, OverdeterminedError, ScenarioError
 from repro.plotting import plt, savefig
 from repro.studies import RunContext
 from repro.studies._ablations_common import figure_path, table_path
@@ -47,8 +51,10 @@ FACTORS = {
     "method": ("constraints", "method", ["taylor", "grid", "chebyshev", "taylor_model"]),
     "order": ("constraints", "order", [3, 5]),
     "n_ctrl": ("spline", "n_ctrl", [12, 18]),
-    "degree": ("spline", "degree", [4, 5]),
+    "degree": ("spline", "degree", [4, 5, 6]),
     "contact": ("constraints", "contact", ["edges", "eq6"]),
+    "forces": ("constraints", "forces", ["qp_forces"]),
+    "hands_ramp": ("contacts", "hands.ramp", [0.3, 0.6]),
 }
 
 
@@ -63,9 +69,28 @@ def cases(quick: bool) -> list[dict]:
     sc = scenario.shipped(common["scenario"], quick=True)
     out = [{"ablation": "base", "value": "base", **common}]
     for name, (table, key, vals) in FACTORS.items():
-        own = sc.settings[table][key]
+        own = _current(sc, table, key)
         out += [{"ablation": name, "value": v, **common} for v in vals if v != own]
     return out
+
+
+def _current(sc, table: str, key: str):
+    if table == "contacts":
+        contact, attr = key.split(".")
+        return getattr(sc.contacts[contact], attr)
+    return sc.settings[table][key]
+
+
+def _override(sc, table: str, key: str, value):
+    """The scenario with one setting replaced (settings tables, or one contact's field)."""
+    from repro.motion import scenario
+
+    if table != "contacts":
+        return sc.with_overrides(**{table: {key: value}})
+    contact, attr = key.split(".")
+    raw = sc.to_dict()
+    raw["contacts"][contact][attr] = value
+    return scenario.from_dict(raw, source=sc.source)
 
 
 def measure(p: dict, seed: int) -> dict:
@@ -75,15 +100,17 @@ def measure(p: dict, seed: int) -> dict:
     sc = scenario.shipped(p["scenario"], quick=p["quick_scenario"])
     if p["ablation"] != "base":
         table, key, _ = FACTORS[p["ablation"]]
-        sc = sc.with_overrides(**{table: {key: p["value"]}})
+        sc = _override(sc, table, key, p["value"])
     base = {"constraint_method": sc.constraints["method"], "order": sc.constraints["order"],
             "n_ctrl": sc.spline["n_ctrl"], "degree": sc.spline["degree"],
-            "contact": sc.constraints["contact"]}
+            "contact": sc.constraints["contact"], "forces": sc.constraints["forces"],
+            "hands_ramp_s": float(_current(sc, "contacts", "hands.ramp"))}
     try:
         res = pipeline.run_scenario(sc, out_dir=None, seed=seed, certificate=p["run_certificate"])
-    except (OverdeterminedError, ScenarioError) as exc:
+    except (OverdeterminedError, ScenarioError, InputError) as exc:
+        # a variant refused at build time (over-determined, not implemented): a result
         return {**base, "ipopt_status": f"not built: {type(exc).__name__}", "success": False,
-                "note": str(exc)[:300]}
+                "note": str(exc)}
     row = res.row()
     keep = ("solve_time_s", "iterations", "cost", "viol_torque_Nm", "viol_position_rad",
             "viol_velocity_rad_s", "viol_friction_N", "viol_unilaterality_N", "drift_m",
@@ -115,6 +142,8 @@ def figure(df: pd.DataFrame, path) -> None:
     ax[3].barh(ys, np.maximum(solved.drift_m.astype(float), 1e-12), color="tab:purple")
     ax[3].set_xscale("log")
     ax[3].set_xlabel("verified contact drift [m]")
+    for a in ax[2:]:
+        a.xaxis.set_minor_formatter(NullFormatter())
     for lab, st in zip(ok.label, ok.ipopt_status, strict=True):
         if lab not in set(solved.label):
             ax[0].text(0, idx[lab], f"  {st}", va="center", fontsize=7, color="0.3")
