@@ -18,7 +18,14 @@ def square(p: dict, seed: int) -> dict:
     CALLS.append(dict(p))
     if p["x"] == 3:
         raise ValueError("x = 3 is refused")
-    return {"y": p["x"] ** 2 * p["scale"], "draw": float(np.random.default_rng(seed).random())}
+    try:
+        from distributed import get_worker
+        get_worker()
+        in_dask = True
+    except (ImportError, ValueError):
+        in_dask = False
+    return {"y": p["x"] ** 2 * p["scale"], "draw": float(np.random.default_rng(seed).random()),
+            "in_dask": in_dask}
 
 
 def _sweep(tmp_path, xs, scale=1.0):
@@ -98,11 +105,19 @@ def test_dask_local_cluster_equals_serial(tmp_path):
     with distributed.LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cl, \
             distributed.Client(cl) as client:
         b = sweeps.run_sweep(_sweep(tmp_path / "b", [1, 2, 3, 7]), dask=client)
-        # and by address, as --dask ADDRESS does
-        c = sweeps.run_sweep(_sweep(tmp_path / "c", [1, 2, 3, 7]), dask=cl.scheduler_address)
+        # and by address, as --dask ADDRESS does (through $REPRO_DASK, as
+        # experiments/ablations.py passes it to every ablation's sweep)
+        mp = pytest.MonkeyPatch()
+        mp.setenv("REPRO_DASK", cl.scheduler_address)
+        try:
+            c = sweeps.run_sweep(_sweep(tmp_path / "c", [1, 2, 3, 7]))
+        finally:
+            mp.undo()
     cols = ["x", "seed", "status", "y", "draw"]
     pd.testing.assert_frame_equal(a[cols], b[cols])
     pd.testing.assert_frame_equal(a[cols], c[cols])
+    ok = a.status == "ok"
+    assert not a.in_dask[ok].any() and b.in_dask[ok].all() and c.in_dask[ok].all()
 
 
 def test_bad_sweeps_are_refused(tmp_path):
