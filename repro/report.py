@@ -638,7 +638,8 @@ def ablation_sections(r: Results) -> list[str]:
             sw = x.get("extra", {}).get("sweep", {})
             out.append("")
             out.append(f"Summary (`{slug}/run.json`, {x.get('date', '')}, "
-                       f"{sw.get('cases', '?')} cases, {sw.get('errors', '?')} errors): "
+                       f"{sw.get('cases', '?')} cases, {sw.get('errors', '?')} errors, "
+                       f"{g(sw.get('wall_time_s_total'))} s summed over the cases): "
                        + "; ".join(f"{k} = {g(v) if not isinstance(v, str) else v}"
                                    for k, v in flat.items()) + ".")
         except Missing:
@@ -691,7 +692,11 @@ def _provenance(r: Results) -> list[str]:
                      + ("-dirty" if str(rec.get("git_commit", "")).endswith("-dirty") else ""),
                      "seed": rec.get("seed"), "quick": rec.get("config", {}).get("quick"),
                      "wall_time_s": rec.get("wall_time_s")})
-    lines = [to_markdown(pd.DataFrame(rows))] if rows else ["No run.json yet."]
+    lines = [to_markdown(pd.DataFrame(rows)), "",
+             "wall_time_s: of the last invocation (a resumed ablation sweep runs only its "
+             "missing cases; the ablation summaries give the time summed over the cases).  "
+             "`-dirty`: the run's working tree had uncommitted changes (other modules were "
+             "being written concurrently).", ""] if rows else ["No run.json yet."]
     try:
         ref = json.loads(r.path("checks", "reference.json").read_text())
         lines.append(f"CI accuracy checks: {len(ref['checks'])} references recorded on "
