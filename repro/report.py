@@ -612,6 +612,56 @@ def extensions(r: Results) -> list[str]:
     return out
 
 
+#: the ablations issue 10 asks for: (name, table, column, value filter or None, why if absent)
+ABLATION_COVERAGE = [
+    ("Taylor order (2–6) × number of intervals", "bounds.csv", "order", None),
+    ("expansion point (start / mid)", "bounds.csv", "expansion", None),
+    ("Taylor vs Chebyshev vs Taylor model (bounds)", "bounds.csv", "method", None),
+    ("Taylor vs grid vs Chebyshev vs Taylor model (motion)", "motion_2d.csv", "ablation",
+     "method"),
+    ("number of B-spline control points", "motion_2d.csv", "ablation", "n_ctrl"),
+    ("B-spline degree (3–6)", "motion_2d.csv", "ablation", "degree"),
+    ("contact weights β, α", "contact_weights.csv", "alpha", None),
+    ("time-varying β", "motion_2d.csv", "ablation", "hands_ramp"),
+    ("friction coefficient μ", "contact_weights.csv", "mu", None),
+    ("forces in closed form vs forces as variables", "motion_2d.csv", "ablation", "forces"),
+    ("QP backend for the force recomputation", "contact_qp.csv", "solver", None),
+    ("derivative path (CasADi jets vs Chebyshev from Pinocchio)", "motion_2d.csv", "ablation",
+     "derivative_path"),
+    ("the HRP-2 grids (make paper)", "flexing.csv", "ablation", None),
+]
+
+
+def ablation_coverage(r: Results) -> list[str]:
+    """Which of the issue's ablations have rows in paper_results/ablations/ (and how many)."""
+    rows = []
+    for what, table, col, val in ABLATION_COVERAGE:
+        try:
+            d = r.csv("ablations", table, col)
+            sel = d[d[col].astype(str) == val] if val else d
+            n = len(sel) if val else int(d[col].nunique())
+            state = (f"{n} {'case' if val else 'value'}{'s' if n != 1 else ''}"
+                     + (" (besides the base)" if val else "") if n else "not yet run")
+            if n and val and "ipopt_status" in sel and "success" in sel \
+                    and not sel.success.astype(bool).any():
+                state += ": " + ", ".join(sorted(set(sel.ipopt_status.astype(str))))
+        except Missing:
+            state = "not yet run"
+        if state == "not yet run" and val == "derivative_path":
+            try:
+                from repro.motion.scenario import DEFAULTS
+                offered = any("path" in k for t in ("constraints", "solver")
+                              for k in DEFAULTS.get(t, {}))
+            except ImportError:
+                offered = False
+            state += (" (a scenario setting exists: add it to the ablation)" if offered else
+                      " (the scenario files of repro.motion offer no derivative-path setting)")
+        if state == "not yet run" and table == "flexing.csv":
+            state += " (needs the 3D flexing motion, issue 9)"
+        rows.append({"ablation": what, "table": f"`ablations/{table}`", "state": state})
+    return [to_markdown(pd.DataFrame(rows)), ""]
+
+
 def ablation_sections(r: Results) -> list[str]:
     """One paragraph per ablation table in paper_results/ablations/ (its markdown note)."""
     d = r.pr / "ablations"
@@ -753,7 +803,8 @@ def build(root: Path | str) -> tuple[str, dict[str, Any]]:
     lines += ["", "Also (C5): Eq. 5 is conservative for the Taylor polynomial, not for the "
               "function it approximates, as printed (\"for any function\").", "",
               "## Extensions beyond the paper and what they change", ""] + extensions(r)
-    lines += ["", "## Ablations", ""] + ablation_sections(r) + [""]
+    lines += ["", "## Ablations", "", "Coverage of the ablations asked for (rows found in the "
+              "tables):", ""] + ablation_coverage(r) + ablation_sections(r) + [""]
     lines += ["## Provenance of the results", ""] + _provenance(r) + [""]
     text = "\n".join(lines)
     summary["figures"] += re.findall(r"!\[[^\]]*\]\(([^)]+)\)", "\n".join(ablation_sections(r)))
