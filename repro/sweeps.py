@@ -17,6 +17,11 @@ module level (it is pickled to the workers).  :func:`run_sweep`
   never dropped, and re-run on the next resume);
 * shows progress with :func:`repro.progress.progress`.
 
+On a cluster the workers import the case function by name: they need the same
+``repro`` (``pip install -e '.[cluster]'`` on every worker, same commit) and the
+data it reads; results come back to the submitting process, which alone writes
+the CSV.
+
 ``REPRO_JOBS`` and ``REPRO_DASK`` (environment) set the defaults of ``jobs``
 and ``dask``, so that ``experiments/ablations.py --jobs N --dask ADDRESS``
 reaches the sweeps of every ablation experiment without changing the
