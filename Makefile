@@ -17,11 +17,11 @@ RUN = MPLBACKEND=Agg $(PY)
 .DEFAULT_GOAL := help
 .PHONY: help venv all test lint clean check check-reference report ablations paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
-        bench-dynamics
+        bench-dynamics 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d
 
 help: ## list every target with what it does
 	@grep -E '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
-	  awk 'BEGIN {FS = ":.*## "}; {printf "  \033[36m%-16s\033[0m %s\n", $$1, $$2}'
+	  awk 'BEGIN {FS = ":.*## "}; {printf "  %-16s %s\n", $$1, $$2}'
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "Python >= 3.11 is required")'
@@ -32,7 +32,12 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP) ## create .venv with the package and its dev tools
 
-all: bspline-hull taylor-vs-grid models contact-forces ## regenerate every figure and results table (default settings)
+# The main job: every figure and results table at default settings, then the
+# generated report.  About 25 min on 2 cores (see README); ablations are in `make paper`.
+EXPERIMENTS := bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
+               bench-dynamics 2d motion-2d peer-drake
+all: $(EXPERIMENTS) ## regenerate every figure and results table (default settings) and the report
+	$(MAKE) report
 
 test: $(STAMP) ## run the test suite (includes --quick runs of the experiments)
 	MPLBACKEND=Agg $(PY) -m pytest -q
@@ -58,7 +63,7 @@ ablations: $(STAMP) ## ablation sweeps (resumable; JOBS=N, DASK=ADDRESS, FRESH=1
 # Everything at full resolution: every experiment and benchmark at default settings, the
 # ablations, then the report.
 paper: ## everything at full resolution + ablations + report (long)
-	$(MAKE) all bench-bounds bench-contact bench-dynamics
+	$(MAKE) all
 	$(MAKE) ablations
 	$(MAKE) report
 
@@ -87,7 +92,10 @@ taylor-vs-grid: paper_results/taylor_vs_grid/run.json ## component 2: Taylor/Ber
 paper_results/taylor_vs_grid/run.json: experiments/taylor_vs_grid.py $(PKG) $(STAMP)
 	$(RUN) experiments/taylor_vs_grid.py
 
-bench-bounds: $(STAMP) ## benchmark: matched-accuracy cost of grid vs Bernstein bounds, certificates
+# Benchmark (issues 3-4): grid density matching the worst-case error of order-4
+# Taylor/Chebyshev-Bernstein, cost ratios, Taylor-model certificate cost.
+bench-bounds: paper_results/bench_bounds/run.json ## benchmark: matched-accuracy cost of grid vs Bernstein bounds, certificates
+paper_results/bench_bounds/run.json: experiments/bench_bounds.py $(PKG) $(STAMP)
 	$(RUN) experiments/bench_bounds.py
 
 # Robot models (hrp2 reconstruction, hrp2_2d, talos) in their key postures,
@@ -102,22 +110,51 @@ contact-forces: paper_results/contact_forces/run.json ## component 3: closed-for
 paper_results/contact_forces/run.json: experiments/contact_forces.py $(PKG) $(STAMP)
 	$(RUN) experiments/contact_forces.py
 
-bench-contact: $(STAMP) ## benchmark: contact test set (closed form, QP backends, SOCP)
+# Benchmark (issue 7): contact test set, closed form vs QP backends vs SOCP;
+# paper_results/bench_contact/REPORT.md.
+bench-contact: paper_results/bench_contact/run.json ## benchmark: contact test set (closed form, QP backends, SOCP)
+paper_results/bench_contact/run.json: experiments/bench_contact.py $(PKG) $(STAMP)
 	$(RUN) experiments/bench_contact.py
 
-bench-dynamics: $(STAMP) ## benchmark: generic/jet RNEA and derivative paths
+# Benchmark (issue 6): generic/jet RNEA vs Pinocchio, derivative paths (time,
+# build, memory).  Figure figures/bench_dynamics_times.png.
+bench-dynamics: paper_results/bench_dynamics/run.json ## benchmark: generic/jet RNEA and derivative paths
+paper_results/bench_dynamics/run.json: experiments/bench_dynamics.py $(PKG) $(STAMP)
 	$(RUN) experiments/bench_dynamics.py
+
+# The 2D multi-contact case studies (issue 8; reconstructions of the companion
+# Humanoids 2010 paper): scenario experiments/scenarios/<case>.toml -> NLP ->
+# trajectory file -> verification.  Figures figures/2d_<case>_{snapshots,joints,
+# torques,forces}.png, tables and trajectory files in paper_results/2d_<case>/.
+SCENARIOS := $(wildcard experiments/scenarios/*.toml)
+2d: 2d-flexing 2d-sit-to-stand 2d-reach-wall ## all three 2D case studies
+2d-flexing: paper_results/2d_flexing/run.json ## 2D case: lean both hands on a table and come back
+paper_results/2d_flexing/run.json: experiments/2d_flexing.py experiments/scenarios/2d-flexing.toml $(PKG) $(STAMP)
+	$(RUN) experiments/2d_flexing.py
+2d-sit-to-stand: paper_results/2d_sit_to_stand/run.json ## 2D case: sit to stand with hands on the armrests
+paper_results/2d_sit_to_stand/run.json: experiments/2d_sit_to_stand.py experiments/scenarios/2d-sit-to-stand.toml $(PKG) $(STAMP)
+	$(RUN) experiments/2d_sit_to_stand.py
+2d-reach-wall: paper_results/2d_reach_wall/run.json ## 2D case: push on a wall with both hands and come back
+paper_results/2d_reach_wall/run.json: experiments/2d_reach_wall.py experiments/scenarios/2d-reach-wall.toml $(PKG) $(STAMP)
+	$(RUN) experiments/2d_reach_wall.py
+
+# The comparison that reproduces the paper's claim on the 2D cases: taylor /
+# grid / chebyshev / taylor_model, every solution verified.  paper_results/motion_2d/.
+motion-2d: paper_results/motion_2d/run.json ## 2D cases x constraint methods, verified (the comparison table)
+paper_results/motion_2d/run.json: experiments/motion_2d.py $(SCENARIOS) $(PKG) $(STAMP)
+	$(RUN) experiments/motion_2d.py
 
 # Issue 11: Drake's KinematicTrajectoryOptimization (effort bounds at N sample
 # times) versus repro's taylor / taylor_model torque rows on the same fixed-base
 # problems, every solution verified by Pinocchio at 10 kHz and certified.
 # Needs the optional group peers (drake).  Figures figures/peer_drake_*.png,
 # tables paper_results/peer_drake/.
-.PHONY: peer-drake
+.PHONY: peer-drake peers
 PEERS_STAMP := $(VENV)/.peers-installed
 $(PEERS_STAMP): $(STAMP)
 	$(PY) -m pip install -q -e '.[peers]'
 	touch $@
+peers: $(PEERS_STAMP) ## install the optional peers group (drake) into .venv
 
 peer-drake: paper_results/peer_drake/run.json ## issue 11: Drake sampled effort bounds vs repro continuous bounds
 paper_results/peer_drake/run.json: experiments/peer_drake.py $(PKG) $(PEERS_STAMP)
