@@ -101,9 +101,15 @@ def run(ctx) -> dict:
     return summ
 
 
+def _label(case: str, method: str, params: str) -> str:
+    short = params.replace("order=", "o").replace(",intervals=", " N=").replace(
+        "samples=", "S=")
+    return f"{case.replace('2d-', '')} {method} {short}"
+
+
 def _figure(df: pd.DataFrame, ctx) -> None:
     cases = list(dict.fromkeys(df["scenario"]))
-    fig, axes = plt.subplots(1, 3, figsize=(11, 3.4))
+    fig, axes = plt.subplots(1, 3, figsize=(12, 4.6))
     for ax, (col, lab) in zip(axes, (("viol_torque_Nm", "verified torque violation [N·m]"),
                                      ("viol_friction_N", "verified friction violation [N]"),
                                      ("solve_time_s", "solve time [s]")), strict=True):
@@ -118,9 +124,9 @@ def _figure(df: pd.DataFrame, ctx) -> None:
                 ax.text(i, vals[i], "FAILED", rotation=90, fontsize=6, color="r",
                         ha="center", va="bottom")
         ax.set_xticks(x)
-        ax.set_xticklabels([f"{c.replace('2d-', '')}\n{m}\n{p}" for c, m, p in
+        ax.set_xticklabels([_label(c, m, p) for c, m, p in
                             zip(df["scenario"], df["constraint_method"], df["parameters"],
-                                strict=True)], fontsize=5, rotation=90)
+                                strict=True)], fontsize=6.5, rotation=90)
         ax.set_title(lab, fontsize=8)
         if col != "solve_time_s":
             ax.set_yscale("symlog", linthresh=1e-3)
