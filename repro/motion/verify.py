@@ -200,7 +200,10 @@ class TorqueFunction:
         else:
             t = np.asarray(t, dtype=float)
             centre = t
-        centre = np.clip(np.atleast_1d(centre), 0.0, self.traj.duration)
+        # a jet at t0 describes [t0, t0 + h]: at a knot or switch (up to rounding of the
+        # edges) take the span and phase on the right
+        T = self.traj.duration
+        centre = np.clip(np.atleast_1d(centre) + 1e-9 * T, 0.0, T)
         s = np.asarray(self.spline.span_index(centre), dtype=int)
         ph = _phase_at(self.st, centre)
         tau = t - self.span_starts[s]
@@ -273,7 +276,7 @@ def sample(traj: Trajectory, rate: float = 1000.0) -> Samples:
     T = traj.duration
     m = int(np.ceil(rate * T)) + 1
     t = np.linspace(0.0, T, m)
-    ph = _phase_at(st, t)
+    ph = _phase_at(st, np.minimum(t + 1e-9 * T, T))  # right side at a switch
     sw = st.starts[1:]
     t = np.concatenate([t, sw])
     ph = np.concatenate([ph, np.arange(len(sw))])  # left side of switch k: phase k
