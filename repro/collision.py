@@ -269,106 +269,46 @@ class DistancePolynomials:
 
     def __init__(self, robot, spline, edges, order: int = 4,
                  pairs: Sequence[SpherePair] | None = None, path: str = "chebyshev"):
-        from repro.dynamics.paths import interval_taylor_maps
+        from repro.kinematic_paths import ConfigurationPolynomials
 
         t0 = time.perf_counter()
         if path not in PATHS:
             raise NotFoundError("distance path", path, PATHS)
-        if not isinstance(order, (int, np.integer)) or isinstance(order, bool) or order < 0:
-            raise InputError(f"order: expected an integer >= 0, got {order!r}")
         self.robot = robot
         self.pairs = _check_pairs(sphere_pairs(robot) if pairs is None else pairs)
-        self.spline = spline
-        self.order = int(order)
         self.path = path
-        self.edges, self.first_ctrl, _ = interval_taylor_maps(spline, edges, self.order)
-        self.n_intervals = len(self.edges) - 1
         self.n_pairs = len(self.pairs)
         self.kin = _NumericKinematics(robot, self.pairs)
         self.nq = self.kin.c.nq
-        self.n_params = spline.n_ctrl * self.nq
-        self.degree = spline.degree
-        n, d = self.order, self.degree
-        j = np.arange(n + 1)
-        s = 0.5 * (1.0 - np.cos((2 * j + 1) * np.pi / (2 * (n + 1))))  # nodes in [0, 1]
-        V = s[:, None] ** np.arange(n + 1)[None, :]
-        h = np.diff(self.edges)
-        self._W = np.linalg.inv(V)[None] / h[:, None, None] ** np.arange(n + 1)[None, :, None]
-        t = (self.edges[:-1, None] + h[:, None] * s[None, :]).ravel()
-        idx = self.first_ctrl[:, None] + np.arange(d + 1)[None, :]
-        B = np.asarray(spline.basis(t, 0)).reshape(self.n_intervals, n + 1, -1)
-        self._B = np.take_along_axis(B, idx[:, None, :], axis=2)  # (N, n+1, d+1)
-        # sparsity: interval windows x the dofs each pair depends on (self.support)
         self.support = self.kin.support
-        self._sr, self._sq = np.nonzero(self.support)
-        ii, kk, mm, cc = np.meshgrid(np.arange(self.n_intervals), np.arange(n + 1),
-                                     np.arange(self._sr.size), np.arange(d + 1), indexing="ij")
-        rows = ((ii * (n + 1) + kk) * self.n_pairs + self._sr[mm]).ravel()
-        cols = ((self.first_ctrl[ii] + cc) * self.nq + self._sq[mm]).ravel()
-        self.shape = (self.n_intervals * (n + 1) * self.n_pairs, self.n_params)
-        order_ = np.lexsort((cols, rows))
-        self._perm = order_
-        self._indices = cols[order_].astype(np.int32)
-        self._indptr = np.searchsorted(rows[order_], np.arange(self.shape[0] + 1)).astype(
-            np.int32)
+        self._cheb = ConfigurationPolynomials(spline, edges, order, self.nq, self.n_pairs,
+                                              self.kin.evaluate, self.support)
+        self.spline, self.order = spline, self._cheb.order
+        self.edges, self.first_ctrl = self._cheb.edges, self._cheb.first_ctrl
+        self.n_intervals, self.n_params = self._cheb.n_intervals, self._cheb.n_params
+        self.shape = self._cheb.shape
         self.build_time = time.perf_counter() - t0
-
-    def _check_P(self, P) -> np.ndarray:
-        P = np.asarray(P, dtype=float)
-        if P.shape == (self.n_params,):
-            P = P.reshape(self.spline.n_ctrl, self.nq)
-        if P.shape != (self.spline.n_ctrl, self.nq):
-            raise InputError(f"P: expected shape ({self.spline.n_ctrl}, {self.nq}) or "
-                             f"({self.n_params},), got {P.shape}")
-        if not np.all(np.isfinite(P)):
-            raise InputError("P: contains NaN or infinite values")
-        return P
-
-    def _nodes_q(self, P: np.ndarray) -> np.ndarray:
-        W = P[self.first_ctrl[:, None] + np.arange(self.degree + 1)[None, :]]  # (N, d+1, nq)
-        return np.einsum("ijc,icq->ijq", self._B, W)  # (N, n+1, nq)
 
     def values(self, P) -> np.ndarray:
         """Coefficients (N, order + 1, n_pairs) [m / s^k] for control points P (n_ctrl, nq)."""
-        P = self._check_P(P)
+        P = self._cheb.check_P(P)
         if self.path == "numpy":
             from repro.dynamics.paths import spline_jets
 
             qj, _, _ = spline_jets(self.spline, P, self.edges, self.order)
             dj = distances(self.robot, qj, self.pairs)
             return np.moveaxis(np.asarray(dj.coefficients), 0, 1).copy()
-        Q = self._nodes_q(P)
-        Y = np.array([[self.kin.evaluate(Q[i, j], False)[0] for j in range(self.order + 1)]
-                      for i in range(self.n_intervals)])  # (N, n+1 nodes, n_pairs)
-        return np.einsum("ikj,ijr->ikr", self._W, Y)
+        return self._cheb.values(P)
 
     def jacobian(self, P) -> tuple[np.ndarray, sps.csr_array]:
         """Values and the sparse Jacobian w.r.t. the flattened control points."""
-        P = self._check_P(P)
         if self.path != "chebyshev":
             raise InputError("path: 'numpy' gives values only; use 'chebyshev'")
-        Q = self._nodes_q(P)
-        n1, npr, nq = self.order + 1, self.n_pairs, self.nq
-        Y = np.empty((self.n_intervals, n1, npr))
-        JY = np.empty((self.n_intervals, n1, npr, nq))
-        for i in range(self.n_intervals):
-            for j in range(n1):
-                Y[i, j], JY[i, j] = self.kin.evaluate(Q[i, j], True)
-        C = np.einsum("ikj,ijr->ikr", self._W, Y)
-        # dC[i,k,r]/dP[first_i + c, q] = Σ_j W[i,k,j] JY[i,j,r,q] B[i,j,c]
-        JYs = JY[:, :, self._sr, self._sq]  # (N, n+1 nodes, n_support)
-        blocks = np.einsum("ikj,ijm,ijc->ikmc", self._W, JYs, self._B)
-        J = sps.csr_array((blocks.ravel()[self._perm], self._indices, self._indptr),
-                          shape=self.shape)
-        return C, J
+        return self._cheb.jacobian(P)
 
     def evaluate(self, C: np.ndarray, t) -> np.ndarray:
         """The polynomials ``C`` (from :meth:`values`) at times t (M,) [s] -> (M, n_pairs) [m]."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        i = np.clip(np.searchsorted(self.edges, t, side="right") - 1, 0, self.n_intervals - 1)
-        tau = t - self.edges[i]
-        pw = tau[:, None] ** np.arange(C.shape[1])[None, :]
-        return np.einsum("mk,mkr->mr", pw, C[i])
+        return self._cheb.evaluate(C, t)
 
 
 def minimum_distance(robot, q, pairs: Sequence[SpherePair] | None = None
