@@ -55,9 +55,15 @@ def test_scenario_states_the_flexing_motion(name, quick):
     on = sorted(kp.time for kp in sc.postures.values() if kp.posture == "hands_on_table")
     assert on == [sc.phases[1].start, sc.phases[1].end]
     # contact switches are knots of the B-spline (one set of breakpoints)
-    bp = BSpline(sc.spline["degree"], sc.spline["n_ctrl"], sc.duration).breakpoints
+    spl = BSpline(sc.spline["degree"], sc.spline["n_ctrl"], sc.duration)
     for p in sc.phases[1:]:
-        assert np.min(np.abs(bp - p.start)) < 1e-12
+        assert np.min(np.abs(spl.breakpoints - p.start)) < 1e-12
+    # rest at both ends pins the first and last degree control points to half-sitting;
+    # none of them may act during the hands phase (else the hands cannot hold still)
+    t_hands = np.linspace(sc.phases[1].start, sc.phases[1].end, 41)
+    Bh = np.asarray(spl.basis(t_hands, 0))
+    d = sc.spline["degree"]
+    assert np.max(np.abs(Bh[:, :d])) < 1e-12 and np.max(np.abs(Bh[:, -d:])) < 1e-12
 
 
 def test_key_postures_solve_and_are_balanced(case):
