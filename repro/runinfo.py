@@ -48,12 +48,18 @@ def cpu_name() -> str:
 
 
 def git_commit(path: Path | None = None) -> str:
-    """Commit of the working tree (``-dirty`` appended when it has changes)."""
+    """Commit of the working tree, ``-dirty`` appended when tracked *code* has changes.
+
+    Generated outputs (``paper_results/``, ``figures/``) do not count: a
+    ``make all`` rewrites them one experiment after the other, and the later
+    runs must still record the clean commit of the code they ran.
+    """
     cwd = Path(path or Path(__file__).resolve().parent)
     try:
         sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True,
                              text=True, check=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                ":/", ":!/paper_results", ":!/figures"],
                                cwd=cwd, capture_output=True, text=True, timeout=10).stdout
         return sha + ("-dirty" if dirty.strip() else "")
     except (OSError, subprocess.SubprocessError):

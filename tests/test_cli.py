@@ -40,3 +40,24 @@ def test_run_json_records_provenance(tmp_path):
     assert rec["environment"]["cores"] >= 1
     for key in ("date", "git_commit", "wall_time_s"):
         assert key in rec
+
+
+def test_git_commit_dirty_only_for_code(tmp_path):
+    import subprocess
+
+    from repro.runinfo import git_commit
+
+    def git(*args):
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / "paper_results").mkdir()
+    (tmp_path / "paper_results" / "r.csv").write_text("a\n1\n")
+    (tmp_path / "code.py").write_text("x = 1\n")
+    git("add", "-A")
+    git("-c", "user.email=t@t", "-c", "user.name=t", "commit", "-qm", "init")
+    assert not git_commit(tmp_path).endswith("-dirty")
+    (tmp_path / "paper_results" / "r.csv").write_text("a\n2\n")    # a regenerated result
+    assert not git_commit(tmp_path).endswith("-dirty")
+    (tmp_path / "code.py").write_text("x = 2\n")                    # a code change
+    assert git_commit(tmp_path).endswith("-dirty")
