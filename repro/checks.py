@@ -56,6 +56,7 @@ import numpy as np
 import pandas as pd
 
 from repro.errors import InputError, NotFoundError, ReproError
+from repro.runinfo import jsonable
 
 #: Committed references, relative to the repository root.
 REFERENCE = Path("paper_results") / "checks" / "reference.json"
@@ -315,7 +316,7 @@ def evaluate(check: Check, output: Output | None, reference: dict | None) -> Che
         return CheckResult(**base, value=None, passed=False,
                            message=f"{check.name}: {check.experiment} produced no output")
     try:
-        value = _jsonable(check.extract(output))
+        value = jsonable(check.extract(output))
     except (CheckError, KeyError, IndexError, ValueError) as exc:
         return CheckResult(**base, value=None, passed=False,
                            message=f"{check.name}: cannot extract {check.what or 'the value'} "
@@ -340,21 +341,6 @@ def evaluate(check: Check, output: Output | None, reference: dict | None) -> Che
     return CheckResult(**base, value=value, passed=msg is None,
                        message="" if msg is None else f"{check.name} [{check.experiment}]: {msg}")
 
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, np.bool_):
-        return bool(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.floating):
-        return float(x)
-    return x
 
 
 # --------------------------------------------------------------------------- probes
@@ -454,7 +440,7 @@ def probe_motion_2d(seed: int = 0) -> dict[str, Any]:
     res = pipeline.run_scenario(sc, out_dir=None, seed=seed, certificate=True)
     from repro.motion.verify import TOLERANCES
 
-    row = _jsonable(res.row())
+    row = jsonable(res.row())
     return {"row": row, "tolerances": dict(TOLERANCES),
             "drift_tolerance_m": sc.constraints["drift_tolerance"],
             "wall_time_s": time.perf_counter() - t0, "seed": seed}
@@ -706,7 +692,7 @@ def _run_one(source: str, out: str) -> dict[str, Any]:
 
     t0 = time.perf_counter()
     if source in PROBES:
-        summary = _jsonable(PROBES[source]())
+        summary = jsonable(PROBES[source]())
         d = Path(out) / "probes"
         d.mkdir(parents=True, exist_ok=True)
         (d / f"{source}.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
@@ -822,7 +808,7 @@ def reference_record(results: list[CheckResult], outputs: dict[str, Output],
         if c.requires is not None and not _tracked(c.requires):
             continue            # never record a reference for code that is not committed
         entries[r.name] = {"experiment": c.experiment, "what": c.what,
-                           "comparison": c.comparison, "tolerance": _jsonable(c.tolerance),
+                           "comparison": c.comparison, "tolerance": jsonable(c.tolerance),
                            "value": r.value}
     sources = {}
     for s, o in sorted(outputs.items()):
@@ -885,7 +871,7 @@ def config_drift(reference: dict[str, Any], outputs: dict[str, Output]) -> list[
     for s, o in outputs.items():
         ref = reference.get("sources", {}).get(s, {}).get("config")
         now = o.run.get("config")
-        if ref is not None and now is not None and _jsonable(ref) != _jsonable(now):
+        if ref is not None and now is not None and jsonable(ref) != jsonable(now):
             keys = sorted(k for k in set(ref) | set(now) if ref.get(k) != now.get(k))
             notes.append(f"{s}: quick configuration changed since the reference ({keys})")
     return notes

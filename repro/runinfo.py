@@ -76,11 +76,12 @@ def environment() -> dict[str, Any]:
     }
 
 
-def _jsonable(x: Any) -> Any:
+def jsonable(x: Any) -> Any:
+    """``x`` with numpy arrays/scalars and paths turned into plain JSON types (recursively)."""
     if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
+        return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
+        return [jsonable(v) for v in x]
     if isinstance(x, np.ndarray):
         return x.tolist()
     if isinstance(x, np.generic):
@@ -106,7 +107,7 @@ def write_run_json(directory: Path, name: str, config: dict[str, Any], seed: int
     directory.mkdir(parents=True, exist_ok=True)
     record = {
         "experiment": name,
-        "config": _jsonable(config),
+        "config": jsonable(config),
         "seed": seed,
         "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "wall_time_s": round(time.time() - started, 3),
@@ -115,7 +116,7 @@ def write_run_json(directory: Path, name: str, config: dict[str, Any], seed: int
         "versions": package_versions(),
     }
     if extra:
-        record["extra"] = _jsonable(extra)
+        record["extra"] = jsonable(extra)
     path = directory / "run.json"
     path.write_text(json.dumps(record, indent=2) + "\n")
     return path
