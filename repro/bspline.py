@@ -315,12 +315,20 @@ class BSpline:
 
     def _reduced_basis(self, t: np.ndarray, r: int) -> np.ndarray:
         """Cached dense basis of the r-th derivative *spline* (degree - r) at checked times."""
-        key = ("reduced", r, t.size, t.tobytes()) if t.size <= _BASIS_CACHE_MAX_POINTS else None
+        def build() -> np.ndarray:
+            knots = self._knots[r:self._knots.size - r] if r else self._knots
+            return _ScipyBSpline.design_matrix(t, knots, self.degree - r,
+                                               extrapolate=False).toarray()
+
+        return self._cached(("reduced", r), t, build)
+
+    def _cached(self, tag: tuple, t: np.ndarray, build) -> np.ndarray:
+        """Read-only dense matrix ``build()`` for times ``t``, kept in a small LRU cache."""
+        key = (*tag, t.size, t.tobytes()) if t.size <= _BASIS_CACHE_MAX_POINTS else None
         if key is not None and key in self._basis_cache:
             self._basis_cache.move_to_end(key)
             return self._basis_cache[key]
-        knots = self._knots[r:self._knots.size - r] if r else self._knots
-        B = _ScipyBSpline.design_matrix(t, knots, self.degree - r, extrapolate=False).toarray()
+        B = build()
         B.flags.writeable = False
         if key is not None:
             self._basis_cache[key] = B
@@ -341,17 +349,7 @@ class BSpline:
         """
         r = self._check_derivative(derivative)
         t = self.check_times(t)
-        key = (r, t.size, t.tobytes()) if t.size <= _BASIS_CACHE_MAX_POINTS else None
-        if key is not None and key in self._basis_cache:
-            self._basis_cache.move_to_end(key)
-            return self._basis_cache[key]
-        B = self._basis_sparse(t, r).toarray()
-        B.flags.writeable = False
-        if key is not None:
-            self._basis_cache[key] = B
-            if len(self._basis_cache) > _BASIS_CACHE_SIZE:
-                self._basis_cache.popitem(last=False)
-        return B
+        return self._cached((r,), t, lambda: self._basis_sparse(t, r).toarray())
 
     def evaluate(self, P, t, derivative: int = 0) -> np.ndarray:
         """d^r q/dt^r at times ``t`` [unit/s^r]: shape ``(len(t),) + P.shape[1:]``.
