@@ -20,6 +20,13 @@ Nothing here uses the optimiser or its constraint method:
    :class:`repro.contact.ContactSOCP` with Clarabel), and the centre-of-pressure
    margin of every flat (multi-point) contact under the closed-form forces [m].
 
+This module is the entry point for every robot: :func:`sample`, :func:`verify`
+and :func:`torque_function` dispatch on ``robot.base``; robots with a
+``"spatial"`` base (``hrp2``, ``talos``) are handled by
+:mod:`repro.motion.verify3d` (6-D D2, exact 3D Coulomb cones, CoP margins of
+the soles in their plane), with the same families and the same
+:class:`Verification` result.
+
 Caveat on (2): the certificate is rigorous for the piecewise-polynomial
 trajectory with the power-form coefficients of its knot spans
 (:meth:`repro.bspline.BSpline.span_polynomials`, exact up to float rounding
@@ -180,6 +187,9 @@ class TorqueFunction:
     def __init__(self, traj: Trajectory):
         self.traj = traj
         self.robot = models.load(traj.robot)
+        if self.robot.base == "spatial":
+            raise InputError(f"traj: {traj.robot!r} is a 3D robot; use "
+                             "repro.motion.verify3d.TorqueFunction3D (or torque_function)")
         self.spline = traj.spline()
         P = traj.control_points
         self.C = [self.spline.span_polynomials(P, r) for r in range(3)]
@@ -236,8 +246,13 @@ class TorqueFunction:
         return g - gcf[:, self.robot.n_base:]
 
 
-def torque_function(traj: Trajectory) -> TorqueFunction:
-    """:class:`TorqueFunction` of a trajectory."""
+def torque_function(traj: Trajectory):
+    """Γ(t) of a trajectory: :class:`TorqueFunction` (planar) or
+    :class:`repro.motion.verify3d.TorqueFunction3D` (3D robots)."""
+    if _is_spatial(traj):
+        from repro.motion import verify3d
+
+        return verify3d.TorqueFunction3D(traj)
     return TorqueFunction(traj)
 
 
@@ -246,10 +261,19 @@ def torque_function(traj: Trajectory) -> TorqueFunction:
 class Samples:
     """Dense samples of a motion (Pinocchio).
 
-    Attributes (m samples): t [s], phase, q [m, rad], v, a, gamma (m, n_act) [N·m],
-    d2 (m, 3) planar [My, Fx, Fz] [N·m, N], forces (m, n_pts, 2) local (t, n) [N],
-    active (m, n_pts), drift (m, n_pts) [m] (NaN where inactive), com (m, 3) [m],
-    dhg (m, 6) centroidal momentum rate (linear, angular about the CoM) [N, N·m].
+    Attributes (m samples, n_pts = every point of every robot contact frame):
+    t [s], phase, q [m, rad], v, a, gamma (m, n_act) [N·m], active (m, n_pts),
+    drift (m, n_pts) [m] (NaN where inactive), com (m, 3) [m], dhg (m, 6)
+    centroidal momentum rate (linear m c̈ [N], angular L̇_G about the CoM [N·m]);
+    point_names (n_pts,) ``"<contact>[j]"``; and, by robot base:
+
+    * planar (``hrp2_2d``): d2 (m, 3) [My, Fx, Fz] [N·m, N], forces (m, n_pts, 2)
+      local (t, n) [N], forces_world None;
+    * spatial (``hrp2``, ``talos``): d2 (m, 6) [Mx, My, Mz, Fx, Fy, Fz] [N·m, N]
+      (world frame, moments about the world origin), forces (m, n_pts, 3) local
+      (t1, t2, n) [N], forces_world (m, n_pts, 3) world [N].
+
+    Forces of inactive points are 0.
     """
 
     t: np.ndarray
@@ -264,10 +288,21 @@ class Samples:
     drift: np.ndarray
     com: np.ndarray
     dhg: np.ndarray
+    point_names: list[str] = field(default_factory=list)
+    forces_world: np.ndarray | None = None
+
+
+def _is_spatial(traj: Trajectory) -> bool:
+    return models.load(traj.robot).base == "spatial"
 
 
 def sample(traj: Trajectory, rate: float = 1000.0) -> Samples:
-    """Dense samples at ``rate`` [Hz] (>= 1000) plus the left side of every switch."""
+    """Dense samples at ``rate`` [Hz] (>= 1000) plus the left side of every switch
+    (3D robots: :func:`repro.motion.verify3d.sample`)."""
+    if _is_spatial(traj):
+        from repro.motion import verify3d
+
+        return verify3d.sample(traj, rate)
     if not np.isfinite(rate) or rate < 1000.0:
         raise InputError(f"rate: dense verification needs >= 1000 Hz, got {rate!r}")
     robot = models.load(traj.robot)
@@ -322,7 +357,19 @@ def sample(traj: Trajectory, rate: float = 1000.0) -> Samples:
         pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
         com[i] = data.com[0]
         dhg[i] = np.asarray(data.dhg.vector)
-    return Samples(t, ph, Q, V, Acc, gam, d2, F, st.active[ph], drift, com, dhg)
+    names = [f"{c}[{j}]" for c, idx in _point_index(robot).items() for j in range(len(idx))]
+    return Samples(t, ph, Q, V, Acc, gam, d2, F, st.active[ph], drift, com, dhg,
+                   point_names=names)
+
+
+def _point_index(robot: models.RobotModel) -> dict[str, list[int]]:
+    out: dict[str, list[int]] = {}
+    n = 0
+    for name, cf in robot.contact_frames.items():
+        k = len(np.atleast_2d(cf.points))
+        out[name] = list(range(n, n + k))
+        n += k
+    return out
 
 
 def _skew(r: np.ndarray) -> np.ndarray:
@@ -394,7 +441,15 @@ def verify(traj: Trajectory, rate: float = 1000.0, certify_order: int = 6,
         certify_order, certify_max_depth: settings of :func:`repro.continuous.certify`.
         socp_every: run the SOCP balance check on every k-th sample.
         certificate: run the rigorous certificate (the slow part).
+
+    3D robots (``robot.base == "spatial"``) are verified by
+    :func:`repro.motion.verify3d.verify` (same families, exact 3D cones, 6-D D2).
     """
+    if _is_spatial(traj):
+        from repro.motion import verify3d
+
+        return verify3d.verify(traj, rate, certify_order, certify_max_depth, socp_every,
+                               certificate)
     from repro.contact import ContactSOCP, planar_to_3d
     from repro.continuous import certificate_summary, certify
 
