@@ -286,6 +286,20 @@ def test_socp_balance_check_against_closed_form_and_lp(flex, hrp2):
     assert got["cf_in_cone"] > 0 and got["socp_infeasible"] > 0  # both cases occur
     c = v.socp
     assert c["samples"] == len(s.t) and c["failed"] == 0
+    # the SOCP's own forces: in the exact cones, balancing D2, and equal to the closed form
+    # wherever the closed form is in the cones (same strictly convex cost of Eq. 9)
+    Fs = v.socp_forces
+    assert np.array_equal(v.socp_samples, np.arange(len(s.t)))
+    bad = np.isnan(Fs).any(axis=(1, 2))
+    assert bad.sum() == c["infeasible"]
+    mg = robot.total_mass * 9.81
+    for i in np.flatnonzero(~bad)[::23]:
+        F = _stance_forces(type(s)(**{**s.__dict__, "forces": Fs}), tr, robot, i)
+        assert np.abs(wrench_of_forces(_stance(tr, s.phase[i]), F) + s.d2[i]).max() < 1e-6 * mg
+        assert np.all(np.linalg.norm(F[:, :2], axis=1) <= MU * F[:, 2] + 1e-6 * mg)
+        if in_cone[i]:
+            assert np.abs(Fs[i] - s.forces[i]).max() < 1e-5 * mg
+    assert np.all(Fs[~bad][~s.active[~bad]] == 0.0)
     assert c["feasible"] + c["infeasible"] == c["samples"] and c["infeasible"] > 0
     # the verification's families agree with the exact cone recomputed here
     assert v.max_violation["friction"] == pytest.approx(

@@ -390,6 +390,10 @@ class Verification:
         socp: balance-check counts (samples, feasible, infeasible, failed).
         cop_margin: flat contact key -> min CoP margin [m] (negative: outside).
         samples: the :class:`Samples`; times: seconds spent per part.
+        socp_samples: (3D robots) indices into ``samples`` of the SOCP-checked samples.
+        socp_forces: (3D robots) (len(socp_samples), n_pts, 3) the SOCP's local forces
+            (t1, t2, n) [N] (exact cones, the cost of Eq. 9), 0 for inactive points, NaN
+            where the SOCP is infeasible or failed.
     """
 
     max_violation: dict[str, float]
@@ -401,6 +405,8 @@ class Verification:
     cop_margin: dict[str, float]
     samples: Samples
     times: dict[str, float] = field(default_factory=dict)
+    socp_samples: np.ndarray | None = None
+    socp_forces: np.ndarray | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain numbers (for run.json, tables and the CLI)."""

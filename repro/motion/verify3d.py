@@ -594,26 +594,40 @@ def cop_margins(st: Stances3D, s) -> dict[str, float]:
     return cop
 
 
-def socp_check(st: Stances3D, s, mass: float, every: int = 1) -> dict[str, int]:
-    """SOCP feasibility (exact cones, F_n >= 0) of D2 at every ``every``-th sample."""
+def socp_check(st: Stances3D, s, mass: float, every: int = 1
+               ) -> tuple[dict[str, int], np.ndarray, np.ndarray]:
+    """SOCP feasibility (exact cones, F_n >= 0) of D2 at every ``every``-th sample.
+
+    Returns:
+        (counts {samples, feasible, infeasible, failed}, indices of the checked
+        samples, their SOCP local forces (k, n_pts, 3) [N]: 0 for inactive points,
+        NaN where infeasible or failed).
+    """
     from repro.contact import ContactSOCP
 
     socps: dict[int, Any] = {}
     counts = {"samples": 0, "feasible": 0, "infeasible": 0, "failed": 0}
-    for i in range(0, len(s.t), every):
+    idx = np.arange(0, len(s.t), every)
+    out = np.zeros((len(idx), len(st.points), 3))
+    for a, i in enumerate(idx):
         k = int(s.phase[i])
         if k not in socps:
             socps[k] = ContactSOCP(st.contacts[k], solver="clarabel-native", fmin=0.0,
                                    weight=mass * 9.81)
         counts["samples"] += 1
         try:
-            socps[k].solve(s.d2[i])
-            counts["feasible"] += 1
+            sol = socps[k].solve(s.d2[i])
         except InfeasibleContactError:
             counts["infeasible"] += 1
+            out[a] = np.nan
+            continue
         except SolverError:
             counts["failed"] += 1
-    return counts
+            out[a] = np.nan
+            continue
+        counts["feasible"] += 1
+        out[a, st.order[k]] = sol.forces
+    return counts, idx, out
 
 
 # --------------------------------------------------------------------------- verification
@@ -651,7 +665,7 @@ def verify(traj: Trajectory, rate: float = 1000.0, certify_order: int = 6,
     viol["drift"] = marg["drift"]
     peak = np.max(np.abs(s.gamma), axis=0) / tau
     t0 = time.perf_counter()
-    counts = socp_check(st, s, robot.total_mass, int(socp_every))
+    counts, sidx, sforces = socp_check(st, s, robot.total_mass, int(socp_every))
     times["socp"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     cop = cop_margins(st, s)
@@ -664,7 +678,7 @@ def verify(traj: Trajectory, rate: float = 1000.0, certify_order: int = 6,
                        order=certify_order, max_depth=certify_max_depth)
         summ = certificate_summary(cert)
         times["certificate"] = time.perf_counter() - t0
-    return Verification(viol, marg, peak, cert, summ, counts, cop, s, times)
+    return Verification(viol, marg, peak, cert, summ, counts, cop, s, times, sidx, sforces)
 
 
 __all__ = ["POINTS_TOL", "Stances3D", "TorqueFunction3D", "base_wrench", "centroidal_wrench",
