@@ -170,13 +170,8 @@ def test_nlp_derivatives_match_finite_differences(quick_problem):
         assert abs(df - gf[j, 0]) <= 1e-6 * max(1e-3, abs(gf[j, 0]))
 
 
-def test_ipopt_derivative_checker_runs(quick_problem):
-    """IPOPT's own checker (derivative_test = first-order) runs and is parsed."""
-    s = nlp.Solver(quick_problem, max_iter=1, derivative_test="first-order")
-    sol = s.solve()
-    dc = sol.derivative_check
-    assert dc["ran"] and dc["errors"] >= 0
-    assert "Starting derivative checker" in open(sol.log).read()
+# IPOPT's own derivative checker: tests/test_motion_solver.py (every flagged entry is
+# within the forward-difference error bound)
 
 
 def test_infeasible_scenario_reports_infeasibility():

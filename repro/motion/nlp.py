@@ -43,14 +43,17 @@ from __future__ import annotations
 
 import math
 import re
+import shutil
 import tempfile
 import time
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
+import pandas as pd
 
 from repro import bernstein
 from repro.errors import InputError, SolverError
@@ -84,15 +87,24 @@ def _obj(m: ca.SX, rows: list[int], factors: list[float]) -> np.ndarray:
     return out
 
 
-def point_function(prob: Problem, order: int, h: float) -> ca.Function:
+def point_function(prob: Problem, order: int, h: float, forces: str = "closed_form"
+                   ) -> ca.Function:
     """CasADi function of one evaluation point (see the module docstring).
 
     Inputs: ``P`` ((degree+1)·nq), ``T`` ((order+3)·(degree+1)), ``K``
     (2·n_pts·3, row-major (2 n_pts, 3)), ``A`` (n_pts·4, row-major (n_pts, 2, 2)).
+    With ``forces = "qp_forces"`` the input ``K`` is replaced by ``F``
+    ((order+1)·2 n_pts, degree-major): the Taylor coefficients (about the point,
+    local time τ [s]) of the local forces (t, n) of every robot contact point [N],
+    decision variables of the NLP instead of K·D2.
     Outputs (degree-major, entry k·m + r): ``gam`` ((order+1)·n_act),
-    ``fl`` ((order+1)·2 n_pts), ``pose`` ((order+1)·3 n_frames),
-    ``pts`` ((order+1)·2 n_pts), ``cost`` (1).
+    ``fl`` ((order+1)·2 n_pts) (K·D2, or ``F`` itself), ``pose`` ((order+1)·3
+    n_frames), ``pts`` ((order+1)·2 n_pts), ``d2`` ((order+1)·3: the planar
+    D2 = [My, Fx, Fz] [N·m, N]), ``cost`` (1).
     """
+    if forces not in ("closed_form", "qp_forces"):
+        raise InputError(f"forces: 'closed_form' or 'qp_forces', got {forces!r}")
+    qp = forces == "qp_forces"
     from repro.dynamics import ContactPoint, frame_placement, generalized_contact_forces, split
     from repro.polynomials import poly_integral, poly_mul
     from repro.taylor import Jet, stack
@@ -105,7 +117,7 @@ def point_function(prob: Problem, order: int, h: float) -> ca.Function:
     frames = list(robot.contact_frames)
     Pw = ca.SX.sym("P", (d + 1) * nq)
     Tw = ca.SX.sym("T", (n + 3) * (d + 1))
-    Kw = ca.SX.sym("K", 2 * npt * 3)
+    Kw = ca.SX.sym("F", (n + 1) * 2 * npt) if qp else ca.SX.sym("K", 2 * npt * 3)
     Aw = ca.SX.sym("A", npt * 4)
     Pm = ca.reshape(Pw, nq, d + 1).T
     Tm = ca.reshape(Tw, d + 1, n + 3).T
@@ -116,14 +128,18 @@ def point_function(prob: Problem, order: int, h: float) -> ca.Function:
     g, w = split(model, qj, vj, aj)
     wc = w.coefficients  # (n + 1, 6): D2 = [Mx, My, Mz, Fx, Fy, Fz]
     d2 = [wc[:, 1], wc[:, 3], wc[:, 5]]  # planar [My, Fx, Fz]
-    K = [[Kw[r * 3 + j] for j in range(3)] for r in range(2 * npt)]
+    if not qp:
+        K = [[Kw[r * 3 + j] for j in range(3)] for r in range(2 * npt)]
     A = [[[Aw[p * 4 + a * 2 + b] for b in range(2)] for a in range(2)] for p in range(npt)]
     fl = np.empty((n + 1, npt, 2), dtype=object)
     fw = np.empty((n + 1, npt, 3), dtype=object)
     for k in range(n + 1):
         for p in range(npt):
-            loc = [sum((K[2 * p + c][j] * d2[j][k] for j in range(3)), ca.SX(0.0))
-                   for c in range(2)]
+            if qp:
+                loc = [Kw[k * 2 * npt + 2 * p + c] for c in range(2)]
+            else:
+                loc = [sum((K[2 * p + c][j] * d2[j][k] for j in range(3)), ca.SX(0.0))
+                       for c in range(2)]
             fl[k, p] = loc
             fx = A[p][0][0] * loc[0] + A[p][0][1] * loc[1]
             fz = A[p][1][0] * loc[0] + A[p][1][1] * loc[1]
@@ -148,11 +164,13 @@ def point_function(prob: Problem, order: int, h: float) -> ca.Function:
             a = gc[:, r]
             sq = poly_mul(a, a)
             cost = cost + poly_integral(sq, 0.0, h)
+    d2c = np.stack([np.asarray(x, dtype=object) for x in d2], axis=1)  # (n + 1, 3)
     f = ca.Function(
-        f"motion_point_o{order}", [Pw, Tw, Kw, Aw],
+        f"motion_point_o{order}{'_qp' if qp else ''}", [Pw, Tw, Kw, Aw],
         [ca.vertcat(*gc.reshape(-1)), ca.vertcat(*fl.reshape(-1)),
-         ca.vertcat(*pose_c.reshape(-1)), ca.vertcat(*pc.reshape(-1)), cost],
-        ["P", "T", "K", "A"], ["gam", "fl", "pose", "pts", "cost"])
+         ca.vertcat(*pose_c.reshape(-1)), ca.vertcat(*pc.reshape(-1)),
+         ca.vertcat(*d2c.reshape(-1)), cost],
+        ["P", "T", "F" if qp else "K", "A"], ["gam", "fl", "pose", "pts", "d2", "cost"])
     return f
 
 
@@ -178,8 +196,13 @@ class Transcription:
         equality_rows: indices of rows with lbg == ubg.
         torque_slice: rows of the torque family; torque_layout: their shape
             (n_points_or_intervals, k, n_act) before flattening (C order).
-        cost_scale: the objective is cost / cost_scale.
-        functions: compiled CasADi functions (``g``, ``f``, ``cost``, ``jac_eq``).
+        cost_scale: the objective is (cost + force regularisation) / cost_scale.
+        functions: compiled CasADi functions (``g``, ``cost``, ``d2b``, ``jac_eq``;
+            ``force_regularization`` with ``qp_forces``).
+        n_params: number of control-point variables (the first entries of x);
+        n_force: number of force variables (``qp_forces``; 0 for the closed form):
+            Bernstein coefficients of the local forces divided by ``force_scale``
+            (m·g [N]); force_index: their layout (:func:`force_layout`).
     """
 
     x: ca.MX
@@ -196,6 +219,59 @@ class Transcription:
     cost_scale: float
     build_time: float
     functions: dict[str, ca.Function] = field(default_factory=dict)
+    n_params: int = 0
+    n_force: int = 0
+    force_index: np.ndarray | None = None
+    force_scale: float = 1.0
+    force_lbx: np.ndarray | None = None
+    force_ubx: np.ndarray | None = None
+    interval_K: np.ndarray | None = None
+
+    @property
+    def n_x(self) -> int:
+        """Number of NLP variables (control points, then force variables)."""
+        return self.n_params + self.n_force
+
+    def force_start(self, P: np.ndarray) -> np.ndarray:
+        """Force variables of the closed form of the motion P: on every interval the
+        Bernstein coefficients K·Bern(D2) (K constant per interval, so this is the
+        closed form's own polynomial), divided by ``force_scale``."""
+        if self.n_force == 0:
+            return np.zeros(0)
+        xf = np.concatenate([np.asarray(P, dtype=float).reshape(-1), np.zeros(self.n_force)])
+        d2b = np.asarray(self.functions["d2b"](xf))  # ((n+1)·3, N)
+        N, k1, npt, _ = self.force_index.shape
+        out = np.zeros(self.n_force)
+        for i in range(N):
+            for j in range(k1):
+                fl = (self.interval_K[i] @ d2b[3 * j:3 * j + 3, i]).reshape(npt, 2)
+                sel = self.force_index[i, j] >= 0
+                out[self.force_index[i, j][sel]] = fl[sel] / self.force_scale
+        return out
+
+    def full_x(self, x: np.ndarray) -> np.ndarray:
+        """The NLP vector from control points (n_ctrl, nq) or (n_params,) (the force
+        variables from :meth:`force_start`), or a full vector (returned as is)."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        if x.size == self.n_x:
+            return x
+        if x.size != self.n_params:
+            raise InputError(f"x0: expected {self.n_params} control-point entries or "
+                             f"{self.n_x} NLP variables, got {x.size}")
+        return np.concatenate([x, self.force_start(x)])
+
+    def force_bernstein(self, x: np.ndarray) -> np.ndarray:
+        """(N, order + 1, n_pts, 2) Bernstein coefficients of the local forces (t, n) [N]
+        of a full NLP vector (zeros for points not in contact)."""
+        if self.n_force == 0:
+            raise InputError("force_bernstein: the forces are not NLP variables here "
+                             "(constraints.forces = 'closed_form')")
+        x = np.asarray(x, dtype=float).reshape(-1)
+        xf = x[self.n_params:] * self.force_scale
+        out = np.zeros(self.force_index.shape)
+        sel = self.force_index >= 0
+        out[sel] = xf[self.force_index[sel]]
+        return out
 
     def equality_jacobian(self, x: np.ndarray) -> np.ndarray:
         """Dense Jacobian of the equality rows at x (rows, n_params)."""
@@ -228,10 +304,17 @@ def _kron_rows(M: np.ndarray, m: int) -> ca.DM:
 
 
 def _map_points(prob: Problem, x: ca.MX, times: np.ndarray, order: int, h: float,
-                phase: np.ndarray, cache: dict) -> dict[str, ca.MX]:
-    key = (order, h)
+                phase: np.ndarray, cache: dict, forces: ca.MX | None = None
+                ) -> dict[str, ca.MX]:
+    """Outputs of the point function mapped over ``times`` (columns).
+
+    ``forces``: ((order+1)·2 n_pts, m) Taylor coefficients of the local forces at each
+    point (``qp_forces``); None: the closed form K·D2 with the interval's map.
+    """
+    mode = "closed_form" if forces is None else "qp_forces"
+    key = (order, h, mode)
     if key not in cache:
-        cache[key] = point_function(prob, order, h)
+        cache[key] = point_function(prob, order, h, mode)
     f = cache[key]
     sp = prob.spline
     d, nq = sp.degree, prob.nq
@@ -241,11 +324,12 @@ def _map_points(prob: Problem, x: ca.MX, times: np.ndarray, order: int, h: float
     m = len(times)
     W = ca.reshape(x[idx.reshape(-1).tolist()], (d + 1) * nq, m)
     Tn = ca.DM(T.reshape(m, -1).T)
-    Ks = prob.K_at(times, phase).reshape(m, -1).T
     As = np.stack([prob.phases[p].A.reshape(-1) for p in phase], axis=1)
     fm = f.map(m, "serial")
-    out = fm(P=W, T=Tn, K=ca.DM(Ks), A=ca.DM(As))
-    return out
+    if forces is None:
+        Ks = prob.K_at(times, phase).reshape(m, -1).T
+        return fm(P=W, T=Tn, K=ca.DM(Ks), A=ca.DM(As))
+    return fm(P=W, T=Tn, F=forces, A=ca.DM(As))
 
 
 def transcribe(prob: Problem) -> Transcription:
@@ -265,14 +349,34 @@ def transcribe(prob: Problem) -> Transcription:
     mu = sc.physics["mu"]
     fmin = sc.physics["fmin"]
     eps = cons["drift_tolerance"]
-    if cons["forces"] != "closed_form":
-        raise InputError(f"constraints.forces: {cons['forces']!r} (forces as decision "
-                         f"variables) is not implemented yet; use 'closed_form'")
-    x = ca.MX.sym("x", prob.n_params)
+    qp = cons["forces"] == "qp_forces"
+    if qp and method not in ("taylor", "taylor_model"):
+        raise InputError(
+            f"constraints.forces: 'qp_forces' (force polynomials per interval) is "
+            f"transcribed with the Taylor evaluators (method = 'taylor' or 'taylor_model'), "
+            f"not with method = {method!r}")
+    n_p = prob.n_params
+    force_index = force_layout(prob, n) if qp else None
+    n_force = int((force_index >= 0).sum()) if qp else 0
+    x = ca.MX.sym("x", n_p + n_force)
+    xp = x[:n_p]
     cache: dict = {}
     starts = prob.edges[:-1]
-    iv = _map_points(prob, x, starts, n, h, prob.interval_phase, cache)
     Mb = bernstein.conversion_matrix(n, h)  # p = a @ Mb
+    FB = FT = None
+    if qp:
+        # FB ((n+1)·2 n_pts, N): Bernstein coefficients [N] of the local force polynomials
+        # (degree-major j·2 n_pts + 2 p + c; zero for inactive points); FT their Taylor
+        # coefficients in the local time of the interval (a = p @ B, Eq. 3)
+        R = (n + 1) * 2 * npt
+        fi = force_index.reshape(N, R)
+        rows, cols = np.nonzero(fi >= 0)
+        flat = (rows * R + cols).tolist()
+        var = (n_p + fi[rows, cols]).tolist()
+        S = ca.DM(ca.Sparsity.triplet(N * R, n_p + n_force, flat, var), mg)
+        FB = ca.reshape(ca.mtimes(S, x), R, N)
+        FT = ca.mtimes(_kron_rows(bernstein.bernstein_matrix(n, h), 2 * npt), FB)
+    iv = _map_points(prob, x, starts, n, h, prob.interval_phase, cache, forces=FT)
     tau_max = np.asarray(robot.torque_limit, dtype=float)
 
     # ---- values used by the constraint families, per method
@@ -281,7 +385,7 @@ def transcribe(prob: Problem) -> Transcription:
             return ca.mtimes(_kron_rows(Mb, m), iv[name])  # ((n+1) m, N)
         src_phase = prob.interval_phase
         n_pts_eval, k_per = N, n + 1
-        gam_b, fl_b = bern("gam", na), bern("fl", 2 * npt)
+        gam_b, fl_b = bern("gam", na), (FB if qp else bern("fl", 2 * npt))
         pose_b, pts_b = bern("pose", 3 * len(frames)), bern("pts", 2 * npt)
         label = f"Bernstein coefficients of the order-{n} Taylor polynomials, {N} intervals"
     elif method == "chebyshev":
@@ -346,7 +450,7 @@ def transcribe(prob: Problem) -> Transcription:
         Avc = sps.csc_matrix(Av)
         Adm = ca.DM(ca.Sparsity(Avc.shape[0], Avc.shape[1], Avc.indptr.tolist(),
                                 Avc.indices.tolist()), Avc.data.tolist())
-        add("velocity", "linear", ca.mtimes(Adm, x), np.full(len(bv), -np.inf), bv, "rad/s",
+        add("velocity", "linear", ca.mtimes(Adm, xp), np.full(len(bv), -np.inf), bv, "rad/s",
             "joint velocity limits on the derivative's control points (convex hull)")
 
     torque_slice = torque_layout = None
@@ -370,11 +474,31 @@ def transcribe(prob: Problem) -> Transcription:
                     sel_n.append(base + 1)
         flv = ca.vec(fl_b) / mg
         Ft, Fn = flv[sel_t], flv[sel_n]
+        flabel = (f"Bernstein coefficients of the order-{n} force polynomials (decision "
+                  f"variables), {N} intervals" if qp else label)
         add("friction", "inequality", ca.vertcat(mu * Fn - Ft, mu * Fn + Ft),
             np.zeros(2 * len(sel_t)), np.full(2 * len(sel_t), np.inf), "N / (m g)",
-            f"μ F_n ∓ F_t >= 0 (exact planar Coulomb cone) on the {label}")
+            f"μ F_n ∓ F_t >= 0 (exact planar Coulomb cone) on the {flabel}")
         add("unilaterality", "inequality", Fn, np.full(len(sel_n), fmin / mg),
-            np.full(len(sel_n), np.inf), "N / (m g)", f"F_n >= fmin = {fmin} N on the {label}")
+            np.full(len(sel_n), np.inf), "N / (m g)", f"F_n >= fmin = {fmin} N on the {flabel}")
+
+    d2b = ca.mtimes(_kron_rows(Mb, 3), iv["d2"])  # ((n+1)·3, N) Bernstein coefficients of D2
+    if qp:
+        # Newton-Euler balance of the base, Eq. 9's constraint Σ_i wrench(F_i) + D2 = 0,
+        # on the order-n polynomials of every interval: Bernstein coefficients of D2 plus
+        # W (the wrench of the forces at the contact targets) times those of the forces
+        parts = []
+        for ph_ in prob.phases:
+            ints = ph_.intervals.tolist()
+            if not ints:
+                continue
+            Wk = ca.DM(np.kron(np.eye(n + 1), ph_.W))
+            parts.append(ca.vec((ca.mtimes(Wk, FB[:, ints]) + d2b[:, ints]) / mg))
+        e = ca.vertcat(*parts)
+        z = np.zeros(int(e.numel()))
+        add("balance", "equality", e, z, z, "N / (m g), N·m / (m g)",
+            f"D2 + Σ wrench(F) = 0 on the {n + 1} Bernstein (equivalently Taylor) "
+            f"coefficients of the order-{n} polynomials of every interval")
 
     mode = cons["contact"]
     coords = cons["contact_coordinates"]
@@ -472,18 +596,58 @@ def transcribe(prob: Problem) -> Transcription:
         cost_scale = (mg * 1.0) ** 2 * sc.duration
     else:
         Gm = prob.spline.gram(2)
-        Pm = ca.reshape(x, nq, prob.spline.n_ctrl).T  # (n_ctrl, nq)
+        Pm = ca.reshape(xp, nq, prob.spline.n_ctrl).T  # (n_ctrl, nq)
         cost = ca.sum2(ca.sum1(Pm * ca.mtimes(ca.DM(Gm), Pm)))
         cost_scale = sc.duration
+    reg = ca.MX(0.0)
+    w_f = float(cons["force_regularization"])
+    if qp and w_f > 0:
+        # w_F Σ_i ∫_0^h Σ_p ‖F_p(τ)‖² dτ, exact: the Gram matrix of the Bernstein basis
+        Gk = ca.DM(np.kron(bernstein_gram(n, h), np.eye(2 * npt)))
+        reg = w_f * ca.sum1(ca.sum2(FB * ca.mtimes(Gk, FB)))
     g = ca.vertcat(*g_parts) if g_parts else ca.MX(0, 1)
     lbg = np.concatenate(lb_parts) if lb_parts else np.zeros(0)
     ubg = np.concatenate(ub_parts) if ub_parts else np.zeros(0)
     eq = np.flatnonzero(lbg == ubg)
-    tr = Transcription(x, cost / cost_scale, g, lbg, ubg, fam, slices, eq, torque_slice,
-                       torque_layout, tau_max, cost_scale, time.perf_counter() - t_start)
+    tr = Transcription(x, (cost + reg) / cost_scale, g, lbg, ubg, fam, slices, eq,
+                       torque_slice, torque_layout, tau_max, cost_scale,
+                       time.perf_counter() - t_start, n_params=n_p, n_force=n_force,
+                       force_index=force_index, force_scale=mg)
     tr.functions["cost"] = ca.Function("cost", [x], [cost])
     tr.functions["g"] = ca.Function("g", [x], [g])
+    tr.functions["d2b"] = ca.Function("d2b", [x], [d2b])
+    if qp:
+        tr.functions["force_regularization"] = ca.Function("force_regularization", [x], [reg])
+        tr.force_lbx = np.full(n_force, -np.inf)
+        tr.force_ubx = np.full(n_force, np.inf)
+        tr.interval_K = prob.interval_K
     return tr
+
+
+def force_layout(prob: Problem, order: int) -> np.ndarray:
+    """Indices of the force variables: (N, order + 1, n_pts, 2) into the force block of
+    x (interval-major, then Bernstein index, point, component (t, n)); -1 where the point
+    is not in contact during the interval."""
+    N, npt = prob.n_intervals, len(prob.points)
+    idx = np.full((N, order + 1, npt, 2), -1, dtype=int)
+    k = 0
+    for i in range(N):
+        act = np.flatnonzero(prob.phases[prob.interval_phase[i]].active)
+        for j in range(order + 1):
+            for p in act:
+                idx[i, j, p] = (k, k + 1)
+                k += 2
+    return idx
+
+
+def bernstein_gram(order: int, h: float) -> np.ndarray:
+    """∫_0^h b_i(τ) b_j(τ) dτ of the degree-n Bernstein basis on [0, h] [s]:
+    h·C(n, i)·C(n, j) / ((2n + 1)·C(2n, i + j))."""
+    n = int(order)
+    i = np.arange(n + 1)
+    Cn = np.array([math.comb(n, k) for k in i], dtype=float)
+    C2 = np.array([[math.comb(2 * n, a + b) for b in i] for a in i], dtype=float)
+    return h * np.outer(Cn, Cn) / ((2 * n + 1) * C2)
 
 
 # --------------------------------------------------------------------------- solve
@@ -499,14 +663,17 @@ class Solution:
         iterations: IPOPT iterations; solve_time: wall time of the solver call [s]
             (IPOPT's own time plus CasADi's overhead in the call, ``extras["t_setup"]``;
             building the solver — SX expansion, derivative graphs — is not included:
-            ``extras["t_construct"]``);
+            ``extras["t_construct"]``, 0 when the :class:`Solver`'s nlpsol was reused,
+            ``extras["solver_reused"]``);
         t_function: time in function evaluations [s] (IPOPT's timing statistics:
             f, g, their derivatives and the Hessian); t_linear_algebra: the rest of
             IPOPT's own time (the KKT factorisations and solves with MUMPS, and IPOPT's
             bookkeeping) [s];
         max_violation: scaled max bound violation of g at the solution, per family.
         log: path of the IPOPT log file; derivative_check: parsed derivative-checker
-            report (None if not run).
+            report (None if not run): ``ran``, ``errors`` (IPOPT's count of flagged
+            entries), ``no_errors_message`` and, with ``derivative_test_print_all``,
+            ``entries`` (:func:`derivative_entries`).
     """
 
     status: str
@@ -525,12 +692,53 @@ class Solution:
     extras: dict = field(default_factory=dict)
 
 
-def _parse_derivative_check(text: str) -> dict:
+_DERIV_LINE = re.compile(
+    r"^([* ])\s+(?:(\d+)-th )?(grad_f|jac_g|obj_hess|constr_hess)\s*\[\s*(\d+)(?:,\s*(\d+))?\]"
+    r"\s*=\s*(\S+)\s*v?\s*~\s*(\S+)\s+\[\s*(\S+)\]", re.M)
+
+
+def derivative_entries(text: str) -> pd.DataFrame:
+    """The entries printed by IPOPT's derivative checker, one row each.
+
+    IPOPT (3.14) prints ``grad_f[j]``, ``jac_g [i, j]``, ``obj_hess[j, k]`` and
+    ``<i>-th constr_hess[j, k]`` lines: the derivative from the NLP (``exact``),
+    its forward-difference estimate ``approx`` = (F(x + h_j e_j) − F(x)) / h_j with
+    h_j = ``derivative_test_perturbation``·max(1, |x_j|) (for the Hessians, 1.5× the
+    difference of gradients, λ_i or the objective factor set to 1.5) and
+    ``rel_error`` = |approx − exact| / max(|approx|, derivative_test_tol); a line is
+    flagged (``*``) when rel_error >= derivative_test_tol.  Every entry appears only
+    with ``derivative_test_print_all``, else only the flagged ones.  Indices are
+    those of the full NLP vector x (the fixed control points included: the checker
+    works on the user's problem, before ``fixed_variable_treatment`` removes them)
+    and of g.
+
+    Returns:
+        DataFrame with columns kind, constraint (for constr_hess, else -1), row
+        (g row for jac_g, -1 for grad_f / obj_hess; first Hessian index otherwise),
+        col (variable index), exact, approx, rel_error, flagged.
+    """
+    recs = []
+    for m in _DERIV_LINE.finditer(text):
+        flag, icon, kind, i, j, ex, ap, rel = m.groups()
+        if kind == "grad_f":
+            row, col = -1, int(i)
+        else:
+            row, col = int(i), int(j)
+        recs.append((kind, -1 if icon is None else int(icon), row, col, float(ex), float(ap),
+                     float(rel), flag == "*"))
+    return pd.DataFrame(recs, columns=["kind", "constraint", "row", "col", "exact", "approx",
+                                       "rel_error", "flagged"])
+
+
+def _parse_derivative_check(text: str, print_all: bool = False) -> dict:
     m = re.search(r"Derivative checker detected (\d+) error", text)
     ok = "No errors detected by derivative checker" in text
     errors = int(m.group(1)) if m else (0 if ok else -1)
-    return {"ran": ("Starting derivative checker" in text), "errors": errors,
-            "no_errors_message": ok}
+    out = {"ran": ("Starting derivative checker" in text), "errors": errors,
+           "no_errors_message": ok}
+    if print_all:
+        out["entries"] = derivative_entries(text)
+    return out
 
 
 def _parse_timing(text: str) -> dict[str, float]:
@@ -567,8 +775,33 @@ class Solver:
         self.count = 0
         tr = prob.nlp
         self.nlp = {"x": tr.x, "f": tr.f, "g": tr.g}
+        self._nlpsol: ca.Function | None = None
+        self._journal: Path | None = None
+        self.t_construct = 0.0
 
-    def _solver(self, log: Path) -> ca.Function:
+    def _solver(self) -> tuple[ca.Function, float]:
+        """The CasADi nlpsol, built on first use and reused by every later solve.
+
+        Only the numeric inputs (x0, lbx, ubx, lbg, ubg) change between the solves
+        of one problem (multi-start, the ``taylor_model`` margin loop), never the
+        expression graph, so the SX expansion and the derivative graphs are built
+        once.  IPOPT writes every solve of the instance to one journal file
+        (appending); :meth:`solve` cuts each solve's part into its own log.
+
+        Returns:
+            (nlpsol, construction time of this call [s], 0 when reused).
+        """
+        if self._nlpsol is not None:
+            return self._nlpsol, 0.0
+        tc = time.perf_counter()
+        jdir = Path(tempfile.mkdtemp(prefix="repro_ipopt_journal_"))
+        self._journal = jdir / "journal.log"
+        self._nlpsol = self._build(self._journal)
+        weakref.finalize(self, shutil.rmtree, jdir, True)
+        self.t_construct = time.perf_counter() - tc
+        return self._nlpsol, self.t_construct
+
+    def _build(self, log: Path) -> ca.Function:
         o = self.opts
         ip = {
             "linear_solver": o["linear_solver"], "max_iter": int(o["max_iter"]),
@@ -582,30 +815,41 @@ class Solver:
         }
         if o["derivative_test"] != "none":
             ip["derivative_test"] = o["derivative_test"]
-            ip["derivative_test_print_all"] = "no"
+            ip["derivative_test_print_all"] = "yes" if o["derivative_test_print_all"] else "no"
             ip["derivative_test_tol"] = float(o["derivative_test_tol"])
             ip["derivative_test_perturbation"] = float(o["derivative_test_perturbation"])
+            ip["point_perturbation_radius"] = float(o["derivative_test_radius"])
         return ca.nlpsol("motion", "ipopt", self.nlp,
                          {"ipopt": ip, "print_time": False, "error_on_fail": False,
                           "expand": bool(o.get("expand", True))})
 
     def solve(self, x0: np.ndarray | None = None, lbg: np.ndarray | None = None,
               ubg: np.ndarray | None = None) -> Solution:
-        """One IPOPT run from x0 (default: the problem's initial guess)."""
+        """One IPOPT run from x0 (default: the problem's initial guess).
+
+        Args:
+            x0: control points (n_ctrl, nq) or (n_params,) — with ``qp_forces`` the force
+                variables start at the closed form of that motion
+                (:meth:`Transcription.force_start`) — or a full NLP vector.
+            lbg, ubg: bounds of g (default: the transcription's).
+        """
         prob, tr = self.prob, self.prob.nlp
-        x0 = prob.x0.reshape(-1) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+        x0 = tr.full_x(prob.x0 if x0 is None else x0)
         lbg = tr.lbg if lbg is None else lbg
         ubg = tr.ubg if ubg is None else ubg
         self.count += 1
         log = self.log_dir / f"ipopt_{self.count:02d}.log"
-        tc = time.perf_counter()
-        solver = self._solver(log)
-        t_construct = time.perf_counter() - tc
-        lbx, ubx = prob.lbx.reshape(-1), prob.ubx.reshape(-1)
+        solver, t_construct = self._solver()
+        offset = self._journal.stat().st_size if self._journal.exists() else 0
+        lbx, ubx = x_bounds(prob)
         x0 = np.clip(x0, lbx, ubx)
         t0 = time.perf_counter()
         res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         wall = time.perf_counter() - t0
+        if self._journal.exists():
+            with open(self._journal, "rb") as fh:
+                fh.seek(offset)
+                log.write_bytes(fh.read())
         st = solver.stats()
         xs = np.asarray(res["x"]).ravel()
         status = str(st.get("return_status", "unknown"))
@@ -623,23 +867,45 @@ class Solver:
             v = np.maximum(g[sl] - ubg[sl], lbg[sl] - g[sl])
             viol[name] = float(np.max(v)) if v.size else 0.0
         cost = float(tr.functions["cost"](xs))
-        dc = _parse_derivative_check(text) if self.opts["derivative_test"] != "none" else None
+        dc = (_parse_derivative_check(text, bool(self.opts["derivative_test_print_all"]))
+              if self.opts["derivative_test"] != "none" else None)
         t_ipopt = timing.get("overall", wall)
-        return Solution(status, success, xs.reshape(prob.spline.n_ctrl, prob.nq), cost,
-                        int(st.get("iter_count", -1)), wall, t_fun, max(t_ipopt - t_fun, 0.0),
-                        viol, str(log), dc,
-                        extras={"timing": timing, "t_setup": max(wall - t_ipopt, 0.0),
-                                "t_construct": t_construct})
+        extras = {"timing": timing, "t_setup": max(wall - t_ipopt, 0.0),
+                  "t_construct": t_construct, "solver_reused": t_construct == 0.0,
+                  "x": xs, "x0": x0}
+        if tr.n_force:
+            extras["forces"] = tr.force_bernstein(xs)
+            extras["force_regularization"] = float(tr.functions["force_regularization"](xs))
+        return Solution(status, success, xs[:tr.n_params].reshape(prob.spline.n_ctrl, prob.nq),
+                        cost, int(st.get("iter_count", -1)), wall, t_fun,
+                        max(t_ipopt - t_fun, 0.0), viol, str(log), dc, extras=extras)
+
+
+def x_bounds(prob: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds (lbx, ubx) of the full NLP vector: the control points' (joint position
+    limits, boundary postures), then the force variables' (``qp_forces``)."""
+    tr = prob.nlp
+    lbx, ubx = prob.lbx.reshape(-1), prob.ubx.reshape(-1)
+    if tr.n_force:
+        lbx = np.concatenate([lbx, tr.force_lbx])
+        ubx = np.concatenate([ubx, tr.force_ubx])
+    return lbx, ubx
 
 
 def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool = False,
           seed: int = 0, **overrides: Any) -> Solution:
     """Solve a problem with its scenario's method (``taylor_model``: the margin loop).
 
-    Multi-start (``solver.multistart = k > 0``): k further solves from the initial
-    guess perturbed by seeded Gaussian noise (σ = ``multistart_scale`` [m, rad]) on
-    the free control points; the best successful solve is returned and
-    ``multistart_costs`` lists every start's cost (NaN for failed starts).
+    Multi-start (``solver.multistart = k > 0``, not with ``taylor_model``): k further
+    solves from the initial guess with seeded Gaussian noise
+    (``numpy.random.default_rng(seed)``, σ = ``multistart_scale`` [m, rad]) added to
+    its free control points (with ``qp_forces`` the forces start at the closed form of
+    each perturbed motion); the one built solver is reused.  The best successful solve
+    is returned; ``multistart_costs`` lists every start's cost (the unperturbed start
+    first; NaN for a failed start) and ``extras["multistart"]`` records the seed, σ,
+    per start its distance from the initial guess, status, iterations and cost, and the
+    spread (max − min) and standard deviation of the successful costs; the returned
+    ``solve_time`` and ``extras["t_construct"]`` are those of all starts together.
     """
     s = Solver(prob, log_dir, show_progress, **overrides)
     method = prob.scenario.constraints["method"]
@@ -650,18 +916,37 @@ def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool 
     k = int(s.opts["multistart"])
     if k > 0 and method != "taylor_model":
         rng = np.random.default_rng(seed)
-        costs = [sol.cost if sol.success else math.nan]
-        best = sol
+        scale = float(s.opts["multistart_scale"])
+        sols = [sol]
+        starts = [prob.x0.reshape(-1).copy()]
         free = ~prob.fixed.reshape(-1)
         for _ in range(k):
             x0 = prob.x0.reshape(-1).copy()
-            x0[free] += rng.normal(0.0, s.opts["multistart_scale"], int(free.sum()))
-            si = s.solve(x0)
-            costs.append(si.cost if si.success else math.nan)
-            if si.success and (not best.success or si.cost < best.cost):
-                best = si
-        best.multistart_costs = costs
-        sol = best
+            x0[free] += rng.normal(0.0, scale, int(free.sum()))
+            starts.append(x0)
+            sols.append(s.solve(x0))
+        costs = [si.cost if si.success else math.nan for si in sols]
+        ok = [c for c in costs if not math.isnan(c)]
+        okw = [i for i, si in enumerate(sols) if si.success]
+        best = min(okw, key=lambda i: sols[i].cost) if okw else 0
+        x_ref = prob.x0.reshape(-1)
+        record = {
+            "seed": int(seed), "scale": scale, "starts": len(sols), "best": int(best),
+            "runs": [{"start": i, "distance": float(np.linalg.norm(st - x_ref)),
+                      "status": si.status, "success": bool(si.success),
+                      "iterations": int(si.iterations), "cost": float(si.cost)}
+                     for i, (st, si) in enumerate(zip(starts, sols, strict=True))],
+            "cost_spread": float(max(ok) - min(ok)) if ok else math.nan,
+            "cost_std": float(np.std(ok)) if ok else math.nan,
+            "successful": len(ok)}
+        out = sols[best]
+        out.multistart_costs = costs
+        out.extras["multistart"] = record
+        out.extras["multistart_starts"] = np.array(starts)
+        out.solve_time = float(sum(si.solve_time for si in sols))
+        out.extras["t_construct"] = float(sum(si.extras.get("t_construct", 0.0)
+                                              for si in sols))
+        sol = out
     return sol
 
 
@@ -679,7 +964,7 @@ def _margin_loop(prob: Problem, s: Solver) -> Solution:
 
     def solve_fn(lower_t, upper_t, previous):
         lbg, ubg = tr.torque_bounds(lower_t, upper_t)
-        x0 = None if previous is None else previous.P
+        x0 = None if previous is None else previous.extras.get("x", previous.P)
         sol = s.solve(x0, lbg, ubg)
         sols.append(sol)
         if not sol.success:
@@ -688,7 +973,12 @@ def _margin_loop(prob: Problem, s: Solver) -> Solution:
         return sol
 
     def quantity(sol):
-        return torque_function(from_solution(prob, sol.P))
+        traj = from_solution(prob, sol.P)
+        if tr.n_force:
+            from repro.motion import qp_forces
+
+            return qp_forces.QPTorqueFunction(traj, qp_forces.from_solution(prob, sol))
+        return torque_function(traj)
 
     try:
         res = certified_margin_loop(
@@ -759,5 +1049,6 @@ def _margin_loop(prob: Problem, s: Solver) -> Solution:
     return sol
 
 
-__all__ = ["PointSet", "Solution", "Solver", "Transcription", "point_function", "point_maps",
-           "solve", "transcribe"]
+__all__ = ["PointSet", "Solution", "Solver", "Transcription", "bernstein_gram",
+           "derivative_entries", "force_layout", "point_function", "point_maps", "solve",
+           "transcribe", "x_bounds"]

@@ -4,6 +4,12 @@ A failed solve (IPOPT status other than success, or a ``taylor_model`` margin
 loop that does not certify) is reported as failed with its status; its
 trajectory is still saved and verified (so the failure can be inspected), but
 :attr:`MotionResult.success` is False and tables must not present it as a result.
+
+With ``constraints.forces = "qp_forces"`` the optimiser's force polynomials are saved
+as ``forces.json`` beside the trajectory (named in its ``contact_model.forces_file``)
+and verified by :func:`repro.motion.qp_forces.verify_forces` (``extras["qp_forces"]``,
+the ``qp_*`` columns of :meth:`MotionResult.row`); the ``viol_*`` columns stay those of
+:mod:`repro.motion.verify`, i.e. of the closed-form forces applied to the motion.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ class MotionResult:
     """
 
     scenario: Scenario
-    problem: problem.Problem
+    problem: Any  # problem.Problem (planar) or problem3d.Problem3D
     solution: nlp.Solution
     trajectory: trajectory.Trajectory
     verification: verify.Verification
@@ -52,10 +58,16 @@ class MotionResult:
                   "chebyshev": f"order={c['order']},intervals={self.problem.n_intervals}",
                   "grid": f"samples={c['grid_samples']}"}[c["method"]]
         vd = v.to_dict()
+        qp = self.extras.get("qp_forces")
+        qd = qp.to_dict() if qp is not None else {}
+        nan = float("nan")
+        ms = self.solution.extras.get("multistart")
         return {
             "scenario": sc.name, "constraint_method": c["method"], "parameters": params,
+            "forces": c["forces"],
             "n_ctrl": sc.spline["n_ctrl"], "n_variables": self.problem.n_params,
-            "n_constraints": int(self.problem.nlp.lbg.size),
+            "n_constraints": int(s.extras["n_rows"]) if "n_rows" in s.extras
+            else int(self.problem.nlp.lbg.size),
             "status": s.status, "success": s.success, "solve_time_s": s.solve_time,
             "iterations": s.iterations, "t_function_s": s.t_function,
             "t_linear_algebra_s": s.t_linear_algebra,
@@ -76,6 +88,19 @@ class MotionResult:
             "com_excursion_m": self.dynamic["com_excursion_m"],
             "dynamic_ratio": self.dynamic["dynamic_ratio_peak"],
             "active_torque_limits": ";".join(self.dynamic["active_torque_limits"]) or "none",
+            "multistart_starts": ms["starts"] if ms else 1,
+            "multistart_successful": ms["successful"] if ms else int(s.success),
+            "multistart_cost_spread": ms["cost_spread"] if ms else nan,
+            "force_regularization": s.extras.get("force_regularization", nan),
+            "qp_viol_torque_Nm": qd.get("max_violation_torque", nan),
+            "qp_viol_friction_N": qd.get("max_violation_friction", nan),
+            "qp_viol_unilaterality_N": qd.get("max_violation_unilaterality", nan),
+            "qp_viol_friction_corrected_N": qd.get("max_violation_friction_corrected", nan),
+            "qp_balance_residual_N": qd.get("balance_force_N", nan),
+            "qp_balance_residual_Nm": qd.get("balance_moment_Nm", nan),
+            "qp_force_correction_N": qd.get("correction_N", nan),
+            "qp_distance_closed_form_N": qd.get("distance_closed_form_N", nan),
+            "qp_certificate": qd.get("certificate", "n/a") if qp is not None else "n/a",
         }
 
 
@@ -90,23 +115,45 @@ def run_scenario(sc: Scenario, out_dir: str | Path | None = None, show_progress:
         seed: multi-start seed.
         certificate: run the rigorous certificate in the verification.
     """
+    from repro import models
+
     t0 = time.perf_counter()
-    pb = problem.build(sc)
-    bt = time.perf_counter() - t0
     log_dir = None if out_dir is None else Path(out_dir) / "ipopt"
-    sol = nlp.solve(pb, log_dir=log_dir, show_progress=show_progress, seed=seed)
+    if models.load(sc.robot).base == "spatial":
+        from repro.motion import nlp3d, problem3d
+
+        pb = problem3d.build3d(sc)
+        bt = time.perf_counter() - t0
+        sol = nlp3d.solve3d(pb, log_dir=log_dir, show_progress=show_progress)
+    else:
+        pb = problem.build(sc)
+        bt = time.perf_counter() - t0
+        sol = nlp.solve(pb, log_dir=log_dir, show_progress=show_progress, seed=seed)
     info = {"status": sol.status, "success": sol.success, "iterations": sol.iterations,
             "solve_time_s": sol.solve_time, "cost": sol.cost}
     tr = trajectory.from_solution(pb, sol.P, info)
+    fp = None
+    if getattr(getattr(pb, "nlp", None), "n_force", 0):  # qp_forces (planar)
+        from repro.motion import qp_forces
+
+        fp = qp_forces.from_solution(pb, sol)
+        tr.contact_model["forces_file"] = "forces.json"
+        if out_dir is not None:
+            fp.save(out_dir)
     path = tr.save(out_dir) if out_dir is not None else None
     t0 = time.perf_counter()
     vs = sc.verify
     v = verify.verify(tr, rate=vs["rate"], certify_order=vs["certify_order"],
                       certify_max_depth=vs["certify_max_depth"], socp_every=vs["socp_every"],
                       certificate=certificate)
+    extras: dict[str, Any] = {}
+    if fp is not None:
+        extras["qp_forces"] = qp_forces.verify_forces(
+            tr, fp, rate=vs["rate"], certificate=certificate,
+            certify_order=vs["certify_order"], certify_max_depth=vs["certify_max_depth"])
     vt = time.perf_counter() - t0
     dyn = report.dynamic_report(v.samples, pb.robot.name)
-    return MotionResult(sc, pb, sol, tr, v, dyn, path, bt, vt)
+    return MotionResult(sc, pb, sol, tr, v, dyn, path, bt, vt, extras)
 
 
 __all__ = ["MotionResult", "run_scenario"]

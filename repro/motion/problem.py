@@ -106,6 +106,9 @@ class PhaseData:
         A: (n_points, 2, 2) local frames (columns t, n in (x, z)) (identity if inactive).
         active: (n_points,) bool.
         intervals: indices of the intervals of the phase.
+        W: (3, 2 n_points) wrench [My, Fx, Fz] (moments about the world origin) of
+            the local forces (t, n) applied at the contact targets (zero columns for
+            inactive points): Eq. 9's balance is W·F + D2 = 0, and W·K = −I.
     """
 
     start: float
@@ -115,6 +118,7 @@ class PhaseData:
     A: np.ndarray
     active: np.ndarray
     intervals: np.ndarray
+    W: np.ndarray | None = None
 
 
 @dataclass
@@ -289,7 +293,7 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
     if robot.base != "planar":
         raise InputError(f"robot: {scenario.robot!r} is 3D; repro.motion transcribes planar "
                          f"robots (hrp2_2d) only")
-    from repro.contact import Contact2D, closed_form_map_2d
+    from repro.contact import Contact2D, closed_form_map_2d, wrench_of_forces_2d
     from repro.errors import DegenerateContactError
 
     sc = scenario.spline
@@ -372,13 +376,17 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
         except DegenerateContactError as exc:
             raise ScenarioError(f"phases[{i}].contacts: degenerate stance: {exc}") from None
         K = np.zeros((2 * n_pts, 3))
+        W = np.zeros((3, 2 * n_pts))
+        unit = np.eye(2 * len(idx)).reshape(-1, len(idx), 2)
         for j, pi in enumerate(idx):
             K[2 * pi:2 * pi + 2] = Kc[2 * j:2 * j + 2]
+            for c in range(2):
+                W[:, 2 * pi + c] = wrench_of_forces_2d(c2d, unit[2 * j + c])
         active = np.zeros(n_pts, dtype=bool)
         active[idx] = True
         ints = np.flatnonzero((mids > ph.start) & (mids < ph.end))
         interval_phase[ints] = i
-        phases.append(PhaseData(ph.start, ph.end, ph.contacts, K, A, active, ints))
+        phases.append(PhaseData(ph.start, ph.end, ph.contacts, K, A, active, ints, W))
 
     # per-interval closed-form maps (β ramps at the switches, repro.motion.weights)
     from repro.motion import weights
@@ -444,7 +452,7 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
 
     prob.nlp = nlp.transcribe(prob)
     prob.families = prob.nlp.families
-    prob.dof = int((~fixed).sum())
+    prob.dof = int((~fixed).sum()) + prob.nlp.n_force
     if check:
         check_equalities(prob)
     return prob
@@ -460,25 +468,29 @@ def check_equalities(prob: Problem) -> None:
     tr = prob.nlp
     n_eq = int(tr.equality_rows.size)
     prob.n_equalities = n_eq
-    free = ~prob.fixed.reshape(-1)
+    free = np.concatenate([~prob.fixed.reshape(-1), np.ones(tr.n_force, dtype=bool)])
     dof = int(free.sum())
+    x0 = tr.full_x(prob.x0)
     if n_eq == 0:
         prob.equality_rank = 0
         return
     fam = ", ".join(f"{f.name}: {f.rows}" for f in prob.families if f.kind == "equality")
+    n_fixed = int(prob.fixed.sum())
     if n_eq > dof:
+        forces = f", {tr.n_force} force variables" if tr.n_force else ""
         raise OverdeterminedError(
             f"contact equalities: {n_eq} equality rows ({fam}) for {dof} free variables "
-            f"(n_ctrl x nq = {prob.n_params}, {prob.n_params - dof} fixed by the boundary "
-            f"postures): over-determined (IPOPT would stop with Not_Enough_Degrees_Of_Freedom)."
+            f"(n_ctrl x nq = {prob.n_params}, {n_fixed} fixed by the boundary "
+            f"postures{forces}): over-determined (IPOPT would stop with "
+            f"Not_Enough_Degrees_Of_Freedom)."
             f" Impose the contact on minimal coordinates (constraints.contact = 'bernstein' "
             f"or 'edges', contact_coordinates = 'pose')")
-    J = tr.equality_jacobian(prob.x0.reshape(-1))[:, free]
+    J = tr.equality_jacobian(x0)[:, free]
     # rows that depend on fixed control points only (e.g. a foot's pose at t = 0, fixed
     # by the start posture): satisfied by the boundary postures -> dropped; violated -> error
     const = np.linalg.norm(J, axis=1) == 0.0
     if const.any():
-        g0 = np.asarray(tr.functions["g"](prob.x0.reshape(-1))).ravel()[tr.equality_rows]
+        g0 = np.asarray(tr.functions["g"](x0)).ravel()[tr.equality_rows]
         bad = const & (np.abs(g0 - tr.lbg[tr.equality_rows]) > 1e-6)
         if bad.any():
             raise OverdeterminedError(

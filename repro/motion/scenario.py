@@ -23,8 +23,17 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         beta = 3.0                       # optional: this contact's β in Eq. 9
     [[phases]]     start = 0.0; end = 1.0; contacts = ["feet"]
     [constraints]  method = "taylor"; order = 4; intervals_per_span = 2; ...
+        # forces = "closed_form" (Eq. 9, one constant map per phase) or "qp_forces"
+        # (force polynomials per interval as decision variables, repro.motion.qp_forces;
+        # methods taylor / taylor_model); force_regularization = w_F [m²]: the cost
+        # gains w_F ∫ Σ_i ‖F_i‖² dt (qp_forces only)
     [cost]         kind = "torque"
     [solver]       max_iter = 300; tol = 1e-6; hessian = "exact"; ...
+        # IPOPT's derivative checker: derivative_test = "first-order" | "second-order" |
+        # "only-second-order"; derivative_test_perturbation (relative step h),
+        # derivative_test_tol, derivative_test_radius (IPOPT's point_perturbation_radius
+        # [m, rad]: 0 = test at the start point; IPOPT's own default 10 tests at a random
+        # point up to 10 m / 10 rad away, inside the bounds), derivative_test_print_all
     [quick]        # overrides applied by load(..., quick=True), same keys
 
 Invalid files raise :class:`repro.errors.ScenarioError` whose message names
@@ -48,7 +57,9 @@ CONTACT_MODES = ("bernstein", "edges", "eq6", "none")
 CONTACT_COORDINATES = ("pose", "points")
 FORCE_MODES = ("closed_form", "qp_forces")
 COSTS = ("torque", "acceleration")
-HESSIANS = ("exact", "limited-memory")
+HESSIANS = ("exact", "limited-memory", "gauss-newton")
+#: Self-collision rows of the 3D transcription (:mod:`repro.motion.problem3d`).
+COLLISION_MODES = ("none", "all", "exchange")
 DERIVATIVE_TESTS = ("none", "first-order", "second-order", "only-second-order")
 
 DEFAULTS: dict[str, Any] = {
@@ -60,15 +71,19 @@ DEFAULTS: dict[str, Any] = {
         "method": "taylor", "order": 4, "intervals_per_span": 2, "expansion": "start",
         "grid_samples": 61, "position_limits": True, "velocity_limits": True,
         "torque_limits": True, "friction": True, "forces": "closed_form",
+        "force_regularization": 1e-4,
         "contact": "bernstein", "contact_coordinates": "pose", "drift_tolerance": 1e-5,
         "margin_rounds": 5, "margin_inflate": 1.25, "certify_order": 6,
-        "certify_max_depth": 6,
+        "certify_max_depth": 6, "collision": "exchange", "collision_activation": 0.05,
+        "collision_margin": 0.0, "collision_rounds": 4,
     },
     "cost": {"kind": "torque"},
     "solver": {"max_iter": 300, "tol": 1e-6, "acceptable_tol": 1e-4, "hessian": "exact",
                "derivative_test": "none", "derivative_test_tol": 1e-4,
-               "derivative_test_perturbation": 1e-8, "linear_solver": "mumps", "multistart": 0,
-               "multistart_scale": 0.05, "print_level": 5, "expand": True},
+               "derivative_test_perturbation": 1e-8, "derivative_test_radius": 0.0,
+               "derivative_test_print_all": False, "linear_solver": "mumps", "multistart": 0,
+               "multistart_scale": 0.05, "print_level": 5, "expand": True,
+               "gauss_newton_damping": 1e-2},
     "verify": {"rate": 1000.0, "socp_every": 1, "certify_order": 6, "certify_max_depth": 6},
 }
 
@@ -282,6 +297,8 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     for k in ("position_limits", "velocity_limits", "torque_limits", "friction"):
         c[k] = _bool(c[k], f"constraints.{k}")
     c["forces"] = _choice(c["forces"], "constraints.forces", FORCE_MODES)
+    c["force_regularization"] = _num(c["force_regularization"],
+                                     "constraints.force_regularization", nonneg=True)
     c["contact"] = _choice(c["contact"], "constraints.contact", CONTACT_MODES)
     c["contact_coordinates"] = _choice(c["contact_coordinates"],
                                        "constraints.contact_coordinates", CONTACT_COORDINATES)
@@ -293,6 +310,12 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
         raise ScenarioError("constraints.margin_inflate: must be >= 1")
     c["certify_order"] = _int(c["certify_order"], "constraints.certify_order", 1)
     c["certify_max_depth"] = _int(c["certify_max_depth"], "constraints.certify_max_depth", 0)
+    c["collision"] = _choice(c["collision"], "constraints.collision", COLLISION_MODES)
+    c["collision_activation"] = _num(c["collision_activation"], "constraints.collision_activation",
+                                     nonneg=True)
+    c["collision_margin"] = _num(c["collision_margin"], "constraints.collision_margin",
+                                 nonneg=True)
+    c["collision_rounds"] = _int(c["collision_rounds"], "constraints.collision_rounds", 1)
     s["cost"]["kind"] = _choice(s["cost"]["kind"], "cost.kind", COSTS)
     so = s["solver"]
     so["max_iter"] = _int(so["max_iter"], "solver.max_iter", 1)
@@ -306,7 +329,13 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     so["derivative_test_perturbation"] = _num(so["derivative_test_perturbation"],
                                               "solver.derivative_test_perturbation",
                                               positive=True)
+    so["derivative_test_radius"] = _num(so["derivative_test_radius"],
+                                        "solver.derivative_test_radius", nonneg=True)
+    so["derivative_test_print_all"] = _bool(so["derivative_test_print_all"],
+                                            "solver.derivative_test_print_all")
     so["expand"] = _bool(so.get("expand", True), "solver.expand")
+    so["gauss_newton_damping"] = _num(so["gauss_newton_damping"], "solver.gauss_newton_damping",
+                                      nonneg=True)
     if not isinstance(so["linear_solver"], str):
         raise ScenarioError("solver.linear_solver: expected a string")
     so["multistart"] = _int(so["multistart"], "solver.multistart", 0)

@@ -1,0 +1,214 @@
+"""constraints.forces = "qp_forces": force polynomials as decision variables.
+
+References: repro.contact (closed_form_2d, wrench_of_forces_2d) for the balance
+map, Pinocchio (repro.motion.verify.sample: D2, joint torques, closed-form forces)
+for the forces and torques at the interval starts, the generic-RNEA
+QPTorqueFunction against the Pinocchio-based dense verification, scipy quadrature
+for the Bernstein Gram matrix, the closed-form solve as a feasible point of the
+forces-as-variables problem.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from repro.errors import InputError
+from repro.motion import nlp, pipeline, problem, qp_forces, scenario, trajectory, verify
+
+FLEX = scenario.scenario_dir() / "2d-flexing.toml"
+QUICK = {"method": "taylor", "intervals_per_span": 1}
+
+
+def _scenario(forces: str) -> scenario.Scenario:
+    return scenario.load(FLEX, quick=True).with_overrides(
+        constraints={**QUICK, "forces": forces})
+
+
+@pytest.fixture(scope="module")
+def qp_problem():
+    return problem.build(_scenario("qp_forces"))
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory, qp_problem):
+    """The closed-form solve, then the qp solve warm-started from it (a feasible point)."""
+    cf = nlp.solve(problem.build(_scenario("closed_form")))
+    out = tmp_path_factory.mktemp("qp")
+    sc = qp_problem.scenario
+    res = pipeline.run_scenario(sc, out_dir=out, certificate=False)
+    # same problem, started at the closed-form optimum and its closed-form forces
+    warm = nlp.Solver(qp_problem).solve(cf.P)
+    return {"cf": cf, "res": res, "warm": warm, "dir": out}
+
+
+def test_balance_rows_and_start_point(qp_problem):
+    pb = qp_problem
+    tr = pb.nlp
+    n, N = pb.order, pb.n_intervals
+    # 3 (n + 1) balance equalities per interval, full rank, with the force variables free
+    assert tr.slices["balance"].stop - tr.slices["balance"].start == 3 * (n + 1) * N
+    assert pb.n_equalities == pb.equality_rank == 3 * (n + 1) * N
+    act = sum(int(pb.phases[k].active.sum()) for k in pb.interval_phase)
+    assert tr.n_force == 2 * (n + 1) * act
+    assert pb.dof == int((~pb.fixed).sum()) + tr.n_force
+    # W of each phase: the wrench of the local forces at the targets (repro.contact), W K = -I
+    from repro.contact import Contact2D, closed_form_2d, wrench_of_forces_2d
+
+    rng = np.random.default_rng(1)
+    for ph in pb.phases:
+        assert np.allclose(ph.W @ ph.K, -np.eye(3), atol=1e-12)
+        cs = []
+        for k in ph.contacts:
+            cd = pb.contacts[k]
+            n2 = cd.normal[[0, 2]]
+            R = np.column_stack([[n2[1], -n2[0]], n2])
+            cs += [Contact2D(cd.targets[j, [0, 2]], R, 0.3, cd.beta, cd.alpha)
+                   for j in range(len(cd.point_index))]
+        idx = [i for k in ph.contacts for i in pb.contacts[k].point_index]
+        F = rng.normal(0.0, 100.0, (len(idx), 2))
+        Fp = np.zeros((len(pb.points), 2))
+        Fp[idx] = F
+        assert np.allclose(ph.W @ Fp.reshape(-1), wrench_of_forces_2d(cs, F), atol=1e-9)
+        d2 = np.array([40.0, 10.0, -560.0])
+        assert np.allclose((ph.K @ d2).reshape(-1, 2)[idx], closed_form_2d(cs, d2), atol=1e-9)
+    # the start point: the closed form of the initial motion, which balances exactly
+    x0 = tr.full_x(pb.x0)
+    g = np.asarray(tr.functions["g"](x0)).ravel()
+    assert np.abs(g[tr.slices["balance"]]).max() < 1e-12
+    fb = tr.force_bernstein(x0)  # Bernstein coefficient 0 = value at the interval start
+    traj = trajectory.from_solution(pb, pb.x0)
+    s = verify.sample(traj)
+    for i in range(N):
+        m = int(np.argmin(np.abs(s.t - pb.edges[i]) + 10.0 * (s.phase != pb.interval_phase[i])))
+        assert np.allclose(fb[i, 0], s.forces[m], atol=1e-6 * 560)
+
+
+def test_bernstein_gram_is_the_integral():
+    h, n = 0.3, 4
+    G = nlp.bernstein_gram(n, h)
+    from math import comb
+
+    def b(i, t):
+        s = t / h
+        return comb(n, i) * s ** i * (1 - s) ** (n - i)
+
+    ref = np.array([[quad(lambda t, i=i, j=j: b(i, t) * b(j, t), 0, h)[0] for j in range(n + 1)]
+                    for i in range(n + 1)])
+    assert np.allclose(G, ref, rtol=1e-12, atol=1e-15)
+
+
+def test_qp_solve_balances_and_respects_the_cones(solved, qp_problem):
+    res, cf, warm = solved["res"], solved["cf"], solved["warm"]
+    sol = res.solution
+    assert sol.success, sol.status
+    assert sol.max_violation["balance"] < 1e-8 and sol.max_violation["friction"] < 1e-8
+    # the optimiser's forces satisfy the cones densely (Bernstein condition is sound)
+    fv = res.extras["qp_forces"]
+    assert fv.max_violation["friction"] <= 1e-9 and fv.max_violation["unilaterality"] == 0.0
+    assert fv.fmin_margin >= -1e-9
+    # ... and move away from the closed form (internal forces between feet and hands)
+    assert fv.distance_closed_form > 10.0
+    # the closed-form optimum is feasible for this problem: from it, IPOPT ends lower
+    reg_cf = float(qp_problem.nlp.functions["force_regularization"](
+        qp_problem.nlp.full_x(cf.P)))
+    assert warm.success
+    assert warm.cost + warm.extras["force_regularization"] <= cf.cost + reg_cf
+    print(f"closed form: cost {cf.cost:.1f} ({cf.iterations} it, {cf.solve_time:.1f} s); "
+          f"qp: {sol.cost:.1f} + reg {sol.extras['force_regularization']:.1f} "
+          f"({sol.iterations} it, {sol.solve_time:.1f} s); qp from the closed form: "
+          f"{warm.cost:.1f}")
+
+
+def test_qp_forces_verification_is_consistent(solved, qp_problem):
+    """Balance residual: zero at every interval start (the Taylor polynomial is exact
+    there), growing like τ^(n+1) inside (the Taylor remainder of D2); the generic
+    QPTorqueFunction equals the Pinocchio-based dense Γ with the corrected forces."""
+    res = solved["res"]
+    pb = qp_problem
+    traj = trajectory.load(solved["dir"])
+    fp = qp_forces.load(solved["dir"])
+    side = json.loads((solved["dir"] / "trajectory.json").read_text())["contact_model"]
+    assert side["forces"] == "qp_forces" and side["forces_file"] == "forces.json"
+    assert np.array_equal(fp.coefficients, res.solution.extras["forces"])
+    s = verify.sample(traj)
+    maps = qp_forces._phase_maps(traj, fp)
+    i = np.clip(np.clip(np.searchsorted(fp.edges, s.t, side="right") - 1, 0,
+                        fp.n_intervals - 1), maps.first[s.phase], maps.last[s.phase])
+    F = fp(s.t, i)
+    r = s.d2 + np.einsum("mjk,mk->mj", maps.W[s.phase], F.reshape(len(s.t), -1))
+    tau = s.t - fp.edges[i]
+    at_start = tau < 1e-12
+    assert at_start.sum() >= pb.n_intervals and np.abs(r[at_start]).max() < 1e-6
+    # local order: log-log slope of the worst residual against τ on (0.05 h, 0.5 h)
+    h = pb.h
+    bins = np.linspace(0.05, 0.5, 10) * h
+    worst = np.array([np.abs(r[np.abs(tau - b) < 1.5e-3]).max() for b in bins])
+    slope = np.polyfit(np.log(bins), np.log(worst), 1)[0]
+    assert pb.order + 0.5 <= slope <= pb.order + 1.8, slope
+    fv = res.extras["qp_forces"]
+    assert np.isclose(fv.balance_force, np.abs(r[:, 1:]).max(), rtol=1e-9)
+    # Γ with F* = F + K (D2 + W F): generic RNEA on floats vs Pinocchio's rnea with the
+    # forces as external forces (a third path, beside verify_forces' Jacobians)
+    tf = qp_forces.QPTorqueFunction(traj, fp)
+    idx = np.arange(7, len(s.t), 151)
+    idx = idx[np.min(np.abs(s.t[idx, None] - fp.edges[None, :]), axis=1) > 1e-6]
+    g_pin = _dense_torques(traj, fp, s)
+    assert np.abs(tf(s.t[idx]) - g_pin[idx]).max() < 1e-8 * np.abs(g_pin).max()
+    assert np.isclose(fv.max_violation["torque"],
+                      max(0.0, float(np.max(np.abs(g_pin) - pb.robot.torque_limit))),
+                      rtol=1e-9, atol=1e-9)
+    # at the interval starts (r = 0, F* = F) the NLP's torque rows (Bernstein coefficient
+    # 0 = the value at the start) equal that torque
+    g = np.asarray(pb.nlp.functions["g"](res.solution.extras["x"])).ravel()
+    N, k, na = pb.nlp.torque_layout
+    gam0 = g[pb.nlp.torque_slice].reshape(N, k, na)[:, 0] * pb.nlp.torque_limit
+    assert np.abs(gam0 - tf(pb.edges[:-1])).max() < 1e-8 * np.abs(gam0).max()
+
+
+def _dense_torques(traj, fp, s):
+    """Γ with F* at the samples s, through verify_forces' Pinocchio path (re-run)."""
+    import pinocchio as pin
+
+    from repro import models
+
+    robot = models.load(traj.robot)
+    maps = qp_forces._phase_maps(traj, fp)
+    i = np.clip(np.clip(np.searchsorted(fp.edges, s.t, side="right") - 1, 0,
+                        fp.n_intervals - 1), maps.first[s.phase], maps.last[s.phase])
+    F = fp(s.t, i)
+    r = s.d2 + np.einsum("mjk,mk->mj", maps.W[s.phase], F.reshape(len(s.t), -1))
+    Fs = F + np.einsum("mkj,mj->mk", maps.K[s.phase], r).reshape(F.shape)
+    model, data = robot.model, robot.model.createData()
+    out = np.empty((len(s.t), robot.n_actuated))
+    fids = [model.getFrameId(p["frame"]) for p in fp.points]
+    for m in range(len(s.t)):
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        pin.framesForwardKinematics(model, data, s.q[m])
+        for p in np.flatnonzero(maps.active[s.phase[m]]):
+            M = data.oMf[fids[p]]
+            pos = M.act(np.asarray(fp.points[p]["local"]))
+            fw = maps.A[s.phase[m], p] @ Fs[m, p]
+            f3 = np.array([fw[0], 0.0, fw[1]])
+            jid = model.frames[fids[p]].parentJoint
+            oMi = data.oMi[jid]
+            # the world force at the world point, expressed in the joint frame
+            fj = oMi.actInv(pin.Force(f3, np.cross(pos, f3)))
+            fext[jid] += fj
+        tau = pin.rnea(model, data, s.q[m], s.v[m], s.a[m], fext)
+        out[m] = tau[robot.n_base:]
+    return out
+
+
+def test_qp_forces_refused_with_grid_and_file_checks(tmp_path):
+    with pytest.raises(InputError, match=r"^constraints\.forces"):
+        problem.build(scenario.load(FLEX, quick=True).with_overrides(
+            constraints={"method": "grid", "forces": "qp_forces"}))
+    with pytest.raises(InputError, match="not found"):
+        qp_forces.load(tmp_path)
+    (tmp_path / "forces.json").write_text(json.dumps({"format": "other"}))
+    with pytest.raises(InputError, match="repro-forces"):
+        qp_forces.load(tmp_path)
