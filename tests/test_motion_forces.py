@@ -13,19 +13,23 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.integrate import quad
 
+from repro import studies
 from repro.errors import InputError
-from repro.motion import nlp, pipeline, problem, qp_forces, scenario, trajectory, verify
+from repro.motion import nlp, problem, qp_forces, scenario, trajectory, verify
+from repro.studies._motion_cases import case_scenario
+from repro.studies.forces_2d import QUICK_CONSTRAINTS
 
 FLEX = scenario.scenario_dir() / "2d-flexing.toml"
-QUICK = {"method": "taylor", "intervals_per_span": 1}
 
 
 def _scenario(forces: str) -> scenario.Scenario:
-    return scenario.load(FLEX, quick=True).with_overrides(
-        constraints={**QUICK, "forces": forces})
+    """The forces-2d quick scenario (quick flexing, taylor on one interval per span)."""
+    return case_scenario("2d-flexing", True).with_overrides(
+        constraints={**QUICK_CONSTRAINTS, "forces": forces})
 
 
 @pytest.fixture(scope="module")
@@ -34,15 +38,15 @@ def qp_problem():
 
 
 @pytest.fixture(scope="module")
-def solved(tmp_path_factory, qp_problem):
-    """The closed-form solve, then the qp solve warm-started from it (a feasible point)."""
-    cf = nlp.solve(problem.build(_scenario("closed_form")))
-    out = tmp_path_factory.mktemp("qp")
-    sc = qp_problem.scenario
-    res = pipeline.run_scenario(sc, out_dir=out, certificate=False)
-    # same problem, started at the closed-form optimum and its closed-form forces
-    warm = nlp.Solver(qp_problem).solve(cf.P)
-    return {"cf": cf, "res": res, "warm": warm, "dir": out}
+def study(tmp_path_factory):
+    """The forces-2d experiment, quick: closed form and qp_forces on the quick flexing."""
+    out = tmp_path_factory.mktemp("forces2d")
+    summary = studies.run("forces-2d", out=out, quick=True, show_progress=False)
+    d = out / "paper_results" / "forces_2d_quick"
+    return {"summary": summary, "dir": d, "out": out,
+            "df": pd.read_csv(d / "results.csv"),
+            "qp": d / "trajectories" / "2d-flexing_qp_forces",
+            "cf": d / "trajectories" / "2d-flexing_closed_form"}
 
 
 def test_balance_rows_and_start_point(qp_problem):
@@ -101,39 +105,63 @@ def test_bernstein_gram_is_the_integral():
     assert np.allclose(G, ref, rtol=1e-12, atol=1e-15)
 
 
-def test_qp_solve_balances_and_respects_the_cones(solved, qp_problem):
-    res, cf, warm = solved["res"], solved["cf"], solved["warm"]
-    sol = res.solution
-    assert sol.success, sol.status
-    assert sol.max_violation["balance"] < 1e-8 and sol.max_violation["friction"] < 1e-8
-    # the optimiser's forces satisfy the cones densely (Bernstein condition is sound)
-    fv = res.extras["qp_forces"]
-    assert fv.max_violation["friction"] <= 1e-9 and fv.max_violation["unilaterality"] == 0.0
-    assert fv.fmin_margin >= -1e-9
-    # ... and move away from the closed form (internal forces between feet and hands)
-    assert fv.distance_closed_form > 10.0
-    # the closed-form optimum is feasible for this problem: from it, IPOPT ends lower
-    reg_cf = float(qp_problem.nlp.functions["force_regularization"](
-        qp_problem.nlp.full_x(cf.P)))
+def test_forces_2d_quick_table(study):
+    df = study["df"]
+    assert list(df.forces) == ["closed_form", "qp_forces"]
+    assert df.success.all(), list(df.status)
+    assert (df.scenario == "2d-flexing").all() and (df.constraint_method == "taylor").all()
+    cf, qp = df.iloc[0], df.iloc[1]
+    assert np.isclose(qp.cost_vs_closed_form, qp.cost / cf.cost) and cf.cost_vs_closed_form == 1
+    assert qp.n_variables == cf.n_variables  # control points (forces: extra NLP variables)
+    assert qp.n_constraints > cf.n_constraints  # + the balance equalities
+    assert qp.force_regularization > 0 and np.isnan(cf.force_regularization)
+    assert cf.qp_certificate == "not applicable" and np.isnan(cf.qp_viol_torque_Nm)
+    assert qp.qp_viol_friction_N == 0 and qp.qp_viol_unilaterality_N == 0
+    for f in ("comparison", "flexing_forces"):
+        assert (study["out"] / "figures" / f"forces_2d_{f}_quick.png").stat().st_size > 1e4
+    assert study["summary"]["2d-flexing"]["qp_forces"]["success"]
+    print(df[["forces", "cost", "solve_time_s", "iterations", "viol_torque_Nm",
+              "qp_viol_torque_Nm", "qp_balance_residual_N"]].to_string())
+
+
+def test_qp_solution_satisfies_its_rows(study, qp_problem):
+    """The saved motion and forces, put back into the NLP: balance equalities and the cones
+    hold; and the closed-form optimum (feasible here) leads IPOPT lower."""
+    tr = qp_problem.nlp
+    traj = trajectory.load(study["qp"])
+    fp = qp_forces.load(study["qp"])
+    x = tr.x_from(traj.control_points, fp.coefficients)
+    g = np.asarray(tr.functions["g"](x)).ravel()
+    assert np.abs(g[tr.slices["balance"]]).max() < 1e-8
+    assert g[tr.slices["friction"]].min() > -1e-8
+    assert (g[tr.slices["unilaterality"]] - tr.lbg[tr.slices["unilaterality"]]).min() > -1e-8
+    row = study["df"].iloc[1]
+    assert np.isclose(float(tr.functions["cost"](x)), row.cost, rtol=1e-5)  # CSV: 6 digits
+    # the closed-form solve's motion and forces are a feasible point of this problem
+    P_cf = trajectory.load(study["cf"]).control_points
+    x_cf = tr.full_x(P_cf)
+    g_cf = np.asarray(tr.functions["g"](x_cf)).ravel()
+    assert np.abs(g_cf[tr.slices["balance"]]).max() < 1e-10
+    warm = nlp.Solver(qp_problem).solve(P_cf)
     assert warm.success
-    assert warm.cost + warm.extras["force_regularization"] <= cf.cost + reg_cf
-    print(f"closed form: cost {cf.cost:.1f} ({cf.iterations} it, {cf.solve_time:.1f} s); "
-          f"qp: {sol.cost:.1f} + reg {sol.extras['force_regularization']:.1f} "
-          f"({sol.iterations} it, {sol.solve_time:.1f} s); qp from the closed form: "
-          f"{warm.cost:.1f}")
+    reg_cf = float(tr.functions["force_regularization"](x_cf))
+    cf_cost = float(tr.functions["cost"](x_cf))
+    assert np.isclose(cf_cost, study["df"].iloc[0].cost, rtol=1e-5)
+    assert warm.cost + warm.extras["force_regularization"] <= cf_cost + reg_cf
+    print(f"closed form {cf_cost:.1f} (+ reg {reg_cf:.1f}); qp from it {warm.cost:.1f} "
+          f"(+ reg {warm.extras['force_regularization']:.1f})")
 
 
-def test_qp_forces_verification_is_consistent(solved, qp_problem):
+def test_qp_forces_verification_is_consistent(study, qp_problem):
     """Balance residual: zero at every interval start (the Taylor polynomial is exact
     there), growing like τ^(n+1) inside (the Taylor remainder of D2); the generic
-    QPTorqueFunction equals the Pinocchio-based dense Γ with the corrected forces."""
-    res = solved["res"]
+    QPTorqueFunction equals Pinocchio's rnea with the re-balanced forces."""
     pb = qp_problem
-    traj = trajectory.load(solved["dir"])
-    fp = qp_forces.load(solved["dir"])
-    side = json.loads((solved["dir"] / "trajectory.json").read_text())["contact_model"]
+    traj = trajectory.load(study["qp"])
+    fp = qp_forces.load(study["qp"])
+    row = study["df"].iloc[1]
+    side = json.loads((study["qp"] / "trajectory.json").read_text())["contact_model"]
     assert side["forces"] == "qp_forces" and side["forces_file"] == "forces.json"
-    assert np.array_equal(fp.coefficients, res.solution.extras["forces"])
     s = verify.sample(traj)
     maps = qp_forces._phase_maps(traj, fp)
     i = np.clip(np.clip(np.searchsorted(fp.edges, s.t, side="right") - 1, 0,
@@ -149,8 +177,7 @@ def test_qp_forces_verification_is_consistent(solved, qp_problem):
     worst = np.array([np.abs(r[np.abs(tau - b) < 1.5e-3]).max() for b in bins])
     slope = np.polyfit(np.log(bins), np.log(worst), 1)[0]
     assert pb.order + 0.5 <= slope <= pb.order + 1.8, slope
-    fv = res.extras["qp_forces"]
-    assert np.isclose(fv.balance_force, np.abs(r[:, 1:]).max(), rtol=1e-9)
+    assert np.isclose(row.qp_balance_residual_N, np.abs(r[:, 1:]).max(), rtol=1e-5)
     # Γ with F* = F + K (D2 + W F): generic RNEA on floats vs Pinocchio's rnea with the
     # forces as external forces (a third path, beside verify_forces' Jacobians)
     tf = qp_forces.QPTorqueFunction(traj, fp)
@@ -158,14 +185,17 @@ def test_qp_forces_verification_is_consistent(solved, qp_problem):
     idx = idx[np.min(np.abs(s.t[idx, None] - fp.edges[None, :]), axis=1) > 1e-6]
     g_pin = _dense_torques(traj, fp, s)
     assert np.abs(tf(s.t[idx]) - g_pin[idx]).max() < 1e-8 * np.abs(g_pin).max()
-    assert np.isclose(fv.max_violation["torque"],
+    v = qp_forces.verify_forces(traj, fp, certificate=False)
+    assert np.isclose(v.max_violation["torque"],
                       max(0.0, float(np.max(np.abs(g_pin) - pb.robot.torque_limit))),
                       rtol=1e-9, atol=1e-9)
+    assert np.isclose(v.max_violation["torque"], row.qp_viol_torque_Nm, rtol=1e-5, atol=1e-9)
     # at the interval starts (r = 0, F* = F) the NLP's torque rows (Bernstein coefficient
     # 0 = the value at the start) equal that torque
-    g = np.asarray(pb.nlp.functions["g"](res.solution.extras["x"])).ravel()
-    N, k, na = pb.nlp.torque_layout
-    gam0 = g[pb.nlp.torque_slice].reshape(N, k, na)[:, 0] * pb.nlp.torque_limit
+    tr = pb.nlp
+    g = np.asarray(tr.functions["g"](tr.x_from(traj.control_points, fp.coefficients))).ravel()
+    N, k, na = tr.torque_layout
+    gam0 = g[tr.torque_slice].reshape(N, k, na)[:, 0] * tr.torque_limit
     assert np.abs(gam0 - tf(pb.edges[:-1])).max() < 1e-8 * np.abs(gam0).max()
 
 

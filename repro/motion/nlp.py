@@ -260,6 +260,19 @@ class Transcription:
                              f"{self.n_x} NLP variables, got {x.size}")
         return np.concatenate([x, self.force_start(x)])
 
+    def x_from(self, P: np.ndarray, forces: np.ndarray) -> np.ndarray:
+        """The NLP vector of control points P and force Bernstein coefficients ``forces``
+        (N, order + 1, n_pts, 2) [N] (e.g. a saved motion and its forces file)."""
+        if self.n_force == 0:
+            raise InputError("x_from: the forces are not NLP variables here")
+        F = np.asarray(forces, dtype=float)
+        if F.shape != self.force_index.shape:
+            raise InputError(f"forces: expected shape {self.force_index.shape}, got {F.shape}")
+        xf = np.zeros(self.n_force)
+        sel = self.force_index >= 0
+        xf[self.force_index[sel]] = F[sel] / self.force_scale
+        return np.concatenate([np.asarray(P, dtype=float).reshape(-1), xf])
+
     def force_bernstein(self, x: np.ndarray) -> np.ndarray:
         """(N, order + 1, n_pts, 2) Bernstein coefficients of the local forces (t, n) [N]
         of a full NLP vector (zeros for points not in contact)."""

@@ -100,7 +100,8 @@ class MotionResult:
             "qp_balance_residual_Nm": qd.get("balance_moment_Nm", nan),
             "qp_force_correction_N": qd.get("correction_N", nan),
             "qp_distance_closed_form_N": qd.get("distance_closed_form_N", nan),
-            "qp_certificate": qd.get("certificate", "n/a") if qp is not None else "n/a",
+            "qp_certificate": qd.get("certificate", "not run") if qp is not None
+            else "not applicable",
         }
 
 

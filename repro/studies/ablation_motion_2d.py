@@ -15,8 +15,14 @@ verification with Pinocchio, rigorous certificate of the torque limits):
 * ``contact``: how the contact equalities are imposed (``bernstein`` drift bounds,
   ``edges`` equalities at interval edges, ``eq6`` = the paper's Eq. 6 literally,
   which over-determines the NLP: the build raises and the row says so);
-* ``forces``: ``qp_forces`` (forces as decision variables; refused by
-  :mod:`repro.motion`, which implements the closed form only: the row records it);
+* ``forces``: ``qp_forces`` — the contact forces as decision variables (force
+  polynomials per interval with exact balance equalities and the cones on their
+  Bernstein coefficients, :mod:`repro.motion.qp_forces`) instead of the closed form of
+  Eq. 9.  Its ``viol_*`` columns are, as for every row, the dense verification with the
+  closed-form forces (here: the closed form applied to the qp motion, not the forces
+  the optimiser chose); its ``qp_*`` columns verify the optimiser's forces (dense 1 kHz:
+  balance residual = the Taylor remainder of D2, friction / unilaterality of the
+  polynomials, torques with the exactly balanced corrected forces and their certificate);
 * ``hands_ramp``: time-varying β — the hands' weight ramped over that many seconds
   around their contact switches (:mod:`repro.motion.weights`) instead of the
   paper's constant β.
@@ -102,6 +108,9 @@ def measure(p: dict, seed: int) -> dict:
         table, key, _ = FACTORS[p["ablation"]]
         sc = _override(sc, table, key, p["value"])
     base = {"constraint_method": sc.constraints["method"], "order": sc.constraints["order"],
+            "force_regularization_weight": (sc.constraints["force_regularization"]
+                                            if sc.constraints["forces"] == "qp_forces"
+                                            else 0.0),
             "n_ctrl": sc.spline["n_ctrl"], "degree": sc.spline["degree"],
             "contact": sc.constraints["contact"], "forces": sc.constraints["forces"],
             "hands_ramp_s": float(_current(sc, "contacts", "hands.ramp"))}
@@ -114,7 +123,10 @@ def measure(p: dict, seed: int) -> dict:
     row = res.row()
     keep = ("solve_time_s", "iterations", "cost", "viol_torque_Nm", "viol_position_rad",
             "viol_velocity_rad_s", "viol_friction_N", "viol_unilaterality_N", "drift_m",
-            "certificate", "n_variables", "n_constraints")
+            "certificate", "n_variables", "n_constraints", "force_regularization",
+            "qp_viol_torque_Nm", "qp_viol_friction_N", "qp_viol_unilaterality_N",
+            "qp_viol_friction_corrected_N", "qp_balance_residual_N", "qp_force_correction_N",
+            "qp_distance_closed_form_N", "qp_certificate")
     return {**base, "ipopt_status": row["status"], "success": bool(row["success"]),
             **{k: row[k] for k in keep}, "note": ""}
 
@@ -127,7 +139,11 @@ def figure(df: pd.DataFrame, path) -> None:
     ok["label"] = [f"{a}={v}" if a != "base" else f"base ({m}, n={o})"
                    for a, v, m, o in zip(ok.ablation, ok.value, ok.constraint_method, ok.order,
                                          strict=True)]
-    solved = ok[ok.success.astype(bool)]
+    solved = ok[ok.success.astype(bool)].copy()
+    # a qp_forces row: the torque violation of the forces the optimiser chose
+    if "qp_viol_torque_Nm" in solved:
+        qp = solved.forces.astype(str) == "qp_forces"
+        solved.loc[qp, "viol_torque_Nm"] = solved.loc[qp, "qp_viol_torque_Nm"]
     fig, ax = plt.subplots(1, 4, figsize=(16, 0.32 * len(ok) + 2), sharey=True)
     y = np.arange(len(ok))
     idx = {lab: i for i, lab in enumerate(ok.label)}
@@ -138,7 +154,8 @@ def figure(df: pd.DataFrame, path) -> None:
     ax[1].set_xlabel("cost ∫‖Γ‖² dt")
     ax[2].barh(ys, np.maximum(solved.viol_torque_Nm.astype(float), 1e-12), color="tab:red")
     ax[2].set_xscale("log")
-    ax[2].set_xlabel("verified torque violation [N·m] (1e-12 = none)")
+    ax[2].set_xlabel("verified torque violation [N·m] (1e-12 = none;\n"
+                     "forces=qp_forces: with the optimiser's forces)")
     ax[3].barh(ys, np.maximum(solved.drift_m.astype(float), 1e-12), color="tab:purple")
     ax[3].set_xscale("log")
     ax[3].set_xlabel("verified contact drift [m]")
@@ -154,10 +171,28 @@ def figure(df: pd.DataFrame, path) -> None:
     savefig(fig, path)
 
 
+#: rows recorded when a variant was refused as not implemented (re-run once it is)
+STALE_REFUSAL = "is not implemented yet"
+
+
+def _drop_stale_refusals(path) -> int:
+    """Remove from a resumable table the rows of variants refused as not implemented
+    (e.g. ``forces = qp_forces`` before repro.motion transcribed it), so that the sweep
+    runs them; returns how many rows were dropped."""
+    df = sweeps.load(path)
+    if not len(df) or "note" not in df:
+        return 0
+    stale = df["note"].astype(str).str.contains(STALE_REFUSAL, regex=False)
+    if stale.any():
+        df[~stale].to_csv(path, index=False, float_format="%.6g")
+    return int(stale.sum())
+
+
 def run(ctx: RunContext) -> dict:
     ctx.config.update({"base": "2d-flexing (quick settings)",
                        "factors": {k: v[2] for k, v in FACTORS.items()},
                        "certificate": not ctx.quick})
+    dropped = _drop_stale_refusals(table_path(ctx, "motion_2d"))
     sw = sweeps.Sweep(NAME, cases(ctx.quick), measure, table_path(ctx, "motion_2d"),
                       seed=ctx.seed,
                       title="Ablation: the quick 2D flexing motion, one factor at a time",
@@ -166,12 +201,28 @@ def run(ctx: RunContext) -> dict:
                             "in every row; closed-form forces).  Violations verified densely "
                             "at 1 kHz with Pinocchio; certificate: rigorous Taylor-model "
                             "check of the torque limits.  contact = eq6 is the paper's Eq. 6 "
-                            "taken literally."))
+                            "taken literally.  forces = qp_forces: contact forces as "
+                            "decision variables (force polynomials per interval, exact "
+                            "balance equalities, cones on their Bernstein coefficients, cost "
+                            "+ force_regularization_weight × ∫Σ‖F‖² dt, whose value is "
+                            "force_regularization; cost is the torque part); its viol_* are "
+                            "the closed-form forces applied to its motion, its qp_* the "
+                            "optimiser's forces (qp_viol_torque_Nm: torques with those forces "
+                            "exactly re-balanced; qp_balance_residual_N: the Taylor remainder "
+                            "of D2 they leave; qp_certificate: of those torques)."))
     df = sweeps.run_sweep(sw, show_progress=ctx.show_progress)
     figure(df, figure_path(ctx, "motion_2d"))
     ok = df[df.status == "ok"]
     out = {"sweep": sweeps.summary(df), "table": str(sw.results),
-           "solved": int(ok.success.astype(bool).sum())}
+           "solved": int(ok.success.astype(bool).sum()), "stale_refusals_rerun": dropped}
+    qp = ok[(ok.ablation == "forces") & (ok.value.astype(str) == "qp_forces")]
+    base = ok[ok.ablation == "base"]
+    if len(qp) and len(base) and bool(qp.success.iloc[0]):
+        out["qp_forces"] = {k: (float(qp[k].iloc[0]) if k != "qp_certificate"
+                                else str(qp[k].iloc[0]))
+                            for k in ("cost", "solve_time_s", "qp_viol_torque_Nm",
+                                      "qp_balance_residual_N", "qp_certificate")}
+        out["qp_forces"]["cost_ratio_to_base"] = float(qp.cost.iloc[0] / base.cost.iloc[0])
     eq6 = ok[(ok.ablation == "contact") & (ok.value.astype(str) == "eq6")]
     if len(eq6):
         out["eq6_status"] = str(eq6.ipopt_status.iloc[0])
