@@ -306,6 +306,19 @@ class DistancePolynomials:
             raise InputError("path: 'numpy' gives values only; use 'chebyshev'")
         return self._cheb.jacobian(P)
 
+    def jacobian_blocks(self, P) -> tuple[np.ndarray, np.ndarray]:
+        """Values and dense Jacobian blocks (layout of
+        :meth:`repro.kinematic_paths.ConfigurationPolynomials.jacobian_blocks`;
+        ``support_entries`` gives the (pair, coordinate) of each block column)."""
+        if self.path != "chebyshev":
+            raise InputError("path: 'numpy' gives values only; use 'chebyshev'")
+        return self._cheb.jacobian_blocks(P)
+
+    @property
+    def support_entries(self) -> tuple[np.ndarray, np.ndarray]:
+        """(pair, coordinate) index pairs of the Jacobian blocks' S axis."""
+        return self._cheb.support_entries
+
     def evaluate(self, C: np.ndarray, t) -> np.ndarray:
         """The polynomials ``C`` (from :meth:`values`) at times t (M,) [s] -> (M, n_pairs) [m]."""
         return self._cheb.evaluate(C, t)

@@ -125,8 +125,18 @@ class ConfigurationPolynomials:
                       for i in range(self.n_intervals)])
         return np.einsum("ikj,ijr->ikr", self._W, Y)
 
-    def jacobian(self, P) -> tuple[np.ndarray, sps.csr_array]:
-        """Coefficients and their sparse Jacobian w.r.t. the flattened control points."""
+    @property
+    def support_entries(self) -> tuple[np.ndarray, np.ndarray]:
+        """(output, coordinate) index pairs of the ``support`` mask, in the order of the
+        ``S`` axis of :meth:`jacobian_blocks`."""
+        return self._sr, self._sq
+
+    def jacobian_blocks(self, P) -> tuple[np.ndarray, np.ndarray]:
+        """Coefficients and the dense Jacobian blocks (N, order + 1, S, degree + 1).
+
+        Entry ``[i, k, s, c]`` is d C[i, k, r_s] / d P[first_ctrl[i] + c, j_s] with
+        ``(r_s, j_s) = support_entries[s]``; every other entry is structurally zero.
+        """
         Q = self.node_configurations(P)
         n1 = self.order + 1
         Y = np.empty((self.n_intervals, n1, self.n_out))
@@ -137,6 +147,11 @@ class ConfigurationPolynomials:
                 Y[i, j], JY[i, j] = y, J
         C = np.einsum("ikj,ijr->ikr", self._W, Y)
         blocks = np.einsum("ikj,ijm,ijc->ikmc", self._W, JY[:, :, self._sr, self._sq], self._B)
+        return C, blocks
+
+    def jacobian(self, P) -> tuple[np.ndarray, sps.csr_array]:
+        """Coefficients and their sparse Jacobian w.r.t. the flattened control points."""
+        C, blocks = self.jacobian_blocks(P)
         J = sps.csr_array((blocks.ravel()[self._perm], self._indices, self._indptr),
                           shape=self.shape)
         return C, J

@@ -234,5 +234,20 @@ class PosePolynomials:
         """Values and the sparse Jacobian w.r.t. the flattened control points."""
         return self.cheb.jacobian(P)
 
+    def jacobian_blocks(self, P) -> tuple[np.ndarray, np.ndarray]:
+        """Values and dense Jacobian blocks (N, order + 1, S, degree + 1) (layout of
+        :meth:`repro.kinematic_paths.ConfigurationPolynomials.jacobian_blocks`)."""
+        return self.cheb.jacobian_blocks(P)
+
+    @property
+    def support_entries(self) -> tuple[np.ndarray, np.ndarray]:
+        """(row, coordinate) index pairs of the Jacobian blocks' S axis."""
+        return self.cheb.support_entries
+
+    @property
+    def first_ctrl(self) -> np.ndarray:
+        """(N,) first control point of each interval's window."""
+        return self.cheb.first_ctrl
+
 
 __all__ = ["PosePolynomials", "PoseTarget", "pose_jacobian", "pose_residuals", "targets_at"]

@@ -75,7 +75,7 @@ DEFAULTS: dict[str, Any] = {
         "contact": "bernstein", "contact_coordinates": "pose", "drift_tolerance": 1e-5,
         "margin_rounds": 5, "margin_inflate": 1.25, "certify_order": 6,
         "certify_max_depth": 6, "collision": "exchange", "collision_activation": 0.05,
-        "collision_margin": 0.0, "collision_rounds": 4,
+        "collision_margin": 0.0, "collision_rounds": 4, "drift_continuation": [],
     },
     "cost": {"kind": "torque"},
     "solver": {"max_iter": 300, "tol": 1e-6, "acceptable_tol": 1e-4, "hessian": "exact",
@@ -316,6 +316,15 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     c["collision_margin"] = _num(c["collision_margin"], "constraints.collision_margin",
                                  nonneg=True)
     c["collision_rounds"] = _int(c["collision_rounds"], "constraints.collision_rounds", 1)
+    dc = c["drift_continuation"]
+    if not isinstance(dc, (list, tuple)):
+        raise ScenarioError(f"constraints.drift_continuation: expected a list of tolerances "
+                            f"[m], got {dc!r}")
+    c["drift_continuation"] = [_num(x, f"constraints.drift_continuation[{i}]", positive=True)
+                               for i, x in enumerate(dc)]
+    if any(x <= c["drift_tolerance"] for x in c["drift_continuation"]):
+        raise ScenarioError("constraints.drift_continuation: every stage must be looser than "
+                            "drift_tolerance")
     s["cost"]["kind"] = _choice(s["cost"]["kind"], "cost.kind", COSTS)
     so = s["solver"]
     so["max_iter"] = _int(so["max_iter"], "solver.max_iter", 1)

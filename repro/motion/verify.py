@@ -50,7 +50,7 @@ from repro.motion.trajectory import Trajectory
 
 #: Verified violations below these are reported as satisfied (float rounding) [unit].
 TOLERANCES = {"torque": 1e-6, "position": 1e-9, "velocity": 1e-9, "friction": 1e-6,
-              "unilaterality": 1e-6, "drift": 1e-4}
+              "unilaterality": 1e-6, "drift": 1e-4, "collision": 1e-6}
 
 
 # --------------------------------------------------------------------------- shared setup

@@ -661,6 +661,14 @@ def verify(traj: Trajectory, rate: float = 1000.0, certify_order: int = 6,
         "unilaterality": float(np.max(np.where(act, -fn, -np.inf))),
         "drift": float(np.nanmax(s.drift)),
     }
+    if getattr(robot, "collision_pairs", None):
+        # self-collision: penetration of the closest sphere pair (positive = collision) [m]
+        from repro.collision import distances, sphere_pairs
+
+        t0 = time.perf_counter()
+        d = np.asarray(distances(robot, s.q, sphere_pairs(robot)))
+        marg["collision"] = float(-d.min())
+        times["collision"] = time.perf_counter() - t0
     viol = {k: max(0.0, v) for k, v in marg.items() if k != "drift"}
     viol["drift"] = marg["drift"]
     peak = np.max(np.abs(s.gamma), axis=0) / tau
