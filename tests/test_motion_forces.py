@@ -59,6 +59,9 @@ def test_balance_rows_and_start_point(qp_problem):
     act = sum(int(pb.phases[k].active.sum()) for k in pb.interval_phase)
     assert tr.n_force == 2 * (n + 1) * act
     assert pb.dof == int((~pb.fixed).sum()) + tr.n_force
+    # taylor: the torque rows are the Bernstein coefficients of the degree-2n polynomial
+    # (exact product Taylor_n(J)ᵀ·F); taylor_model keeps the order-n truncation
+    assert tr.torque_layout == (N, 2 * n + 1, pb.robot.n_actuated)
     # W of each phase: the wrench of the local forces at the targets (repro.contact), W K = -I
     from repro.contact import Contact2D, closed_form_2d, wrench_of_forces_2d
 
@@ -145,8 +148,10 @@ def test_qp_solution_satisfies_its_rows(study, qp_problem):
     warm = nlp.Solver(qp_problem).solve(P_cf)
     assert warm.success
     reg_cf = float(tr.functions["force_regularization"](x_cf))
+    # this problem's cost of that point: ∫ΣΓ² of the exact product Taylor_n(J)ᵀ·F instead
+    # of the closed-form NLP's truncated one — close, not equal
     cf_cost = float(tr.functions["cost"](x_cf))
-    assert np.isclose(cf_cost, study["df"].iloc[0].cost, rtol=1e-5)
+    assert abs(cf_cost / study["df"].iloc[0].cost - 1) < 0.05
     assert warm.cost + warm.extras["force_regularization"] <= cf_cost + reg_cf
     print(f"closed form {cf_cost:.1f} (+ reg {reg_cf:.1f}); qp from it {warm.cost:.1f} "
           f"(+ reg {warm.extras['force_regularization']:.1f})")

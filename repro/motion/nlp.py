@@ -37,6 +37,27 @@ Constraint rows per method (``constraints.method``):
 Rows are scaled: torques by Γ_max, forces by m·g, drift by ε.  Position limits
 are variable bounds on the control points of the actuated joints, velocity
 limits linear rows on the derivative control points (convex hull, §1).
+
+Forces as decision variables (``constraints.forces = "qp_forces"``, methods
+``taylor`` / ``taylor_model``): x = [control points, force variables]; the force
+variables are the Bernstein coefficients / (m·g) of an order-n polynomial per interval
+per contact point per local component (:func:`force_layout`); the point function takes
+their Taylor coefficients instead of K; the rows gain the balance equalities
+Bern(D2) + W·Bern(F) = 0 per interval, friction / unilaterality act on the force
+variables directly, and the cost gains w_F ∫Σ‖F‖² dt (:func:`bernstein_gram`).  See
+:mod:`repro.motion.qp_forces` for the formulation, its justification and its
+verification.
+
+Solver: :class:`Solver` builds the CasADi ``nlpsol`` (SX expansion, derivative graphs:
+seconds to tens of seconds) once and reuses it for every solve of the problem
+(multi-start, the ``taylor_model`` margin loop change only x0 and the bounds).
+IPOPT's derivative checker (``solver.derivative_test``) runs at the start point
+(``derivative_test_radius = 0``; IPOPT's own default perturbs it randomly by up to
+10 m / 10 rad within the bounds) and works on the full x (fixed variables included);
+:func:`derivative_entries` parses its report.  Its flags at the default tolerance are
+forward-difference error (truncation (h/2)·|F''| of the rows scaled by 1/ε, rounding of
+rows with large intermediate values), not derivative errors: see
+``tests/test_motion_solver.py``, which bounds every flagged entry.
 """
 
 from __future__ import annotations
@@ -87,8 +108,8 @@ def _obj(m: ca.SX, rows: list[int], factors: list[float]) -> np.ndarray:
     return out
 
 
-def point_function(prob: Problem, order: int, h: float, forces: str = "closed_form"
-                   ) -> ca.Function:
+def point_function(prob: Problem, order: int, h: float, forces: str = "closed_form",
+                   full_product: bool = False) -> ca.Function:
     """CasADi function of one evaluation point (see the module docstring).
 
     Inputs: ``P`` ((degree+1)·nq), ``T`` ((order+3)·(degree+1)), ``K``
@@ -101,6 +122,14 @@ def point_function(prob: Problem, order: int, h: float, forces: str = "closed_fo
     ``fl`` ((order+1)·2 n_pts) (K·D2, or ``F`` itself), ``pose`` ((order+1)·3
     n_frames), ``pts`` ((order+1)·2 n_pts), ``d2`` ((order+1)·3: the planar
     D2 = [My, Fx, Fz] [N·m, N]), ``cost`` (1).
+
+    ``full_product`` (``qp_forces`` only): Σ J_iᵀ A_i F_i is the exact product of the
+    order-n Taylor polynomial of the contact Jacobians with the force polynomial
+    (degree 2n) instead of its truncation at order n, and ``gam`` has (2·order+1)·n_act
+    entries: Γ_free's order-n Taylor polynomial minus that product.  The truncation
+    drops J_k F_j τ^(k+j) for k + j > n, terms that grow with the force polynomial's
+    high coefficients — which the optimiser controls: with the truncation it can make
+    the true torques exceed the limits its rows see (measured on 2d-sit-to-stand).
     """
     if forces not in ("closed_form", "qp_forces"):
         raise InputError(f"forces: 'closed_form' or 'qp_forces', got {forces!r}")
@@ -145,9 +174,28 @@ def point_function(prob: Problem, order: int, h: float, forces: str = "closed_fo
             fz = A[p][1][0] * loc[0] + A[p][1][1] * loc[1]
             fw[k, p] = [fx, ca.SX(0.0), fz]
     pts = [ContactPoint(pt.frame, pt.local) for pt in prob.points]
-    gcf = generalized_contact_forces(model, qj, pts, Jet(fw))
-    gam = g - gcf[nb:]
-    gc = np.asarray(gam.coefficients)  # (n + 1, na)
+    if qp and full_product:
+        from repro.dynamics import contact_jacobians
+
+        Jc = np.asarray(contact_jacobians(model, qj, pts).coefficients)  # (n+1, npt, 3, nv)
+        nv = Jc.shape[-1]
+        G = np.empty((2 * n + 1, nv), dtype=object)
+        G[:] = ca.SX(0.0)
+        for p in range(npt):
+            for k in range(n + 1):
+                for j in range(n + 1):
+                    for v in range(nb, nv):
+                        G[k + j, v] = G[k + j, v] + Jc[k, p, 0, v] * fw[j, p][0] \
+                            + Jc[k, p, 2, v] * fw[j, p][2]
+        gfree = np.asarray(g.coefficients)  # (n + 1, na)
+        gc = np.empty((2 * n + 1, na), dtype=object)
+        for k in range(2 * n + 1):
+            for r in range(na):
+                gc[k, r] = (gfree[k, r] if k <= n else ca.SX(0.0)) - G[k, nb + r]
+    else:
+        gcf = generalized_contact_forces(model, qj, pts, Jet(fw))
+        gam = g - gcf[nb:]
+        gc = np.asarray(gam.coefficients)  # (n + 1, na)
     poses = []
     for f in frames:
         R, pos = frame_placement(model, qj, robot.contact_frames[f].frame)
@@ -166,7 +214,8 @@ def point_function(prob: Problem, order: int, h: float, forces: str = "closed_fo
             cost = cost + poly_integral(sq, 0.0, h)
     d2c = np.stack([np.asarray(x, dtype=object) for x in d2], axis=1)  # (n + 1, 3)
     f = ca.Function(
-        f"motion_point_o{order}{'_qp' if qp else ''}", [Pw, Tw, Kw, Aw],
+        f"motion_point_o{order}{'_qp' if qp else ''}{'_full' if full_product else ''}",
+        [Pw, Tw, Kw, Aw],
         [ca.vertcat(*gc.reshape(-1)), ca.vertcat(*fl.reshape(-1)),
          ca.vertcat(*pose_c.reshape(-1)), ca.vertcat(*pc.reshape(-1)),
          ca.vertcat(*d2c.reshape(-1)), cost],
@@ -317,17 +366,18 @@ def _kron_rows(M: np.ndarray, m: int) -> ca.DM:
 
 
 def _map_points(prob: Problem, x: ca.MX, times: np.ndarray, order: int, h: float,
-                phase: np.ndarray, cache: dict, forces: ca.MX | None = None
-                ) -> dict[str, ca.MX]:
+                phase: np.ndarray, cache: dict, forces: ca.MX | None = None,
+                full_product: bool = False) -> dict[str, ca.MX]:
     """Outputs of the point function mapped over ``times`` (columns).
 
     ``forces``: ((order+1)·2 n_pts, m) Taylor coefficients of the local forces at each
     point (``qp_forces``); None: the closed form K·D2 with the interval's map.
+    ``full_product``: see :func:`point_function`.
     """
     mode = "closed_form" if forces is None else "qp_forces"
-    key = (order, h, mode)
+    key = (order, h, mode, full_product)
     if key not in cache:
-        cache[key] = point_function(prob, order, h, mode)
+        cache[key] = point_function(prob, order, h, mode, full_product)
     f = cache[key]
     sp = prob.spline
     d, nq = sp.degree, prob.nq
@@ -389,7 +439,12 @@ def transcribe(prob: Problem) -> Transcription:
         S = ca.DM(ca.Sparsity.triplet(N * R, n_p + n_force, flat, var), mg)
         FB = ca.reshape(ca.mtimes(S, x), R, N)
         FT = ca.mtimes(_kron_rows(bernstein.bernstein_matrix(n, h), 2 * npt), FB)
-    iv = _map_points(prob, x, starts, n, h, prob.interval_phase, cache, forces=FT)
+    # qp_forces with the paper's method: Jᵀ F as the exact product (degree 2n, see
+    # point_function); with taylor_model the order-n truncation, whose remainder (the
+    # dropped J_k F_j terms included) the rigorous margins of the loop measure
+    full = qp and method == "taylor"
+    iv = _map_points(prob, x, starts, n, h, prob.interval_phase, cache, forces=FT,
+                     full_product=full)
     tau_max = np.asarray(robot.torque_limit, dtype=float)
 
     # ---- values used by the constraint families, per method
@@ -398,7 +453,12 @@ def transcribe(prob: Problem) -> Transcription:
             return ca.mtimes(_kron_rows(Mb, m), iv[name])  # ((n+1) m, N)
         src_phase = prob.interval_phase
         n_pts_eval, k_per = N, n + 1
-        gam_b, fl_b = bern("gam", na), (FB if qp else bern("fl", 2 * npt))
+        fl_b = FB if qp else bern("fl", 2 * npt)
+        if full:
+            gam_b = ca.mtimes(_kron_rows(bernstein.conversion_matrix(2 * n, h), na), iv["gam"])
+            k_tau = 2 * n + 1
+        else:
+            gam_b, k_tau = bern("gam", na), n + 1
         pose_b, pts_b = bern("pose", 3 * len(frames)), bern("pts", 2 * npt)
         label = f"Bernstein coefficients of the order-{n} Taylor polynomials, {N} intervals"
     elif method == "chebyshev":
@@ -417,6 +477,7 @@ def transcribe(prob: Problem) -> Transcription:
         src_phase = prob.interval_phase
         n_pts_eval, k_per = N, n + 1
         gam_b, fl_b = bern("gam", na), bern("fl", 2 * npt)
+        k_tau = n + 1
         pose_b, pts_b = bern("pose", 3 * len(frames)), bern("pts", 2 * npt)
         label = (f"Bernstein coefficients of the degree-{n} Chebyshev interpolants, "
                  f"{N} intervals")
@@ -427,6 +488,7 @@ def transcribe(prob: Problem) -> Transcription:
         pv = _map_points(prob, x, ts, 0, 0.0, ph, cache)
         src_phase = ph
         n_pts_eval, k_per = G_n, 1
+        k_tau = 1
         gam_b, fl_b, pose_b, pts_b = pv["gam"], pv["fl"], pv["pose"], pv["pts"]
         label = f"values at {G_n} uniform samples"
 
@@ -468,12 +530,15 @@ def transcribe(prob: Problem) -> Transcription:
 
     torque_slice = torque_layout = None
     if cons["torque_limits"]:
-        scale = ca.DM(np.tile(1.0 / tau_max, k_per))
+        scale = ca.DM(np.tile(1.0 / tau_max, k_tau))
         expr = gam_b * ca.repmat(scale, 1, n_pts_eval)
-        add("torque", "inequality", expr, -np.ones(n_pts_eval * k_per * na),
-            np.ones(n_pts_eval * k_per * na), "N·m / Γ_max", f"|Γ| <= Γ_max on the {label}")
+        tlabel = (f"Bernstein coefficients of the degree-{2 * n} polynomials Taylor_{n}"
+                  f"(Γ_free) − Taylor_{n}(J)ᵀ·F (exact product with the force polynomials), "
+                  f"{N} intervals" if full else label)
+        add("torque", "inequality", expr, -np.ones(n_pts_eval * k_tau * na),
+            np.ones(n_pts_eval * k_tau * na), "N·m / Γ_max", f"|Γ| <= Γ_max on the {tlabel}")
         torque_slice = slices.get("torque")
-        torque_layout = (n_pts_eval, k_per, na)
+        torque_layout = (n_pts_eval, k_tau, na)
 
     if cons["friction"]:
         # rows per evaluation point: active points only
@@ -769,6 +834,12 @@ def _parse_timing(text: str) -> dict[str, float]:
 
 class Solver:
     """An IPOPT solver built once for a transcription (re-solved with new bounds).
+
+    The CasADi ``nlpsol`` is built on the first :meth:`solve` and reused by every later
+    one (``Solution.extras["t_construct"]`` is 0 and ``["solver_reused"]`` True for
+    them); each solve's IPOPT log is ``log_dir/ipopt_NN.log``.  On 2d-flexing with
+    ``taylor_model`` (2 solves) this halves the construction time (measured: quick
+    9.6 s -> 4.8 s, full 45.5 s -> 25.8 s; same iterates).
 
     Args:
         prob: the problem; log_dir: where IPOPT logs go (default: a temp dir);

@@ -102,6 +102,10 @@ class MotionResult:
             "qp_distance_closed_form_N": qd.get("distance_closed_form_N", nan),
             "qp_certificate": qd.get("certificate", "not run") if qp is not None
             else "not applicable",
+            "qp_active_torque_limits": (";".join(
+                nm for nm, p in zip(self.problem.robot.joint_names, qp.peak_torque_ratio,
+                                    strict=True) if p >= 0.98) or "none")
+            if qp is not None else "not applicable",
         }
 
 

@@ -36,6 +36,12 @@ contact: its points move rigidly):
 * ``"eq6"``: the paper's Eq. 6 literally: a_0 = target and a_k = 0 (k = 1..n)
   for every Taylor coefficient on every interval (over-determined: raises).
 
+Contact forces (``constraints.forces``): ``"closed_form"`` (Eq. 9, the map K of each
+phase / interval) or ``"qp_forces"`` (force polynomials as decision variables with the
+balance W·F + D2 = 0, :mod:`repro.motion.qp_forces`); with ``qp_forces`` the degrees of
+freedom include the force variables and the balance equalities enter the count / rank
+check (they are always of full rank: W ⊗ I per interval).
+
 Only planar robots (``hrp2_2d``) are transcribed here; 3D robots raise
 InputError (the 3D transcription is issue 9's).
 """

@@ -22,7 +22,14 @@ interval of the constraint grid: the Bernstein coefficients of its local compone
   "inner pyramid" is the cone itself; a force polynomial whose Bernstein coefficients
   are in the convex cone stays in it on the whole interval — sound, continuous);
 * the torques Γ = Γ_free − [Σ_i J_iᵀ A_i F_i]_actuated (Eq. 7, first row) with these
-  polynomials, on the Bernstein coefficients of their order-n Taylor polynomials;
+  polynomials, on Bernstein coefficients: with ``method = "taylor"`` of the degree-2n
+  polynomial Taylor_n(Γ_free) − Taylor_n(J)ᵀ·A·F (the product with the force polynomial
+  kept exact); with ``"taylor_model"`` of the order-n Taylor polynomial of Γ, whose full
+  remainder the rigorous margins of the loop measure.  Truncating the product at order
+  n, as the paper's method does for the closed form, drops J_k F_j τ^(k+j) (k + j > n):
+  terms that grow with the force polynomial's high coefficients, which the optimiser
+  chooses — on 2d-sit-to-stand it then found oscillating forces for which the true
+  torques exceeded the limits by 10 N·m while every row held;
 
 and the cost gains w_F ∫ Σ_i ‖F_i‖² dt (``constraints.force_regularization`` = w_F [m²],
 exact through the Bernstein Gram matrix): without it the internal forces that produce no

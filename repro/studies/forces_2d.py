@@ -53,7 +53,7 @@ COLUMNS = (
     "qp_viol_torque_Nm", "qp_viol_friction_N", "qp_viol_unilaterality_N",
     "qp_viol_friction_corrected_N", "qp_balance_residual_N", "qp_balance_residual_Nm",
     "qp_force_correction_N", "qp_distance_closed_form_N", "qp_certificate",
-    "active_torque_limits", "verify_time_s", "wall_time_s")
+    "active_torque_limits", "qp_active_torque_limits", "verify_time_s", "wall_time_s")
 
 
 def scenarios(ctx) -> list[tuple[str, str, Any]]:
@@ -104,7 +104,9 @@ def run(ctx) -> dict:
             "N·m]; friction/unilaterality of the polynomials; torques and their certificate "
             "with the exactly re-balanced forces F* = F + K(D2 + WF), whose friction is "
             "qp_viol_friction_corrected_N; qp_force_correction_N = max |F* − F|; "
-            "qp_distance_closed_form_N = max |F − K·D2|. Rows with success = False are "
+            "qp_distance_closed_form_N = max |F − K·D2|; active_torque_limits: peak |Γ| >= 98 % of "
+            "the limit with the closed-form forces, qp_active_torque_limits: with F*. Rows "
+            "with success = False are "
             "FAILED solves (status given): not results. Times on this machine (2 cores "
             "shared); t_construct_s: building the IPOPT solver (once per solve here).")
     write_table(df, ctx.results_dir / "results.csv",
