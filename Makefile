@@ -17,7 +17,7 @@ RUN = MPLBACKEND=Agg $(PY)
 .DEFAULT_GOAL := help
 .PHONY: help venv all test lint clean check check-reference report ablations paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
-        bench-dynamics 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d
+        bench-dynamics 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d
 
 help: ## list every target with what it does
 	@grep -E '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -35,7 +35,7 @@ venv: $(STAMP) ## create .venv with the package and its dev tools
 # The main job: every figure and results table at default settings, then the
 # generated report.  About 25 min on 2 cores (see README); ablations are in `make paper`.
 EXPERIMENTS := bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
-               bench-dynamics 2d motion-2d peer-drake
+               bench-dynamics 2d motion-2d flexing peer-drake
 all: $(EXPERIMENTS) ## regenerate every figure and results table (default settings) and the report
 	$(MAKE) report
 
@@ -64,6 +64,8 @@ ablations: $(STAMP) ## ablation sweeps (resumable; JOBS=N, DASK=ADDRESS, FRESH=1
 # ablations, then the report.
 paper: ## everything at full resolution + ablations + report (long)
 	$(MAKE) all
+	$(MAKE) flexing-full
+	$(MAKE) forces-2d
 	$(MAKE) ablations
 	$(MAKE) report
 
@@ -143,6 +145,26 @@ paper_results/2d_reach_wall/run.json: experiments/2d_reach_wall.py experiments/s
 motion-2d: paper_results/motion_2d/run.json ## 2D cases x constraint methods, verified (the comparison table)
 paper_results/motion_2d/run.json: experiments/motion_2d.py $(SCENARIOS) $(PKG) $(STAMP)
 	$(RUN) experiments/motion_2d.py
+
+# Closed-form forces (the paper, Eq. 9) vs forces as decision variables (qp_forces) on the
+# 2D cases, both verified (issue 8).  paper_results/forces_2d/, figures/forces_2d_*.png.
+# About 8.5 min: part of `make paper`.
+forces-2d: paper_results/forces_2d/run.json ## 2D cases: closed-form forces vs forces as NLP variables
+paper_results/forces_2d/run.json: experiments/forces_2d.py $(SCENARIOS) $(PKG) $(STAMP)
+	$(RUN) experiments/forces_2d.py
+
+# Fig. 1 / §3 (issue 9): HRP-2 (and Talos) lean both hands on a table and come back,
+# 3D transcription (repro.motion.nlp3d) with taylor / chebyshev / grid / taylor_model,
+# every solution verified.  paper_results/flexing/, figures/flexing_*.png.
+flexing: paper_results/flexing/run.json ## Fig. 1: HRP-2/Talos flexing motion (3D, coarse spline), verified
+paper_results/flexing/run.json: experiments/flexing.py experiments/scenarios/flexing-hrp2.toml experiments/scenarios/flexing-talos.toml $(PKG) $(STAMP)
+	$(RUN) experiments/flexing.py
+
+# The same at the scenario files' resolution with every method + the tractability table
+# (part of `make paper`; long).
+flexing-full: paper_results/flexing_full/run.json ## Fig. 1 at full resolution, every method (long)
+paper_results/flexing_full/run.json: experiments/flexing_full.py experiments/scenarios/flexing-hrp2.toml experiments/scenarios/flexing-talos.toml $(PKG) $(STAMP)
+	$(RUN) experiments/flexing_full.py
 
 # Issue 11: Drake's KinematicTrajectoryOptimization (effort bounds at N sample
 # times) versus repro's taylor / taylor_model torque rows on the same fixed-base

@@ -407,19 +407,44 @@ def _weights(r: Results) -> Evidence:
 
 
 def _flexing(r: Results) -> Evidence:
-    df = r.table_with("flexing", "constraint_method", "status")
-    if "success" not in df:
-        df["success"] = df.status.astype(str).str.contains("Succeeded|success|optimal")
-    lines = ["- `paper_results/flexing/` (issue 9):"]
+    df = r.table_with("flexing", "robot", "constraint_method", "status", "success")
+    lines = ["- `paper_results/flexing/` (issue 9; scenarios `experiments/scenarios/"
+             "flexing-{hrp2,talos}.toml`), every solution verified by 1 kHz Pinocchio "
+             "sampling with the closed-form forces, the rigorous certificate of the torque "
+             "limits and an SOCP balance check:"]
     for _, row in df.iterrows():
-        lines.append("  - " + ", ".join(f"{k} {row[k]}" for k in
-                                        ("robot", "constraint_method", "status", "solve_time_s",
-                                         "viol_torque_Nm", "certificate") if k in row))
-    ok = bool(df.success.any())
-    return Evidence("reproduced with caveats" if ok else "not reproduced", lines,
-                    [("flexing_snapshots.png", "Fig. 1 reproduced")],
-                    ["The paper gives no number for this motion; the verdict says whether a "
-                     "motion of this kind was generated and verified."])
+        ok = bool(row["success"])
+        lines.append(
+            f"  - {row['robot']} {row['constraint_method']}: "
+            + ("solved" if ok else f"**FAILED** ({row['status']})")
+            + f" in {g(row['solve_time_s'])} s, {int(row['iterations'])} iterations; "
+            f"verified torque violation {g(row['viol_torque_Nm'])} N·m, friction "
+            f"{g(row['viol_friction_N'])} N, drift {g(row['drift_m'])} m, closest sphere "
+            f"pair {g(row.get('min_distance_m', float('nan')))} m; certificate "
+            f"{row['certificate']}; dynamic ratio {g(row['dynamic_ratio'])}; active torque "
+            f"limits: {row['active_torque_limits']}")
+    solved = df[df["success"].astype(bool)]
+    paper = solved[(solved["robot"] == "hrp2") & (solved["constraint_method"] == "taylor")]
+    cav = ["The paper gives no number for this motion; the verdict says whether a motion "
+           "of this kind was generated and verified, on a reconstructed HRP-2 model.",
+           "Contacts are imposed as Bernstein drift bounds on minimal coordinates, not "
+           "Eq. 6; the drift tolerance of the quick (CI) variant is 0.3 mm."]
+    if len(paper) and (paper["certificate"].astype(str) != "proved").any():
+        cav.append("The paper-method (taylor) solution is NOT certified: its torque rows "
+                   "bound the Taylor polynomial, not the torque (Eq. 5 caveat).")
+    if not len(solved):
+        verdict = "not reproduced"
+    elif len(paper):
+        verdict = "reproduced with caveats"
+    else:
+        verdict = "reproduced with caveats"
+        cav.append("The paper's own method (taylor on hrp2) did not produce a solved motion; "
+                   "only other configurations did.")
+    return Evidence(verdict, lines, [("flexing_snapshots.png", "Fig. 1 reproduced (label "
+                                      "says which configuration)"),
+                                     ("flexing_torques.png", "torques and row bounds"),
+                                     ("flexing_forces.png", "forces: closed form, QP, SOCP")],
+                    cav)
 
 
 def _motion_2d(r: Results) -> Evidence:

@@ -150,3 +150,26 @@ def test_bad_inputs_name_the_problem(cheb):
         sc.with_overrides(constraints={"drift_continuation": [1e-6]})
     with pytest.raises(ScenarioError, match="collision"):
         sc.with_overrides(constraints={"collision": "sometimes"})
+
+
+def test_kinematic_constraint_hessian_matches_differences_of_the_jacobian(cheb):
+    pb = cheb
+    P = _point(pb, 13)
+    tr = nlp3d.Transcription3D(pb, nlp3d.collision_minima(pb, P) < 0.08)
+    x = tr.x_of(P)
+    rng = np.random.default_rng(4)
+    lam = np.zeros(tr.ng)
+    for fam in ("drift", "collision"):
+        sl = tr.slices[fam]
+        lam[sl] = rng.standard_normal(sl.stop - sl.start)
+    H = tr.constraint_hessian(x, lam)
+    assert np.allclose(H, H.T, atol=1e-9 * np.abs(H).max())
+    h = 1e-6
+    for c in rng.choice(tr.nx, 5, replace=False):
+        e = np.zeros(tr.nx)
+        e[c] = h
+        gp = _jac(tr, tr.evaluate(x + e, True)).T @ lam
+        gm = _jac(tr, tr.evaluate(x - e, True)).T @ lam
+        # only the kinematic rows carry λ here, so this is their curvature alone
+        fd = (gp - gm) / (2 * h)
+        assert np.max(np.abs(fd - H[:, c])) <= 1e-5 * max(1.0, np.abs(H[:, c]).max())

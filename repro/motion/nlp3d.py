@@ -385,6 +385,65 @@ class Transcription3D:
             out["hess"] = hess[np.ix_(self.free, self.free)]
         return out
 
+    def constraint_hessian(self, x: np.ndarray, lam: np.ndarray) -> np.ndarray:
+        """Σ λ_r ∇² g_r over the drift and collision rows (free × free) — exact for the
+        Chebyshev interpolants of the kinematic rows: their values at the nodes are
+        y(q(t_ij)) with q linear in P, so the Hessian is Σ_ij B_ijᵀ ∇²_q(μ_ij · y) B_ij
+        (∇²_q from CasADi on the generic kinematics, built once).  The torque and force
+        rows' curvature is not included (no second derivatives of the dynamics)."""
+        prob = self.prob
+        P = self.P_of(x)
+        lam = np.asarray(lam, dtype=float).ravel()
+        Hfull = np.zeros((prob.n_params, prob.n_params))
+        Tk = self._bern_kin  # (N, n1 k, n1 m)
+        parts = [("drift", prob.pose, self.pose_rowid, self.pose_scale)]
+        if self.coll_rowid is not None:
+            parts.append(("collision", prob.distances, self.coll_rowid,
+                          np.full(prob.distances.n_pairs, 1.0 / DISTANCE_UNIT)))
+        for name, poly, rowid, scale in parts:
+            L = np.where(rowid >= 0, lam[np.maximum(rowid, 0)], 0.0)  # (N, n1 m, n_out)
+            if not np.any(L):
+                continue
+            cheb = poly.cheb if hasattr(poly, "cheb") else poly._cheb
+            W, B = cheb._W, cheb._B  # (N, k, j), (N, j, c)
+            mu = np.einsum("imr,ikm,ikj->ijr", L, Tk, W) * scale[None, None, :]
+            Q = cheb.node_configurations(P)  # (N, j, nq)
+            fh = self._kin_hessian(name)
+            Hq = np.asarray(fh(Q.reshape(-1, self.nq).T, mu.reshape(-1, mu.shape[-1]).T))
+            Hq = Hq.reshape(self.nq, -1, self.nq).transpose(1, 0, 2).reshape(
+                self.N, self.n1, self.nq, self.nq)
+            first = np.asarray(cheb.first_ctrl)
+            Wd = self.d1 * self.nq
+            blocks = np.einsum("ijc,ijd,ijab->icadb", B, B, Hq).reshape(self.N, Wd, Wd)
+            for i in range(self.N):
+                a = first[i] * self.nq
+                Hfull[a:a + Wd, a:a + Wd] += blocks[i]
+        return Hfull[np.ix_(self.free, self.free)]
+
+    def _kin_hessian(self, name: str):
+        """CasADi map over nodes of (q, μ) -> ∇²_q (μ · y(q)) for the pose residuals
+        (``drift``) or the sphere-pair distances (``collision``); built once."""
+        cache = self.__dict__.setdefault("_kh", {})
+        if name not in cache:
+            from repro import taylor
+            from repro.collision import distances
+            from repro.motion.contact3d import pose_residuals
+
+            prob = self.prob
+            q = ca.SX.sym("q", self.nq)
+            jet = taylor.Jet(np.array([[q[i] for i in range(self.nq)]], dtype=object))
+            if name == "drift":
+                y = pose_residuals(prob.robot, jet, prob.pose.targets)
+            else:
+                y = distances(prob.robot, jet, prob.distances.pairs)
+            c = np.asarray(y.coefficients)[0]
+            Y = ca.vertcat(*[c[k] for k in range(c.shape[-1])])
+            lam = ca.SX.sym("mu", Y.shape[0])
+            H = ca.hessian(ca.dot(lam, Y), q)[0]
+            cache[name] = ca.Function(f"hess_{name}", [q, lam], [ca.densify(H)]).map(
+                self.N * self.n1)
+        return cache[name]
+
     @property
     def _bern_kin(self) -> np.ndarray:
         """Bernstein transform for the kinematic rows (always Bernstein, also for grid)."""
@@ -435,7 +494,8 @@ class _Oracle:
         return v
 
 
-def _callbacks(tr: Transcription3D, oracle: _Oracle, gauss_newton: bool, damping: float):
+def _callbacks(tr: Transcription3D, oracle: _Oracle, gauss_newton: bool, damping: float,
+               kinematic_curvature: bool = True):
     nx, ng, sp = tr.nx, tr.ng, tr.sparsity
     dense_x = ca.Sparsity.dense(nx, 1)
 
@@ -533,9 +593,12 @@ def _callbacks(tr: Transcription3D, oracle: _Oracle, gauss_newton: bool, damping
         def get_sparsity_out(self, i): return triu
 
         def eval(self, arg):
-            v = oracle(np.asarray(arg[0]).ravel(), True)
+            x = np.asarray(arg[0]).ravel()
+            v = oracle(x, True)
             sig = float(arg[2])
             Hm = v["hess"] * (sig / oracle.cost_ref)  # symmetric
+            if kinematic_curvature:
+                Hm = Hm + tr.constraint_hessian(x, np.asarray(arg[3]).ravel())
             Hm[np.diag_indices(nx)] += damping
             return [ca.DM(triu, Hm[tril])]
 
@@ -555,7 +618,13 @@ def _ipopt_solve(tr: Transcription3D, x0: np.ndarray, opts: dict, log: Path,
           "tol": float(opts["tol"]), "acceptable_tol": float(opts["acceptable_tol"]),
           "print_level": int(opts["print_level"]) if show_progress else 0,
           "output_file": str(log), "file_print_level": 5, "print_timing_statistics": "yes",
-          "nlp_scaling_method": "gradient-based", "sb": "yes", "mu_strategy": "adaptive"}
+          "nlp_scaling_method": "gradient-based", "sb": "yes", "mu_strategy": "adaptive",
+          # the Gauss-Newton tail converges linearly: stop after 5 consecutive iterates
+          # within acceptable_tol (IPOPT's default waits 15)
+          "acceptable_iter": 5,
+          # rows are scaled (drift in mm, torques in fractions of the limit, forces in m g):
+          # 1e-3 is 1 um, 0.1 % of a limit, 0.6 N; the verification measures the true values
+          "constr_viol_tol": 1e-3}
     if not gn:
         ip["hessian_approximation"] = "limited-memory"
     o = {"ipopt": ip, "print_time": False, "error_on_fail": False}
@@ -636,7 +705,11 @@ def solve3d(prob: Problem3D, log_dir: str | Path | None = None, show_progress: b
 
     def run(tr, x):
         count[0] += 1
-        sol, v = _ipopt_solve(tr, x, opts, log_dir / f"ipopt_{count[0]:02d}.log",
+        o = opts
+        if drift_override[0] is not None:  # an intermediate continuation stage: a warm start
+            o = {**opts, "tol": max(opts["tol"], 1e-3), "acceptable_tol": max(
+                opts["acceptable_tol"], 1e-2)}
+        sol, v = _ipopt_solve(tr, x, o, log_dir / f"ipopt_{count[0]:02d}.log",
                               show_progress, cost_ref)
         sols.append(sol)
         return sol
@@ -672,14 +745,13 @@ def solve3d(prob: Problem3D, log_dir: str | Path | None = None, show_progress: b
                 break
         return sol
 
-    # continuation on the drift tolerance: looser stages first (warm starts), then ε
+    # continuation on the drift tolerance: looser stages first (warm starts, solved to
+    # tol 1e-3 only), then ε; a failed stage still warm-starts the next one
     eps = float(cons["drift_tolerance"])
     for stage in sorted(cons["drift_continuation"], reverse=True):
         drift_override[0] = stage
-        sol = exchange(None)
+        exchange(None)
         records[-1]["drift_stage_m"] = stage
-        if not sol.success:
-            break
     drift_override[0] = None
     if cons["method"] == "taylor_model":
         sol = _margin_loop3d(prob, exchange, records)
