@@ -160,9 +160,9 @@ flexing: paper_results/flexing/run.json ## Fig. 1: HRP-2/Talos flexing motion (3
 paper_results/flexing/run.json: experiments/flexing.py experiments/scenarios/flexing-hrp2.toml experiments/scenarios/flexing-talos.toml $(PKG) $(STAMP)
 	$(RUN) experiments/flexing.py
 
-# The same at the scenario files' resolution with every method + the tractability table
+# The same with every method (hrp2) and on talos + the tractability table
 # (part of `make paper`; long).
-flexing-full: paper_results/flexing_full/run.json ## Fig. 1 at full resolution, every method (long)
+flexing-full: paper_results/flexing_full/run.json ## Fig. 1 with every method on hrp2, and talos (long)
 paper_results/flexing_full/run.json: experiments/flexing_full.py experiments/scenarios/flexing-hrp2.toml experiments/scenarios/flexing-talos.toml $(PKG) $(STAMP)
 	$(RUN) experiments/flexing_full.py
 
