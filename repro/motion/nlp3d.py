@@ -494,117 +494,70 @@ class _Oracle:
         return v
 
 
+class _Fn(ca.Callback):
+    """A one-output CasADi callback with fixed sparsities, optionally with a Jacobian
+    callback (built by ``jac(name)``) of structural sparsity ``jac_sparsity``."""
+
+    def __init__(self, name: str, sp_in: list, sp_out, fn, jac=None, jac_sparsity=None,
+                 names_in: list[str] | None = None, name_out: str | None = None):
+        ca.Callback.__init__(self)
+        self._sp_in, self._sp_out, self._fn = sp_in, sp_out, fn
+        self._jacf, self._jsp = jac, jac_sparsity
+        self._names_in, self._name_out = names_in, name_out
+        self.construct(name, {})
+
+    def get_n_in(self): return len(self._sp_in)
+    def get_n_out(self): return 1
+    def get_sparsity_in(self, i): return self._sp_in[i]
+    def get_sparsity_out(self, i): return self._sp_out
+    def get_name_in(self, i): return self._names_in[i] if self._names_in else f"i{i}"
+    def get_name_out(self, i): return self._name_out or f"o{i}"
+    def eval(self, arg): return [self._fn(*arg)]
+    def has_jacobian(self): return self._jacf is not None
+    def has_jac_sparsity(self, oind, iind): return self._jsp is not None
+    def get_jac_sparsity(self, oind, iind, symmetric): return self._jsp
+
+    def get_jacobian(self, name, inames, onames, opts):
+        self._jac = self._jacf(name)
+        return self._jac
+
+
 def _callbacks(tr: Transcription3D, oracle: _Oracle, gauss_newton: bool, damping: float,
                kinematic_curvature: bool = True):
     nx, ng, sp = tr.nx, tr.ng, tr.sparsity
-    dense_x = ca.Sparsity.dense(nx, 1)
+    dx = ca.Sparsity.dense(nx, 1)
+    one = ca.Sparsity.dense(1, 1)
 
-    class JacG(ca.Callback):
-        def __init__(self, name):
-            ca.Callback.__init__(self)
-            self.construct(name, {})
+    def vec(a):
+        return np.asarray(a).ravel()
 
-        def get_n_in(self): return 2
-        def get_n_out(self): return 1
+    def jac_g(name):
+        return _Fn(name, [dx, ca.Sparsity.dense(ng, 1)], sp,
+                   lambda x, _: ca.DM(sp, oracle(vec(x), True)["jac"]))
 
-        def get_sparsity_in(self, i):
-            return dense_x if i == 0 else ca.Sparsity.dense(ng, 1)
-
-        def get_sparsity_out(self, i): return sp
-
-        def eval(self, arg):
-            v = oracle(np.asarray(arg[0]).ravel(), True)
-            return [ca.DM(sp, v["jac"])]
-
-    class Gfun(ca.Callback):
-        def __init__(self, name):
-            ca.Callback.__init__(self)
-            self.construct(name, {})
-
-        def get_n_in(self): return 1
-        def get_n_out(self): return 1
-        def get_sparsity_in(self, i): return dense_x
-        def get_sparsity_out(self, i): return ca.Sparsity.dense(ng, 1)
-
-        def eval(self, arg):
-            return [oracle(np.asarray(arg[0]).ravel(), False)["g"]]
-
-        def has_jacobian(self): return True
-        def has_jac_sparsity(self, oind, iind): return True
-        def get_jac_sparsity(self, oind, iind, symmetric): return sp
-
-        def get_jacobian(self, name, inames, onames, opts):
-            self._jac = JacG(name)
-            return self._jac
-
-    class GradF(ca.Callback):
-        def __init__(self, name):
-            ca.Callback.__init__(self)
-            self.construct(name, {})
-
-        def get_n_in(self): return 2
-        def get_n_out(self): return 1
-
-        def get_sparsity_in(self, i):
-            return dense_x if i == 0 else ca.Sparsity.dense(1, 1)
-
-        def get_sparsity_out(self, i): return ca.Sparsity.dense(1, nx)
-
-        def eval(self, arg):
-            v = oracle(np.asarray(arg[0]).ravel(), True)
-            return [v["grad"].reshape(1, -1) / oracle.cost_ref]
-
-    class Ffun(ca.Callback):
-        def __init__(self, name):
-            ca.Callback.__init__(self)
-            self.construct(name, {})
-
-        def get_n_in(self): return 1
-        def get_n_out(self): return 1
-        def get_sparsity_in(self, i): return dense_x
-        def get_sparsity_out(self, i): return ca.Sparsity.dense(1, 1)
-
-        def eval(self, arg):
-            return [oracle(np.asarray(arg[0]).ravel(), False)["cost"] / oracle.cost_ref]
-
-        def has_jacobian(self): return True
-
-        def get_jacobian(self, name, inames, onames, opts):
-            self._jac = GradF(name)
-            return self._jac
+    def grad_f(name):
+        return _Fn(name, [dx, one], ca.Sparsity.dense(1, nx),
+                   lambda x, _: oracle(vec(x), True)["grad"].reshape(1, -1) / oracle.cost_ref)
 
     triu = ca.Sparsity.upper(nx)
     tril = np.tril_indices(nx)  # row-major lower = column-major upper of a symmetric matrix
 
-    class Hess(ca.Callback):
-        def __init__(self, name):
-            ca.Callback.__init__(self)
-            self.construct(name, {})
+    def hess(x, p, lam_f, lam_g):
+        x = vec(x)
+        Hm = oracle(x, True)["hess"] * (float(lam_f) / oracle.cost_ref)  # symmetric
+        if kinematic_curvature:
+            Hm = Hm + tr.constraint_hessian(x, vec(lam_g))
+        Hm[np.diag_indices(nx)] += damping
+        return ca.DM(triu, Hm[tril])
 
-        def get_n_in(self): return 4
-        def get_n_out(self): return 1
-
-        def get_sparsity_in(self, i):
-            return [dense_x, ca.Sparsity(0, 1), ca.Sparsity.dense(1, 1),
-                    ca.Sparsity.dense(ng, 1)][i]
-
-        def get_name_in(self, i): return ["x", "p", "lam_f", "lam_g"][i]
-        def get_name_out(self, i): return "triu_hess_gamma_x_x"
-        def get_sparsity_out(self, i): return triu
-
-        def eval(self, arg):
-            x = np.asarray(arg[0]).ravel()
-            v = oracle(x, True)
-            sig = float(arg[2])
-            Hm = v["hess"] * (sig / oracle.cost_ref)  # symmetric
-            if kinematic_curvature:
-                Hm = Hm + tr.constraint_hessian(x, np.asarray(arg[3]).ravel())
-            Hm[np.diag_indices(nx)] += damping
-            return [ca.DM(triu, Hm[tril])]
-
-    cbs = {"f": Ffun("f3d"), "g": Gfun("g3d")}
+    cbs = {"f": _Fn("f3d", [dx], one, lambda x: oracle(vec(x), False)["cost"] / oracle.cost_ref,
+                    jac=grad_f),
+           "g": _Fn("g3d", [dx], ca.Sparsity.dense(ng, 1),
+                    lambda x: oracle(vec(x), False)["g"], jac=jac_g, jac_sparsity=sp)}
     if gauss_newton:
-        cbs["hess"] = Hess("hess3d")
+        cbs["hess"] = _Fn("hess3d", [dx, ca.Sparsity(0, 1), one, ca.Sparsity.dense(ng, 1)],
+                          triu, hess, names_in=["x", "p", "lam_f", "lam_g"],
+                          name_out="triu_hess_gamma_x_x")
     return cbs
 
 

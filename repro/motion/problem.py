@@ -139,8 +139,35 @@ class Family:
     description: str
 
 
+class ProblemSizes:
+    """Sizes and names shared by the planar :class:`Problem` and the 3D
+    :class:`repro.motion.problem3d.Problem3D` (needs ``scenario``, ``robot``,
+    ``spline``, ``edges`` attributes)."""
+
+    @property
+    def n_intervals(self) -> int:
+        return len(self.edges) - 1
+
+    @property
+    def nq(self) -> int:
+        return self.robot.nq
+
+    @property
+    def n_params(self) -> int:
+        return self.spline.n_ctrl * self.robot.nq
+
+    @property
+    def order(self) -> int:
+        return self.scenario.constraints["order"]
+
+    @property
+    def coordinate_names(self) -> list[str]:
+        """Names of the coordinates of q (base first)."""
+        return list(self.robot.base_coordinates) + list(self.robot.joint_names)
+
+
 @dataclass
-class Problem:
+class Problem(ProblemSizes):
     """Everything the NLP needs; inspect ``families`` and ``summary()``.
 
     Attributes:
@@ -177,27 +204,6 @@ class Problem:
     dof: int = 0
     n_equalities: int = 0
     equality_rank: int = 0
-
-    @property
-    def n_intervals(self) -> int:
-        return len(self.edges) - 1
-
-    @property
-    def nq(self) -> int:
-        return self.robot.nq
-
-    @property
-    def n_params(self) -> int:
-        return self.spline.n_ctrl * self.robot.nq
-
-    @property
-    def order(self) -> int:
-        return self.scenario.constraints["order"]
-
-    @property
-    def coordinate_names(self) -> list[str]:
-        """Names of the coordinates of q (base first)."""
-        return list(self.robot.base_coordinates) + list(self.robot.joint_names)
 
     def summary(self) -> pd.DataFrame:
         """Table of the constraint families (name, kind, rows, unit, description)."""
@@ -520,5 +526,5 @@ def check_equalities(prob: Problem) -> None:
             f"constraints.contact_coordinates = 'pose'")
 
 
-__all__ = ["ContactData", "Family", "PhaseData", "Problem", "RobotPoint", "build",
+__all__ = ["ContactData", "Family", "PhaseData", "Problem", "ProblemSizes", "RobotPoint", "build",
            "check_equalities", "initial_guess", "make_edges", "solve_posture"]

@@ -61,7 +61,7 @@ import pandas as pd
 from repro import models
 from repro.bspline import BSpline
 from repro.errors import InputError, ScenarioError
-from repro.motion.problem import RobotPoint, initial_guess, make_edges, solve_posture
+from repro.motion.problem import ProblemSizes, RobotPoint, initial_guess, make_edges, solve_posture
 from repro.motion.scenario import Scenario
 
 #: Derivative path of the torque polynomials per constraint method.
@@ -115,7 +115,7 @@ class Phase3D:
 
 
 @dataclass
-class Problem3D:
+class Problem3D(ProblemSizes):
     """Everything the 3D NLP needs (inspect :meth:`summary`).
 
     Attributes:
@@ -154,28 +154,8 @@ class Problem3D:
     build_times: dict[str, float] = field(default_factory=dict)
 
     @property
-    def n_intervals(self) -> int:
-        return len(self.edges) - 1
-
-    @property
-    def nq(self) -> int:
-        return self.robot.nq
-
-    @property
-    def n_params(self) -> int:
-        return self.spline.n_ctrl * self.robot.nq
-
-    @property
-    def order(self) -> int:
-        return self.scenario.constraints["order"]
-
-    @property
     def method(self) -> str:
         return self.scenario.constraints["method"]
-
-    @property
-    def coordinate_names(self) -> list[str]:
-        return list(self.robot.base_coordinates) + list(self.robot.joint_names)
 
     @property
     def dof(self) -> int:
