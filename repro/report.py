@@ -407,15 +407,26 @@ def _weights(r: Results) -> Evidence:
 
 
 def _flexing(r: Results) -> Evidence:
-    df = r.table_with("flexing", "robot", "constraint_method", "status", "success")
-    lines = ["- `paper_results/flexing/` (issue 9; scenarios `experiments/scenarios/"
-             "flexing-{hrp2,talos}.toml`), every solution verified by 1 kHz Pinocchio "
+    frames = []
+    for slug in ("flexing", "flexing_full"):
+        try:
+            frames.append(r.table_with(slug, "robot", "constraint_method", "status",
+                                       "success").assign(source=slug))
+        except Missing:
+            continue
+    if not frames:
+        raise Missing("paper_results/flexing/*.csv with the flexing columns")
+    df = pd.concat(frames, ignore_index=True)
+    lines = ["- `paper_results/flexing/` (`make flexing`) and `paper_results/flexing_full/` "
+             "(`make flexing-full`, if run) — issue 9; scenarios `experiments/scenarios/"
+             "flexing-{hrp2,talos}.toml`; every solution verified by 1 kHz Pinocchio "
              "sampling with the closed-form forces, the rigorous certificate of the torque "
              "limits and an SOCP balance check:"]
     for _, row in df.iterrows():
         ok = bool(row["success"])
         lines.append(
-            f"  - {row['robot']} {row['constraint_method']}: "
+            f"  - `{row['source']}/` {row['robot']} {row['constraint_method']} "
+            f"({row.get('resolution', '?')} spline, {row['parameters']}): "
             + ("solved" if ok else f"**FAILED** ({row['status']})")
             + f" in {g(row['solve_time_s'])} s, {int(row['iterations'])} iterations; "
             f"verified torque violation {g(row['viol_torque_Nm'])} N·m, friction "
@@ -428,7 +439,12 @@ def _flexing(r: Results) -> Evidence:
     cav = ["The paper gives no number for this motion; the verdict says whether a motion "
            "of this kind was generated and verified, on a reconstructed HRP-2 model.",
            "Contacts are imposed as Bernstein drift bounds on minimal coordinates, not "
-           "Eq. 6; the drift tolerance of the quick (CI) variant is 0.3 mm."]
+           "Eq. 6 (ε = 20 µm at the scenario files' resolution, 0.3 mm on the coarse "
+           "spline, which could not hold 0.1 mm)."]
+    if len(solved) and (solved["active_torque_limits"].astype(str) == "none").all():
+        cav.append(f"No torque limit is active in any solved motion (dynamic ratio at most "
+                   f"{g(solved['dynamic_ratio'].max())}): the torque rows are not what shapes "
+                   f"these motions; position limits and the hands' friction cones are.")
     if len(paper) and (paper["certificate"].astype(str) != "proved").any():
         cav.append("The paper-method (taylor) solution is NOT certified: its torque rows "
                    "bound the Taylor polynomial, not the torque (Eq. 5 caveat).")
