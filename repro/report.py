@@ -441,13 +441,19 @@ def _flexing(r: Results) -> Evidence:
            "Contacts are imposed as Bernstein drift bounds on minimal coordinates, not "
            "Eq. 6 (ε = 20 µm at the scenario files' resolution, 0.3 mm on the coarse "
            "spline, which could not hold 0.1 mm)."]
-    if len(solved) and (solved["active_torque_limits"].astype(str) == "none").all():
-        cav.append(f"No torque limit is active in any solved motion (dynamic ratio at most "
-                   f"{g(solved['dynamic_ratio'].max())}): the torque rows are not what shapes "
-                   f"these motions; position limits and the hands' friction cones are.")
-    if len(paper) and (paper["certificate"].astype(str) != "proved").any():
-        cav.append("The paper-method (taylor) solution is NOT certified: its torque rows "
-                   "bound the Taylor polynomial, not the torque (Eq. 5 caveat).")
+    hrp = solved[solved["robot"] == "hrp2"]
+    if len(hrp) and (hrp["active_torque_limits"].astype(str) == "none").all():
+        cav.append(f"On hrp2 no torque limit is active in any solved motion (dynamic ratio at "
+                   f"most {g(hrp['dynamic_ratio'].max())}): the torque rows do not shape these "
+                   f"motions; position limits and the hands' friction cones do.")
+    tay = solved[solved["constraint_method"] == "taylor"]
+    bad = tay[tay["certificate"].astype(str) != "proved"]
+    for _, row in bad.iterrows():
+        cav.append(f"The paper-method (taylor) motion on {row['robot']} ({row['source']}/, "
+                   f"{row.get('resolution', '?')} spline) is NOT certified: verified torque "
+                   f"violation {g(row['viol_torque_Nm'])} N·m with active torque limits "
+                   f"({row['active_torque_limits']}); its rows bound the Taylor polynomial, "
+                   f"not the torque (Eq. 5).")
     if not len(solved):
         verdict = "not reproduced"
     elif len(paper):

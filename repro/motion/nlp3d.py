@@ -574,7 +574,7 @@ def _ipopt_solve(tr: Transcription3D, x0: np.ndarray, opts: dict, log: Path,
           "nlp_scaling_method": "gradient-based", "sb": "yes", "mu_strategy": "adaptive",
           # the Gauss-Newton tail converges linearly: stop after 5 consecutive iterates
           # within acceptable_tol (IPOPT's default waits 15)
-          "acceptable_iter": 5,
+          "acceptable_iter": int(opts.get("acceptable_iter", 5)),
           # rows are scaled (drift in mm, torques in fractions of the limit, forces in m g):
           # 1e-3 is 1 um, 0.1 % of a limit, 0.6 N; the verification measures the true values
           "constr_viol_tol": 1e-3}

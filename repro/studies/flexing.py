@@ -84,6 +84,7 @@ def run_tier(ctx, confs, coarse: bool, prefix: str, tractable: bool) -> dict:
     ctx.config.update({"configurations": [{"robot": r, **c} for r, c in confs],
                        "resolution": "coarse ([quick] variant)" if coarse else "scenario file"})
     rows, results = [], {}
+    previous = _previous_rows(ctx.results_dir)
     for robot, conf in progress(confs, desc="flexing", enabled=ctx.show_progress):
         conf = dict(conf)
         file_res = conf.pop("resolution", "coarse") == "file"
@@ -91,6 +92,14 @@ def run_tier(ctx, confs, coarse: bool, prefix: str, tractable: bool) -> dict:
                               ).with_overrides(constraints=conf)
         tag = f"{robot}_{conf['method']}" + ("_file_resolution" if file_res else "")
         ctx.config.setdefault("scenarios", {})[tag] = sc.to_dict()
+        if tag in previous and (ctx.results_dir / tag / "trajectory.json").exists():
+            # resume: the solve is not repeated; its recorded row is kept and the saved
+            # trajectory is verified again (independently of the solver, as always)
+            row, r = _resume(sc, ctx.results_dir / tag, previous[tag])
+            rows.append(row)
+            results[tag] = r
+            ctx.config.setdefault("resumed", []).append(tag)
+            continue
         r = pipeline.run_scenario(sc, out_dir=ctx.results_dir / tag,
                                   show_progress=ctx.show_progress, seed=ctx.seed)
         row = {"robot": robot, "resolution": "file" if file_res or not coarse else "coarse",
@@ -157,6 +166,50 @@ def run_tier(ctx, confs, coarse: bool, prefix: str, tractable: bool) -> dict:
             "certificate": r.certificate, "dynamic_ratio": float(r.dynamic_ratio),
             "active_torque_limits": r.active_torque_limits} for r in df.itertuples()},
     }
+
+
+def _tag(row: dict, coarse: bool) -> str:
+    return f"{row['robot']}_{row['constraint_method']}" + (
+        "_file_resolution" if coarse and row.get("resolution") == "file" else "")
+
+
+def _previous_rows(d) -> dict[str, dict]:
+    """Rows of an interrupted run in ``d`` (``results_partial.csv``, removed when a run
+    completes): tag -> row.  A completed run is never resumed: ``make`` re-solves."""
+    p = d / "results_partial.csv"
+    if not p.exists():
+        return {}
+    return {_tag(row, True): row for row in pd.read_csv(p).to_dict("records")}
+
+
+def _resume(sc, d, row: dict):
+    """(row, MotionResult) of a configuration solved earlier: the problem rebuilt, the
+    saved trajectory re-verified, the solve columns taken from the recorded row."""
+    import time
+
+    from repro.motion import nlp, report, trajectory, verify
+    from repro.motion.problem3d import build3d
+
+    pb = build3d(sc)
+    tr = trajectory.load(d / "trajectory.json")
+    t0 = time.perf_counter()
+    vs = sc.verify
+    v = verify.verify(tr, rate=vs["rate"], certify_order=vs["certify_order"],
+                      certify_max_depth=vs["certify_max_depth"], socp_every=vs["socp_every"])
+    vt = time.perf_counter() - t0
+    dyn = report.dynamic_report(v.samples, pb.robot.name)
+    sol = nlp.Solution(str(row["status"]), bool(row["success"]), tr.control_points,
+                       float(row["cost"]), int(row["iterations"]), float(row["solve_time_s"]),
+                       float(row["t_function_s"]), float(row["t_linear_algebra_s"]), {}, "",
+                       extras={"n_rows": int(row["n_constraints"]),
+                               "t_setup": float(row["t_setup_s"]),
+                               "t_construct": float(row["t_construct_s"]),
+                               "solves": int(row["solves"])})
+    r = pipeline.MotionResult(sc, pb, sol, tr, v, dyn, d / "trajectory.json", 0.0, vt)
+    new = {**row, **{k: val for k, val in r.row().items()
+                     if k.startswith(("viol_", "drift", "certificate", "cert_", "socp_", "cop_"))}}
+    new["verify_time_s"] = vt
+    return new, r
 
 
 # --------------------------------------------------------------------------- figures
@@ -348,7 +401,7 @@ def tractability(ctx, iterations: int = 8) -> pd.DataFrame:
 
     base = scenario.shipped("flexing-hrp2", quick=True).with_overrides(
         constraints={"method": "chebyshev", "drift_continuation": []},
-        solver={"max_iter": iterations, "tol": 1e-12, "acceptable_iter": 10 ** 6})
+        solver={"max_iter": iterations, "tol": 1e-12})
     variants = [
         ("exchange set (default)", {}, {}),
         ("all collision rows", {"collision": "all"}, {}),
