@@ -72,3 +72,20 @@ def test_saved_trajectory_reverifies_to_the_same_numbers(quick_run, capsys):
     for key in ("max_violation_torque", "max_violation_friction", "max_drift_m",
                 "max_violation_unilaterality", "max_violation_collision"):
         assert rep[key] == pytest.approx(v[key], rel=1e-12, abs=1e-15), key
+
+
+def test_an_interrupted_run_resumes_without_solving_again(quick_run):
+    out, _ = quick_run
+    d = out / "paper_results" / "flexing_quick"
+    first = pd.read_csv(d / "results.csv")
+    (d / "results.csv").rename(d / "results_partial.csv")  # as if interrupted
+    studies.run("flexing", out=out, quick=True, show_progress=False)
+    again = pd.read_csv(d / "results.csv")
+    run = json.loads((d / "run.json").read_text())
+    assert run["config"]["resumed"] == ["hrp2_taylor"]
+    assert not (d / "results_partial.csv").exists()
+    # the solve columns are the recorded ones, the verification is recomputed and agrees
+    for col in ("solve_time_s", "iterations", "cost", "status"):
+        assert again[col].iloc[0] == first[col].iloc[0]
+    for col in ("viol_torque_Nm", "viol_friction_N", "drift_m"):
+        assert np.isclose(again[col].iloc[0], first[col].iloc[0], rtol=1e-5, atol=1e-12)

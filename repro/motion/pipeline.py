@@ -57,6 +57,9 @@ class MotionResult:
                   "taylor_model": f"order={c['order']},intervals={self.problem.n_intervals}",
                   "chebyshev": f"order={c['order']},intervals={self.problem.n_intervals}",
                   "grid": f"samples={c['grid_samples']}"}[c["method"]]
+        if c["method"] == "grid" and hasattr(self.problem, "pose"):  # 3D: the interval nodes
+            params = (f"nodes={c['order'] + 1} per interval,intervals="
+                      f"{self.problem.n_intervals}")
         vd = v.to_dict()
         qp = self.extras.get("qp_forces")
         qd = qp.to_dict() if qp is not None else {}

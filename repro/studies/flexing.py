@@ -207,7 +207,8 @@ def _resume(sc, d, row: dict):
                                "solves": int(row["solves"])})
     r = pipeline.MotionResult(sc, pb, sol, tr, v, dyn, d / "trajectory.json", 0.0, vt)
     new = {**row, **{k: val for k, val in r.row().items()
-                     if k.startswith(("viol_", "drift", "certificate", "cert_", "socp_", "cop_"))}}
+                     if k.startswith(("viol_", "drift", "certificate", "cert_", "socp_", "cop_"))
+                     or k == "parameters"}}
     new["verify_time_s"] = vt
     return new, r
 
