@@ -212,25 +212,10 @@ class Transcription3D:
         # ---- drift
         eps = float(cons["drift_tolerance"] if drift_tolerance is None else drift_tolerance)
         self.drift_tolerance = eps
-        sr, sq = prob.pose.support_entries
-        npr = len(prob.pose_rows)
-        rowid = np.full((N, n1, npr), -1)
-        act = prob.pose_active
-        nact = int(act.sum()) * n1
-        # rows ordered (interval, m, pose row)
-        cnt = 0
-        for i in range(N):
-            rs = np.flatnonzero(act[i])
-            for m in range(n1):
-                rowid[i, m, rs] = r0 + cnt + np.arange(rs.size)
-                cnt += rs.size
+        rowid, rows, cols = self._kinematic_rows(prob.pose, prob.pose_active, r0)
+        nact = int(prob.pose_active.sum()) * n1
         self.pose_rowid = rowid
         self.pose_scale = 1.0 / (DRIFT_UNIT * prob.pose_unit)
-        pf = np.asarray(prob.pose.first_ctrl)
-        i3, m3, s3, c3 = np.meshgrid(np.arange(N), np.arange(n1), np.arange(sr.size),
-                                     np.arange(d1), indexing="ij")
-        rows = rowid[i3, m3, sr[s3]]
-        cols = (pf[i3] + c3) * nq + sq[s3]
         ents.append(("pose", rows >= 0, rows, cols))
         add("drift", "m", nact, -eps / DRIFT_UNIT, eps / DRIFT_UNIT,
             f"Bernstein coefficients of the active contacts' minimal coordinates, "
@@ -240,20 +225,9 @@ class Transcription3D:
         if prob.distances is not None and collision_active is not None:
             dp = prob.distances
             ca_ = np.asarray(collision_active, dtype=bool)
-            crow = np.full((N, n1, dp.n_pairs), -1)
-            cnt = 0
-            for i in range(N):
-                ps = np.flatnonzero(ca_[i])
-                for m in range(n1):
-                    crow[i, m, ps] = r0 + cnt + np.arange(ps.size)
-                    cnt += ps.size
+            crow, rows, cols = self._kinematic_rows(dp, ca_, r0)
+            cnt = int(ca_.sum()) * n1
             self.coll_rowid = crow
-            dr, dq = dp.support_entries
-            df = np.asarray(dp.first_ctrl)
-            i4, m4, s4, c4 = np.meshgrid(np.arange(N), np.arange(n1), np.arange(dr.size),
-                                         np.arange(d1), indexing="ij")
-            rows = crow[i4, m4, dr[s4]]
-            cols = (df[i4] + c4) * nq + dq[s4]
             ents.append(("collision", rows >= 0, rows, cols))
             add("collision", "m", cnt, float(cons["collision_margin"]) / DISTANCE_UNIT,
                 np.inf, "Bernstein coefficients of sphere-pair distances (active set) "
@@ -287,6 +261,24 @@ class Transcription3D:
         self.sparsity = ca.Sparsity(self.ng, self.nx, colptr.astype(int).tolist(),
                                     R[self._perm].astype(int).tolist())
         self._rows, self._cols = R, C
+
+    def _kinematic_rows(self, poly, active: np.ndarray, r0: int):
+        """Row ids (N, n + 1, n_out) of the rows ``active`` (N, n_out) imposes on every
+        Bernstein coefficient (ordered interval, m, output; -1 where not imposed), and
+        the row and column of every entry of ``poly``'s Jacobian blocks."""
+        N, n1, d1, nq = self.N, self.n1, self.d1, self.nq
+        rowid = np.full((N, n1, active.shape[1]), -1)
+        cnt = 0
+        for i in range(N):
+            rs = np.flatnonzero(active[i])
+            for m in range(n1):
+                rowid[i, m, rs] = r0 + cnt + np.arange(rs.size)
+                cnt += rs.size
+        sr, sq = poly.support_entries
+        first = np.asarray(poly.first_ctrl)
+        i_, m_, s_, c_ = np.meshgrid(np.arange(N), np.arange(n1), np.arange(sr.size),
+                                     np.arange(d1), indexing="ij")
+        return rowid, rowid[i_, m_, sr[s_]], (first[i_] + c_) * nq + sq[s_]
 
     # ------------------------------------------------------------------ evaluation
     def P_of(self, x: np.ndarray) -> np.ndarray:

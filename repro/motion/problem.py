@@ -286,6 +286,51 @@ def initial_guess(times: np.ndarray, qs: np.ndarray, spline: BSpline) -> np.ndar
     return np.column_stack([np.interp(g, t, Q[:, j]) for j in range(Q.shape[1])])
 
 
+def spline_variables(scenario: Scenario, robot, spline: BSpline, post: dict,
+                     adjust=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Initial guess, bounds and fixed mask of the control points (n_ctrl, nq) [m, rad].
+
+    The guess interpolates the key postures (:func:`initial_guess`); joint position
+    limits bound every control point (convex hull) when ``constraints.position_limits``;
+    the boundary postures fix the first/last control point (three with rest).
+    ``adjust(x0, fixed) -> x0`` may change the free part of the guess before it is
+    clipped to the bounds.
+
+    Raises:
+        ScenarioError: a boundary posture outside the joint position limits.
+    """
+    nq, nb = robot.nq, robot.n_base
+    times = np.array([p.time for p in scenario.postures.values()])
+    qs = np.array([post[k].q for k in scenario.postures])
+    if len(times) == 0:
+        times, qs = np.array([0.0]), robot.q0[None, :]
+    x0 = initial_guess(times, qs, spline)
+    lbx = np.full((spline.n_ctrl, nq), -np.inf)
+    ubx = np.full((spline.n_ctrl, nq), np.inf)
+    if scenario.constraints["position_limits"]:
+        lbx[:, nb:] = robot.lower
+        ubx[:, nb:] = robot.upper
+    fixed = np.zeros((spline.n_ctrl, nq), dtype=bool)
+    b = scenario.boundary
+    n_fix = 3 if b["rest"] else 1
+    for side, rows in (("start", range(n_fix)), ("end", range(spline.n_ctrl - n_fix,
+                                                                spline.n_ctrl))):
+        if b[side] is None:
+            continue
+        q = post[b[side]].q
+        for r in rows:
+            x0[r] = q
+            fixed[r] = True
+    if adjust is not None:
+        x0 = adjust(x0, fixed)
+    x0 = np.clip(x0, lbx, ubx)
+    lbx = np.where(fixed, x0, lbx)
+    ubx = np.where(fixed, x0, ubx)
+    if np.any(lbx > ubx):
+        raise ScenarioError("boundary: a key posture violates the joint position limits")
+    return x0, lbx, ubx, fixed
+
+
 # --------------------------------------------------------------------------- build
 def build(scenario: Scenario, check: bool = True) -> Problem:
     """Resolve a scenario into a :class:`Problem` and its CasADi transcription.
@@ -430,33 +475,7 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
         interval_K[i] = cache_K[key]
 
     # variables, bounds, initial guess
-    nq, nb = robot.nq, robot.n_base
-    times = np.array([p.time for p in scenario.postures.values()])
-    qs = np.array([post[k].q for k in scenario.postures])
-    if len(times) == 0:
-        times, qs = np.array([0.0]), robot.q0[None, :]
-    x0 = initial_guess(times, qs, spline)
-    lbx = np.full((spline.n_ctrl, nq), -np.inf)
-    ubx = np.full((spline.n_ctrl, nq), np.inf)
-    if cons["position_limits"]:
-        lbx[:, nb:] = robot.lower
-        ubx[:, nb:] = robot.upper
-    fixed = np.zeros((spline.n_ctrl, nq), dtype=bool)
-    b = scenario.boundary
-    n_fix = 3 if b["rest"] else 1
-    for side, rows in (("start", range(n_fix)), ("end", range(spline.n_ctrl - n_fix,
-                                                                spline.n_ctrl))):
-        if b[side] is None:
-            continue
-        q = post[b[side]].q
-        for r in rows:
-            x0[r] = q
-            fixed[r] = True
-    x0 = np.clip(x0, lbx, ubx)
-    lbx = np.where(fixed, x0, lbx)
-    ubx = np.where(fixed, x0, ubx)
-    if np.any(lbx > ubx):
-        raise ScenarioError("boundary: a key posture violates the joint position limits")
+    x0, lbx, ubx, fixed = spline_variables(scenario, robot, spline, post)
 
     prob = Problem(scenario, robot, spline, edges, h, interval_phase, points, contacts, phases,
                    post, x0, lbx, ubx, fixed, interval_K=interval_K)
@@ -527,4 +546,5 @@ def check_equalities(prob: Problem) -> None:
 
 
 __all__ = ["ContactData", "Family", "PhaseData", "Problem", "ProblemSizes", "RobotPoint", "build",
-           "check_equalities", "initial_guess", "make_edges", "solve_posture"]
+           "check_equalities", "initial_guess", "make_edges", "solve_posture",
+           "spline_variables"]

@@ -61,7 +61,13 @@ import pandas as pd
 from repro import models
 from repro.bspline import BSpline
 from repro.errors import InputError, ScenarioError
-from repro.motion.problem import ProblemSizes, RobotPoint, initial_guess, make_edges, solve_posture
+from repro.motion.problem import (
+    ProblemSizes,
+    RobotPoint,
+    make_edges,
+    solve_posture,
+    spline_variables,
+)
 from repro.motion.scenario import Scenario
 
 #: Derivative path of the torque polynomials per constraint method.
@@ -327,31 +333,9 @@ def build3d(scenario: Scenario) -> Problem3D:
         dist = collision.DistancePolynomials(robot, spline, edges, order)
         times["collision"] = time.perf_counter() - t0
 
-    nq, nb = robot.nq, robot.n_base
-    kt = np.array([p.time for p in scenario.postures.values()])
-    kq = np.array([post[k].q for k in scenario.postures])
-    x0 = initial_guess(kt, kq, spline)
-    lbx = np.full((spline.n_ctrl, nq), -np.inf)
-    ubx = np.full((spline.n_ctrl, nq), np.inf)
-    if cons["position_limits"]:
-        lbx[:, nb:] = robot.lower
-        ubx[:, nb:] = robot.upper
-    fixed = np.zeros((spline.n_ctrl, nq), dtype=bool)
-    b = scenario.boundary
-    n_fix = 3 if b["rest"] else 1
-    for side, rows in (("start", range(n_fix)),
-                       ("end", range(spline.n_ctrl - n_fix, spline.n_ctrl))):
-        if b[side] is None:
-            continue
-        for r in rows:
-            x0[r] = post[b[side]].q
-            fixed[r] = True
-    x0 = _hold_guess(x0, spline, scenario, post, fixed)
-    x0 = np.clip(x0, lbx, ubx)
-    lbx = np.where(fixed, x0, lbx)
-    ubx = np.where(fixed, x0, ubx)
-    if np.any(lbx > ubx):
-        raise ScenarioError("boundary: a key posture violates the joint position limits")
+    x0, lbx, ubx, fixed = spline_variables(
+        scenario, robot, spline, post,
+        adjust=lambda x, fx: _hold_guess(x, spline, scenario, post, fx))
     times["total"] = time.perf_counter() - t_all
     return Problem3D(scenario, robot, spline, edges, interval_phase, points, contacts, phases,
                      post, x0, lbx, ubx, fixed, torque, pose, pose_rows, pose_active,
