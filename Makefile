@@ -15,7 +15,7 @@ PKG := pyproject.toml $(shell find repro -name '*.py' -not -path '*/__pycache__/
 RUN = MPLBACKEND=Agg $(PY)
 
 .DEFAULT_GOAL := help
-.PHONY: help venv all test lint clean check check-reference report ablations paper \
+.PHONY: help venv all test lint clean check check-reference report ablations ablations-hrp2 paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
         bench-dynamics 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d
 
@@ -60,6 +60,13 @@ ablations: $(STAMP) ## ablation sweeps (resumable; JOBS=N, DASK=ADDRESS, FRESH=1
 	$(RUN) experiments/ablations.py --jobs $(JOBS) $(if $(DASK),--dask $(DASK)) \
 	  $(if $(FRESH),--fresh)
 
+# The HRP-2 grids (issue 10 §2, in `make paper`): the 3D flexing motion with Taylor order
+# 2-6 x 1-2 intervals per span, the derivative path, mu and beta of the hands; 14 solves of
+# 2-6 min each, two at a time.  paper_results/ablations/flexing.csv, figures/ablations_flexing.png.
+ablations-hrp2: $(STAMP) ## HRP-2 flexing ablation grids (3D solves; resumable; JOBS=N, DASK=ADDRESS, FRESH=1)
+	$(RUN) experiments/ablations.py --only ablation-flexing --jobs $(JOBS) \
+	  $(if $(DASK),--dask $(DASK)) $(if $(FRESH),--fresh)
+
 # Everything at full resolution: every experiment and benchmark at default settings, the
 # ablations, then the report.
 paper: ## everything at full resolution + ablations + report (long)
@@ -67,6 +74,7 @@ paper: ## everything at full resolution + ablations + report (long)
 	$(MAKE) flexing-full
 	$(MAKE) forces-2d
 	$(MAKE) ablations
+	$(MAKE) ablations-hrp2
 	$(MAKE) report
 
 # paper_results/REPORT.md: every claim of the paper with its evidence, figure, numbers

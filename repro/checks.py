@@ -446,11 +446,33 @@ def probe_motion_2d(seed: int = 0) -> dict[str, Any]:
             "wall_time_s": time.perf_counter() - t0, "seed": seed}
 
 
+def probe_flexing(seed: int = 0) -> dict[str, Any]:
+    """Quick 3D flexing motion (paper Fig. 1): hrp2, the paper's taylor rows, coarse spline.
+
+    The configuration of ``make flexing`` (the ``[quick]`` variant of
+    ``flexing-hrp2``): IPOPT solve, dense 1 kHz verification with Pinocchio, the
+    rigorous certificate, sphere-pair self-collision.  Returns the tidy row, the
+    verification tolerances and the closest sphere pair [m].
+    """
+    from repro.motion import pipeline, scenario
+    from repro.motion.verify import TOLERANCES
+
+    sc = scenario.shipped("flexing-hrp2", quick=True)
+    t0 = time.perf_counter()
+    res = pipeline.run_scenario(sc, out_dir=None, seed=seed, certificate=True)
+    row = jsonable(res.row())
+    row["min_distance_m"] = -float(res.verification.margins.get("collision", float("nan")))
+    return {"row": row, "tolerances": dict(TOLERANCES),
+            "drift_tolerance_m": sc.constraints["drift_tolerance"],
+            "wall_time_s": time.perf_counter() - t0, "seed": seed}
+
+
 #: probe name -> function returning a dict (run like an experiment, in a worker)
 PROBES: dict[str, Callable[[], dict[str, Any]]] = {
     "probe-bernstein": probe_bernstein_containment,
     "probe-closed-form-pinv": probe_closed_form_pinv,
     "probe-motion-2d": probe_motion_2d,
+    "probe-flexing": probe_flexing,
 }
 
 
@@ -497,13 +519,15 @@ def _motion(out: Output, key: str) -> Any:
     return out.get("row", key)
 
 
-def _motion_violations(out: Output) -> dict[str, bool]:
+def _motion_violations(out: Output, families=("position", "velocity", "friction",
+                                               "unilaterality")) -> dict[str, bool]:
     """Per family: dense violation <= repro.motion.verify.TOLERANCES (recorded by the probe)."""
     row, tol = out.get("row"), out.get("tolerances")
     cols = {"position": "viol_position_rad", "velocity": "viol_velocity_rad_s",
-            "friction": "viol_friction_N", "unilaterality": "viol_unilaterality_N"}
-    return {fam: bool(np.isfinite(float(row[c])) and float(row[c]) <= float(tol[fam]))
-            for fam, c in cols.items()}
+            "friction": "viol_friction_N", "unilaterality": "viol_unilaterality_N",
+            "torque": "viol_torque_Nm"}
+    return {fam: bool(np.isfinite(float(row[cols[fam]]))
+                      and float(row[cols[fam]]) <= float(tol[fam])) for fam in families}
 
 
 # --------------------------------------------------------------------------- the checks
@@ -523,6 +547,11 @@ def _bc(name, extract, comparison, tol, what):
 def _mo(name, extract, comparison, tol, what):
     return Check(f"probe-motion-2d/{name}", "probe-motion-2d", extract, comparison, tol, what,
                  requires="repro.motion.pipeline", reference_optional=True)
+
+
+def _fx(name, extract, comparison, tol, what):
+    return Check(f"probe-flexing/{name}", "probe-flexing", extract, comparison, tol, what,
+                 requires="repro.motion.nlp3d")
 
 
 def _cf(name, extract, comparison, tol, what):
@@ -652,6 +681,23 @@ CHECKS: list[Check] = [
         "not_above_reference", (1.0, 1e-6), "dense (1 kHz) contact drift [m]"),
     _mo("certificate", lambda o: str(_motion(o, "certificate")), "equal", None,
         "certificate verdict of the torque limits (repro.continuous.certify)"),
+    # ---- the 3D flexing motion (issue 9, paper Fig. 1): the make-flexing configuration
+    _fx("solve-succeeds", lambda o: bool(_motion(o, "success")), "is_true", None,
+        "quick hrp2 flexing solve (taylor, coarse spline) reports success"),
+    _fx("verified-torque-position-velocity-unilaterality",
+        lambda o: _motion_violations(o, ("torque", "position", "velocity", "unilaterality")),
+        "all_true", None, "dense (1 kHz) violations within repro.motion.verify.TOLERANCES "
+        "(no torque limit is active on hrp2)"),
+    _fx("verified-friction", lambda o: float(_motion(o, "viol_friction_N")),
+        "not_above_reference", (1.0, 1e-3), "dense (1 kHz) friction violation on the exact "
+        "cone [N] (the Taylor polynomial of the closed-form forces is held, not the true "
+        "forces: not zero)"),
+    _fx("verified-contact-drift", lambda o: float(_motion(o, "drift_m")),
+        "not_above_reference", (1.0, 1e-6), "dense (1 kHz) contact drift [m]"),
+    _fx("no-self-collision", lambda o: float(_motion(o, "min_distance_m")), "at_least", 0.0,
+        "closest sphere pair over the dense samples [m] (negative = penetration)"),
+    _fx("certificate", lambda o: str(_motion(o, "certificate")), "equal", None,
+        "certificate verdict of the torque limits (repro.continuous.certify)"),
 ]
 
 
@@ -699,8 +745,9 @@ def _run_one(source: str, out: str) -> dict[str, Any]:
         return {"source": source, "directory": str(d), "summary": summary, "run": {},
                 "wall_time_s": time.perf_counter() - t0}
     studies.run(source, out=out, quick=True, show_progress=False)
-    d = Path(out) / "paper_results" / (studies.slug(source) + "_quick")
-    run = json.loads((d / "run.json").read_text())
+    record = studies.run_json_path(source, out, quick=True)
+    d = record.parent
+    run = json.loads(record.read_text())
     return {"source": source, "directory": str(d), "summary": run.get("extra", {}), "run": run,
             "wall_time_s": time.perf_counter() - t0}
 
@@ -918,6 +965,12 @@ def main(patterns: list[str] | None = None, reference_path: Path | str | None = 
                         f"; failed runs: {sorted(errors)}" if errors else ""))
             return 1
         record = reference_record(results, outputs, checks)
+        if patterns and reference.get("checks"):
+            # a partial re-record (``repro check NAME --write-reference``): the other
+            # checks keep their references and sources
+            record["checks"] = {**reference["checks"], **record["checks"]}
+            record["sources"] = {**reference.get("sources", {}), **record["sources"]}
+            record["partial_update"] = sorted(c.name for c in checks)
         write_reference(ref_path, record)
         printer(f"wrote {ref_path} ({len(record['checks'])} reference values, {wall:.0f} s)")
         return 0

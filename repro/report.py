@@ -64,6 +64,11 @@ class Results:
     def run(self, slug: str) -> dict[str, Any]:
         return json.loads(self.path(slug, "run.json").read_text())
 
+    def json(self, relative: str) -> dict[str, Any]:
+        """A JSON file by its path under paper_results (e.g. ``ablations/bounds.run.json``)."""
+        slug, name = relative.rsplit("/", 1)
+        return json.loads(self.path(slug, name).read_text())
+
     def extra(self, slug: str, *keys: str) -> Any:
         d: Any = self.run(slug).get("extra", {})
         for k in keys:
@@ -673,9 +678,12 @@ ABLATION_COVERAGE = [
     ("friction coefficient μ", "contact_weights.csv", "mu", None),
     ("forces in closed form vs forces as variables", "motion_2d.csv", "ablation", "forces"),
     ("QP backend for the force recomputation", "contact_qp.csv", "solver", None),
-    ("derivative path (CasADi jets vs Chebyshev from Pinocchio)", "motion_2d.csv", "ablation",
-     "derivative_path"),
-    ("the HRP-2 grids (make paper)", "flexing.csv", "ablation", None),
+    ("derivative path (Pinocchio analytic vs CasADi AD, same Chebyshev rows; HRP-2)",
+     "flexing.csv", "ablation", "derivative_path"),
+    ("the HRP-2 grids: Taylor order × intervals on the 3D flexing motion (make paper)",
+     "flexing.csv", "ablation", "order_x_intervals"),
+    ("friction coefficient μ and β of the hands on the HRP-2 motion", "flexing.csv",
+     "ablation", "mu"),
 ]
 
 
@@ -687,24 +695,19 @@ def ablation_coverage(r: Results) -> list[str]:
             d = r.csv("ablations", table, col)
             sel = d[d[col].astype(str) == val] if val else d
             n = len(sel) if val else int(d[col].nunique())
+            besides = bool(val) and "base" in set(d[col].astype(str))
             state = (f"{n} {'case' if val else 'value'}{'s' if n != 1 else ''}"
-                     + (" (besides the base)" if val else "") if n else "not yet run")
-            if n and val and "ipopt_status" in sel and "success" in sel \
-                    and not sel.success.astype(bool).any():
-                state += ": " + ", ".join(sorted(set(sel.ipopt_status.astype(str))))
+                     + (" (besides the base)" if besides else "") if n else "not yet run")
+            if n and val and "ipopt_status" in sel and "success" in sel:
+                solved = int(sel.success.astype(bool).sum())
+                if not solved:
+                    state += ": " + ", ".join(sorted(set(sel.ipopt_status.astype(str))))
+                elif solved < len(sel):
+                    state += f", {solved} solved"
         except Missing:
             state = "not yet run"
-        if state == "not yet run" and val == "derivative_path":
-            try:
-                from repro.motion.scenario import DEFAULTS
-                offered = any("path" in k for t in ("constraints", "solver")
-                              for k in DEFAULTS.get(t, {}))
-            except ImportError:
-                offered = False
-            state += (" (a scenario setting exists: add it to the ablation)" if offered else
-                      " (the scenario files of repro.motion offer no derivative-path setting)")
         if state == "not yet run" and table == "flexing.csv":
-            state += " (needs the 3D flexing motion, issue 9)"
+            state += " (`make ablations-hrp2`, part of `make paper`)"
         rows.append({"ablation": what, "table": f"`ablations/{table}`", "state": state})
     return [to_markdown(pd.DataFrame(rows)), ""]
 
@@ -727,14 +730,14 @@ def ablation_sections(r: Results) -> list[str]:
             out.append(note)
             out.append("")
         out.append(f"Table: [`ablations/{f.name}`](ablations/{f.name}).")
-        slug = "ablation_" + f.stem
+        record = f"ablations/{f.stem}.run.json"
         try:
-            x = r.run(slug)
+            x = r.json(record)
             flat = {k: v for k, v in x.get("extra", {}).items()
                     if isinstance(v, (int, float, str, bool)) and k != "table"}
             sw = x.get("extra", {}).get("sweep", {})
             out.append("")
-            out.append(f"Summary (`{slug}/run.json`, {x.get('date', '')}, "
+            out.append(f"Summary (`{record}`, {x.get('date', '')}, "
                        f"{sw.get('cases', '?')} cases, {sw.get('errors', '?')} errors, "
                        f"{g(sw.get('wall_time_s_total'))} s summed over the cases): "
                        + "; ".join(f"{k} = {g(v) if not isinstance(v, str) else v}"

@@ -92,8 +92,9 @@ def jsonable(x: Any) -> Any:
 
 
 def write_run_json(directory: Path, name: str, config: dict[str, Any], seed: int | None,
-                   started: float, extra: dict[str, Any] | None = None) -> Path:
-    """Write ``directory/run.json`` describing one experiment run.
+                   started: float, extra: dict[str, Any] | None = None,
+                   filename: str = "run.json") -> Path:
+    """Write ``directory/<filename>`` (``run.json``) describing one experiment run.
 
     Args:
         directory: where the results of the run were written.
@@ -102,6 +103,7 @@ def write_run_json(directory: Path, name: str, config: dict[str, Any], seed: int
         seed: the seed of every random generator of the run (``None`` if none).
         started: ``time.time()`` at the start of the run [s].
         extra: anything else worth recording (measured summary numbers...).
+        filename: the record's file name (experiments sharing a directory name theirs).
     """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -117,6 +119,6 @@ def write_run_json(directory: Path, name: str, config: dict[str, Any], seed: int
     }
     if extra:
         record["extra"] = jsonable(extra)
-    path = directory / "run.json"
+    path = directory / filename
     path.write_text(json.dumps(record, indent=2) + "\n")
     return path

@@ -32,6 +32,13 @@ def test_ablation_bounds_quick(tmp_path):
     over = t4.set_index("intervals").mean_over_rel
     assert over[16] < over[4] / 10
     assert (tmp_path / "figures" / "ablations_bounds_quick.png").exists()
+    # the run record sits beside the table, named after it (no per-ablation directory)
+    record = tmp_path / "paper_results" / "ablations_quick" / "bounds.run.json"
+    assert studies.run_json_path("ablation-bounds", tmp_path, quick=True) == record
+    assert '"experiment": "ablation-bounds"' in record.read_text()
+    assert not (tmp_path / "paper_results" / "ablation_bounds_quick").exists()
+    assert studies.run_json_path("models", tmp_path).relative_to(tmp_path).as_posix() == \
+        "paper_results/models/run.json"
     # resuming does not recompute
     before = df.wall_time_s.to_numpy()
     studies.run("ablation-bounds", out=tmp_path, quick=True, show_progress=False)
@@ -111,3 +118,32 @@ def test_ablation_motion_eq6_is_rejected_with_counts(tmp_path, monkeypatch):
     rows = int(re.search(r"(\d+) equality rows", r.note).group(1))
     free = int(re.search(r"for (\d+) free variables", r.note).group(1))
     assert rows > free
+
+
+def test_ablation_flexing_cases_and_quick_run(tmp_path):
+    """The HRP-2 grid's cases apply their settings to the scenario; the quick run (3 IPOPT
+    iterations) goes through build, solve, verification and reports a FAILED solve."""
+    from repro.studies import ablation_flexing as af
+
+    full = af.cases(quick=False)
+    grid = [c for c in full if c["ablation"] == "order_x_intervals"]
+    assert {(c["order"], c["intervals_per_span"]) for c in grid} == {
+        (o, k) for o in af.ORDERS for k in af.INTERVALS_PER_SPAN}
+    assert {c["derivative_path"] for c in full if c["ablation"] == "derivative_path"} == {
+        "pinocchio", "casadi"}
+    sc = af.scenario_of({**af._base_case(), "order": 6, "intervals_per_span": 1, "mu": 0.5,
+                         "beta_hands": 0.5, "max_iter": 7})
+    assert (sc.constraints["order"], sc.constraints["intervals_per_span"]) == (6, 1)
+    assert sc.solver["max_iter"] == 7
+    assert sc.physics["mu"] == 0.5
+    assert {k: sc.contacts[k].beta for k in af.HANDS} == {"r_hand": 0.5, "l_hand": 0.5}
+    assert sc.contacts["r_foot"].beta in (None, 1.0)
+    studies.run("ablation-flexing", out=tmp_path, quick=True, show_progress=False)
+    df = _table(tmp_path, "flexing")
+    assert len(df) == 1 and (df.status == "ok").all()
+    r = df.iloc[0]
+    assert not bool(r.success) and "Maximum" in r.ipopt_status     # reported as failed
+    assert (r.torque_path, r.torque_polynomial) == ("casadi", "chebyshev")
+    assert r.iterations >= 3 and r.n_intervals == 18 and np.isfinite(r.drift_m)
+    assert (tmp_path / "paper_results" / "ablations_quick" / "flexing.run.json").exists()
+    assert (tmp_path / "figures" / "ablations_flexing_quick.png").exists()

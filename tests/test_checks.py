@@ -19,7 +19,7 @@ REFERENCE = checks.load_reference(ROOT / checks.REFERENCE)
 
 #: the motion probe is a 30 s IPOPT solve + certificate; its checks are exercised on the
 #: motion's own quick run by `make check`, here on their comparison logic only
-HEAVY = {"probe-motion-2d"}
+HEAVY = {"probe-motion-2d", "probe-flexing"}
 FAST = [c for c in checks.CHECKS if c.experiment not in HEAVY and checks.available(c) is None]
 
 
@@ -147,6 +147,30 @@ def test_motion_checks_logic_on_a_row():
     assert checks.evaluate(fam, out, None).passed
 
 
+def test_flexing_checks_logic_on_a_row():
+    """The 3D flexing checks (the quick solve itself, 4-5 min, runs in make check)."""
+    fx = {c.name.split("/")[1]: c for c in checks.CHECKS if c.experiment == "probe-flexing"}
+    assert set(fx) >= {"solve-succeeds", "certificate", "verified-friction",
+                       "verified-contact-drift", "no-self-collision"}
+    tol = {"torque": 1e-6, "position": 1e-9, "velocity": 1e-9, "friction": 1e-6,
+           "unilaterality": 1e-6}
+    row = {"success": True, "viol_torque_Nm": 0.0, "viol_position_rad": 0.0,
+           "viol_velocity_rad_s": 0.0, "viol_friction_N": 0.25, "viol_unilaterality_N": 0.0,
+           "drift_m": 8e-4, "min_distance_m": 0.019, "certificate": "proved"}
+    out = checks.Output("probe-flexing", Path("."), {"row": row, "tolerances": tol})
+    fam = fx["verified-torque-position-velocity-unilaterality"]
+    assert checks.evaluate(fam, out, None).passed     # friction is checked on its own
+    row["viol_torque_Nm"] = 0.2
+    r = checks.evaluate(fam, out, None)
+    assert not r.passed and "torque" in r.message
+    ref = {"value": 0.25}
+    assert checks.evaluate(fx["verified-friction"], out, ref).passed
+    row["viol_friction_N"] = 0.6
+    assert not checks.evaluate(fx["verified-friction"], out, ref).passed
+    row["min_distance_m"] = -1e-3
+    assert not checks.evaluate(fx["no-self-collision"], out, None).passed
+
+
 def test_unknown_source_and_check_are_named():
     with pytest.raises(NotFoundError, match="bspline-hull"):
         checks.run_sources(["no-such-experiment"], Path("."))
@@ -172,6 +196,17 @@ def test_cli_writes_then_verifies_a_reference(tmp_path, capsys):
     assert cli_main(["check", *sel, "--reference", str(ref), "--jobs", "1"]) == 1
     out = capsys.readouterr().out
     assert "FAIL: probe-bernstein/enclosure-excess" in out and "-50 %" in out
+    # re-recording some checks keeps the references of the others
+    rec["checks"]["probe-bernstein/enclosure-excess"]["value"] = value
+    ref.write_text(json.dumps(rec))
+    assert cli_main(["check", "probe-closed-form-pinv", "--reference", str(ref),
+                     "--write-reference", "--jobs", "1"]) == 0
+    merged = json.loads(ref.read_text())
+    assert set(merged["checks"]) >= set(rec["checks"]) | {"probe-closed-form-pinv/3d"}
+    assert merged["checks"]["probe-bernstein/enclosure-excess"]["value"] == value
+    assert merged["partial_update"] == sorted(
+        c.name for c in checks.select(["probe-closed-form-pinv"]))
+    assert set(merged["sources"]) == {"probe-bernstein", "probe-closed-form-pinv"}
 
 
 def test_bernstein_probe_against_dense_sampling():

@@ -362,6 +362,35 @@ def test_contact_phase_torques_on_all_paths(hrp2):
     assert np.max(np.abs(free.gamma[0] - vals.gamma[0])) > 1.0
 
 
+def test_casadi_chebyshev_path_equals_the_pinocchio_path(hrp2):
+    """The two derivative paths of the Chebyshev interpolant (CasADi AD of the generic
+    RNEA at the nodes; Pinocchio's analytic derivatives) agree, contact phases included,
+    and the CasADi one's Jacobian matches central differences of its own values."""
+    spline, edges, P = _setup(hrp2, per_span=2, seed=11)
+    N = len(edges) - 1
+    ph = [_phase_for(hrp2, spline, P, edges, ["r_sole", "l_sole", "r_hand", "l_hand"],
+                     list(range(2, N - 2)))]
+    pin_path = TorquePolynomials(hrp2, spline, edges, ORDER, path="chebyshev", phases=ph)
+    cas = TorquePolynomials(hrp2, spline, edges, ORDER, path="casadi", phases=ph,
+                            polynomial="chebyshev")
+    assert cas.polynomial == pin_path.polynomial == "chebyshev"
+    vp, Bp = pin_path.jacobian_blocks(P)
+    vc, Bc = cas.jacobian_blocks(P)
+    scale = np.max(np.abs(vp.coefficients), axis=(0, 1))  # per output row
+    assert np.max(np.abs(vc.coefficients - vp.coefficients) / scale) < 1e-10
+    assert np.max(np.abs(cas.values(P).coefficients - vc.coefficients) / scale) < 1e-12
+    jscale = np.max(np.abs(Bp)) + 1.0
+    assert np.max(np.abs(Bc - Bp)) < 1e-9 * jscale
+    # and the Taylor polynomial is a different polynomial (the comparison is not vacuous)
+    tay = TorquePolynomials(hrp2, spline, edges, ORDER, path="numpy", phases=ph).values(P)
+    assert np.max(np.abs(tay.coefficients - vc.coefficients) / scale) > 1e-6
+    _fd_check(cas, P, np.random.default_rng(12).choice(cas.n_params, 6, replace=False))
+    with pytest.raises(InputError, match="Taylor coefficients"):
+        TorquePolynomials(hrp2, spline, edges, ORDER, path="chebyshev", polynomial="taylor")
+    with pytest.raises(NotFoundError, match="taylor"):
+        TorquePolynomials(hrp2, spline, edges, ORDER, path="casadi", polynomial="bernstein")
+
+
 def test_contact_phase_casadi_equals_numpy():
     robot = models.load("hrp2_2d")
     spline, edges, P = _setup(robot, n_ctrl=6, per_span=2, seed=9)

@@ -173,3 +173,29 @@ def test_kinematic_constraint_hessian_matches_differences_of_the_jacobian(cheb):
         # only the kinematic rows carry λ here, so this is their curvature alone
         fd = (gp - gm) / (2 * h)
         assert np.max(np.abs(fd - H[:, c])) <= 1e-5 * max(1.0, np.abs(H[:, c]).max())
+
+
+def test_derivative_path_casadi_gives_the_same_rows_as_pinocchio(cheb):
+    """constraints.derivative_path: the chebyshev rows differentiated by CasADi (AD of the
+    generic RNEA at the nodes) equal those from Pinocchio's analytic derivatives; a Taylor
+    method refuses 'pinocchio', and so does the planar transcription."""
+    assert cheb.torque.path == "chebyshev"
+    cas = build3d(cheb.scenario.with_overrides(constraints={"derivative_path": "casadi"}))
+    assert (cas.torque.path, cas.torque.polynomial) == ("casadi", "chebyshev")
+    P = _point(cheb, 7)
+    a, b = nlp3d.Transcription3D(cheb, None), nlp3d.Transcription3D(cas, None)
+    x = a.x_of(P)
+    va, vb = a.evaluate(x, True), b.evaluate(x, True)
+    assert np.max(np.abs(va["g"] - vb["g"])) < 1e-8 * max(1.0, np.abs(va["g"]).max())
+    assert np.max(np.abs(va["jac"] - vb["jac"])) < 1e-8 * np.abs(va["jac"]).max()
+    assert abs(va["cost"] - vb["cost"]) < 1e-10 * va["cost"]
+    with pytest.raises(ScenarioError, match="derivative_path"):
+        build3d(cheb.scenario.with_overrides(constraints={"method": "taylor",
+                                                          "derivative_path": "pinocchio"}))
+    from repro.motion.problem import build
+
+    with pytest.raises(ScenarioError, match="planar"):
+        build(scenario.shipped("2d-flexing", quick=True).with_overrides(
+            constraints={"derivative_path": "pinocchio"}))
+    with pytest.raises(ScenarioError, match="derivative_path"):
+        cheb.scenario.with_overrides(constraints={"derivative_path": "finite-differences"})

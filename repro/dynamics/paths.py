@@ -40,6 +40,11 @@ Paths:
       interpolant by the chain rule through the (linear) B-spline basis.  Not
       the Taylor polynomial: it interpolates the true function at the nodes
       (error O(h^{order+1}) like Taylor's, smaller constant).
+    * ``"casadi"`` with ``polynomial="chebyshev"``: the same Chebyshev interpolant,
+      values and Jacobian at the nodes by CasADi (one node's SX graph of the generic
+      RNEA with order-0 jets, its ``jacobian``, mapped over every node): the second
+      derivative path of the same polynomial, for the derivative-path ablation.
+      Equal to the Pinocchio path to rounding (``tests/test_dynamics_paths.py``).
 """
 
 from __future__ import annotations
@@ -60,6 +65,13 @@ from repro.dynamics.rnea import split
 from repro.errors import InputError, NotFoundError
 
 PATHS = ("numpy", "casadi", "chebyshev")
+#: Polynomial of each interval: the order-n Taylor polynomial about the interval start
+#: (the paper, Eq. 2), or the interpolant at n + 1 Chebyshev nodes.
+POLYNOMIALS = ("taylor", "chebyshev")
+#: The polynomials each path can give: Pinocchio ("chebyshev" path: values and analytic
+#: derivatives at the nodes) has no Taylor coefficients of order > 2; CasADi gives both.
+PATH_POLYNOMIALS = {"numpy": ("taylor",), "casadi": ("taylor", "chebyshev"),
+                    "chebyshev": ("chebyshev",)}
 
 
 # ----------------------------------------------------------------------------
@@ -313,10 +325,20 @@ class TorquePolynomials:
 
     def __init__(self, robot, spline, edges, order: int = 4, path: str = "chebyshev",
                  phases: Sequence[ContactPhase] | None = None,
-                 casadi_parallel: str = "serial", casadi_jacobian: str = "symbolic"):
+                 casadi_parallel: str = "serial", casadi_jacobian: str = "symbolic",
+                 polynomial: str | None = None):
         t0 = time.perf_counter()
         if path not in PATHS:
             raise NotFoundError("derivative path", path, PATHS)
+        if polynomial is None:
+            polynomial = "chebyshev" if path == "chebyshev" else "taylor"
+        if polynomial not in POLYNOMIALS:
+            raise NotFoundError("polynomial", polynomial, POLYNOMIALS)
+        if polynomial not in PATH_POLYNOMIALS[path]:
+            raise InputError(f"polynomial {polynomial!r}: the {path!r} path gives "
+                             f"{' / '.join(PATH_POLYNOMIALS[path])} polynomials only "
+                             "(Pinocchio has no Taylor coefficients beyond the second "
+                             "derivatives; the numpy path is values-only Taylor jets)")
         if not isinstance(order, (int, np.integer)) or isinstance(order, bool) or order < 0:
             raise InputError(f"order: expected an integer >= 0, got {order!r}")
         self.robot = robot
@@ -326,6 +348,7 @@ class TorquePolynomials:
         self.spline = spline
         self.order = int(order)
         self.path = path
+        self.polynomial = polynomial
         self.edges, self.first_ctrl, self.taylor_maps = interval_taylor_maps(
             spline, edges, self.order)
         self.n_intervals = len(self.edges) - 1
@@ -341,8 +364,12 @@ class TorquePolynomials:
                         for p in range(-1, len(self.phases))]
         self._groups = [(ph, idx) for ph, idx in self._groups if idx.size]
         self._csr_pattern: tuple[Any, np.ndarray] | None = None
+        if polynomial == "chebyshev":
+            self._init_cheb_nodes()
         if path == "chebyshev":
             self._init_chebyshev()
+        elif path == "casadi" and polynomial == "chebyshev":
+            self._init_casadi_nodes(casadi_parallel)
         elif path == "casadi":
             self._init_casadi(casadi_parallel, casadi_jacobian)
         if path != "numpy":  # sparsity pattern of the Jacobian, once
@@ -394,7 +421,8 @@ class TorquePolynomials:
         if self.path == "numpy":
             return self._values_numpy(P)
         if self.path == "casadi":
-            return self._values_casadi(P)
+            return (self._values_casadi_nodes(P) if self.polynomial == "chebyshev"
+                    else self._values_casadi(P))
         return self._values_chebyshev(P)
 
     def jacobian_blocks(self, P) -> tuple[PolyValues, np.ndarray]:
@@ -403,7 +431,8 @@ class TorquePolynomials:
         if self.path == "numpy":
             raise InputError("path: 'numpy' gives values only; use 'chebyshev' or 'casadi'")
         if self.path == "casadi":
-            return self._jacobian_casadi(P)
+            return (self._jacobian_casadi_nodes(P) if self.polynomial == "chebyshev"
+                    else self._jacobian_casadi(P))
         return self._jacobian_chebyshev(P)
 
     def jacobian(self, P) -> tuple[PolyValues, sps.csr_array]:
@@ -441,12 +470,10 @@ class TorquePolynomials:
         return PolyValues(C, self.n_act)
 
     # ----------------------------------------------------------- chebyshev
-    def _init_chebyshev(self) -> None:
-        from repro.dynamics.kinematics import _as_points
-
+    def _init_cheb_nodes(self) -> None:
+        """Chebyshev nodes, the values -> coefficients matrices and the node bases
+        (shared by the Pinocchio and the CasADi Chebyshev paths)."""
         n = self.order
-        self.pin_model = expanded_model(self.robot)
-        self.pin_data = self.pin_model.createData()
         j = np.arange(n + 1)
         s = 0.5 * (1.0 - np.cos((2 * j + 1) * np.pi / (2 * (n + 1))))  # nodes in [0, 1]
         self.cheb_nodes = s
@@ -466,6 +493,13 @@ class TorquePolynomials:
         Bs = np.stack(self.cheb_B, axis=-1)  # (N, n+1 (j), d+1 (c), 3 (s))
         self._cheb_WB = np.einsum("ikj,ijcs->ikcjs", self.cheb_W, Bs).reshape(
             self.n_intervals, (n + 1) * (d + 1), (n + 1) * 3)
+
+    def _init_chebyshev(self) -> None:
+        from repro.dynamics.kinematics import _as_points
+
+        n = self.order
+        self.pin_model = expanded_model(self.robot)
+        self.pin_data = self.pin_model.createData()
         self.mass = self.c.total_mass
         self.g = self.c.gravity
         # contact points of each phase on the expanded model: (joint id, point in joint frame)
@@ -727,6 +761,82 @@ class TorquePolynomials:
         self.casadi_nodes = max(gr["nodes"] for gr in self._casadi_groups)
         self.casadi_jac_nodes = max(gr["jac_nodes"] for gr in self._casadi_groups)
 
+    def _init_casadi_nodes(self, parallel: str) -> None:
+        """CasADi functions of one Chebyshev node: (Γ, D2) of the generic RNEA at the
+        node's (q, v̇, q̈) = B_s · P_w (s = 0, 1, 2), and their Jacobian w.r.t. the
+        window P_w (SX, mapped over the nodes of every interval of a phase group)."""
+        import casadi as ca
+
+        from repro.taylor import Jet
+
+        if parallel not in ("serial", "thread", "openmp"):
+            raise InputError(f"casadi_parallel: expected serial/thread/openmp, got {parallel!r}")
+        n1, d1, nq = self.order + 1, self.degree + 1, self.nq
+        self.casadi_graph_time = 0.0
+        self.casadi_function_time = 0.0
+        self._casadi_node_groups = []
+        nthreads = max(1, os.cpu_count() or 1)
+        mapargs = (parallel, nthreads) if parallel == "thread" else (parallel,)
+        for ph, idx in self._groups:
+            t0 = time.perf_counter()
+            Pw = ca.SX.sym("P", d1 * nq)
+            Bw = ca.SX.sym("B", 3 * d1)
+            Pm = ca.reshape(Pw, nq, d1).T  # Pm[c, j] = Pw[c nq + j]
+            Bm = ca.reshape(Bw, d1, 3).T  # Bm[s, c] = Bw[s d1 + c]
+            X = ca.mtimes(Bm, Pm)  # (3, nq): q, q̇, q̈ at the node
+
+            def jet(s: int, X=X) -> Jet:
+                arr = np.empty((1, nq), dtype=object)
+                for jj in range(nq):
+                    arr[0, jj] = X[s, jj]
+                return Jet(arr)
+
+            g, w = _jet_outputs(self.robot, jet(0), jet(1), jet(2), ph)
+            y = ca.vertcat(*[g.coefficients[0, r] for r in range(self.n_act)],
+                           *[w.coefficients[0, r] for r in range(6)])
+            self.casadi_graph_time += time.perf_counter() - t0
+            t0 = time.perf_counter()
+            f = ca.Function("dyn_node", [Pw, Bw], [y])
+            fj = ca.Function("dyn_node_jac", [Pw, Bw], [y, ca.jacobian(y, Pw)])
+            M = int(idx.size) * n1
+            B = np.stack([self.cheb_B[s][idx] for s in range(3)], axis=2)  # (n_i, n1, 3, d1)
+            self.casadi_function_time += time.perf_counter() - t0
+            self._casadi_node_groups.append(dict(
+                idx=idx, map=f.map(M, *mapargs), jac=fj.map(M, *mapargs),
+                B=B.reshape(M, 3 * d1).T.copy(), nodes=int(f.n_instructions()),
+                jac_nodes=int(fj.n_instructions())))
+        self.casadi_nodes = max(gr["nodes"] for gr in self._casadi_node_groups)
+        self.casadi_jac_nodes = max(gr["jac_nodes"] for gr in self._casadi_node_groups)
+
+    def _node_windows(self, P: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """((d+1) nq, n_i (n+1)): the window of each node's interval, one column per node."""
+        W = self._windows(P)[idx].reshape(idx.size, -1)
+        return np.repeat(W, self.order + 1, axis=0).T
+
+    def _values_casadi_nodes(self, P: np.ndarray) -> PolyValues:
+        N, n1, r = self.n_intervals, self.order + 1, self.n_out
+        C = np.empty((N, n1, r))
+        for gr in self._casadi_node_groups:
+            idx = gr["idx"]
+            Y = np.asarray(gr["map"](self._node_windows(P, idx), gr["B"])).T
+            C[idx] = np.einsum("ikj,ijr->ikr", self.cheb_W[idx], Y.reshape(idx.size, n1, r))
+        return PolyValues(C, self.n_act)
+
+    def _jacobian_casadi_nodes(self, P: np.ndarray) -> tuple[PolyValues, np.ndarray]:
+        N, n1, r = self.n_intervals, self.order + 1, self.n_out
+        d1, nq = self.degree + 1, self.nq
+        C = np.empty((N, n1, r))
+        dC = np.empty((N, n1, r, d1 * nq))
+        for gr in self._casadi_node_groups:
+            idx = gr["idx"]
+            Y, J = gr["jac"](self._node_windows(P, idx), gr["B"])
+            Y = np.asarray(Y).T.reshape(idx.size, n1, r)
+            J = np.asarray(J).reshape(r, idx.size, n1, d1 * nq).transpose(1, 2, 0, 3)
+            W = self.cheb_W[idx]
+            C[idx] = np.einsum("ikj,ijr->ikr", W, Y)
+            dC[idx] = np.matmul(W, J.reshape(idx.size, n1, -1)).reshape(idx.size, n1, r, -1)
+        return PolyValues(C, self.n_act), dC.reshape(N, n1, r, d1, nq)
+
     def _values_casadi(self, P: np.ndarray) -> PolyValues:
         W = self._windows(P).reshape(self.n_intervals, -1)  # (N, (d+1) nq), row-major
         C = np.empty((self.n_intervals, self.order + 1, self.n_out))
@@ -793,5 +903,6 @@ def order_factorials(order: int) -> np.ndarray:
     return np.array([math.factorial(k) for k in range(order + 1)], dtype=float)
 
 
-__all__ = ["PATHS", "ContactPhase", "PolyValues", "TorquePolynomials", "check_edges",
-           "closed_form_phase", "interval_taylor_maps", "spline_jets", "world_force_map"]
+__all__ = ["PATHS", "PATH_POLYNOMIALS", "POLYNOMIALS", "ContactPhase", "PolyValues",
+           "TorquePolynomials", "check_edges", "closed_form_phase", "interval_taylor_maps",
+           "spline_jets", "world_force_map"]

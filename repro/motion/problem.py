@@ -356,6 +356,10 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
     sc = scenario.spline
     spline = BSpline(sc["degree"], sc["n_ctrl"], scenario.duration)
     cons = scenario.constraints
+    if cons["derivative_path"] == "pinocchio":
+        raise ScenarioError("constraints.derivative_path: the planar transcription "
+                            "(repro.motion.nlp) differentiates CasADi jets only; "
+                            "use 'casadi' or 'auto' ('pinocchio' exists for 3D robots)")
     edges = make_edges(spline, cons["intervals_per_span"])
     h = float(edges[1] - edges[0])
     tol = 1e-9 * scenario.duration

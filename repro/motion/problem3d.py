@@ -15,7 +15,9 @@ nq == nv).  ``build3d(scenario)`` resolves, once:
   at the point's world target, with the scenario's normal, μ, β, α) and the
   constant closed-form map (Eqs. 9-15) in world axes, ``F = K_world · D2``;
 * the per-interval polynomial evaluators the NLP differentiates (derivative
-  path chosen by the constraint method, :data:`PATHS`):
+  path chosen by the constraint method, :data:`PATHS`, unless the scenario's
+  ``constraints.derivative_path`` names one: the Chebyshev interpolant of
+  ``chebyshev`` / ``grid`` can also be differentiated by CasADi, :func:`torque_path`):
 
   - torques and D2: :class:`repro.dynamics.TorquePolynomials` with the
     phases' force maps (Γ = Γ_free − Jᵀ F);
@@ -70,9 +72,34 @@ from repro.motion.problem import (
 )
 from repro.motion.scenario import Scenario
 
-#: Derivative path of the torque polynomials per constraint method.
+#: Derivative path of the torque polynomials per constraint method
+#: (``constraints.derivative_path = "auto"``).
 PATHS = {"taylor": "casadi", "taylor_model": "casadi", "chebyshev": "chebyshev",
          "grid": "chebyshev"}
+#: Polynomial of the torque rows per constraint method.
+POLYNOMIAL = {"taylor": "taylor", "taylor_model": "taylor", "chebyshev": "chebyshev",
+              "grid": "chebyshev"}
+
+
+def torque_path(method: str, derivative_path: str) -> tuple[str, str]:
+    """(TorquePolynomials path, polynomial) of a constraint method and a scenario's
+    ``constraints.derivative_path`` (``auto`` / ``casadi`` / ``pinocchio``).
+
+    Raises:
+        ScenarioError: ``pinocchio`` with a Taylor method (Pinocchio gives no Taylor
+            coefficients of order > 2).
+    """
+    poly = POLYNOMIAL[method]
+    if derivative_path == "auto":
+        return PATHS[method], poly
+    if derivative_path == "pinocchio":
+        if poly != "chebyshev":
+            raise ScenarioError(
+                f"constraints.derivative_path: 'pinocchio' gives the Chebyshev interpolant "
+                f"only (methods chebyshev, grid); method {method!r} needs Taylor "
+                "coefficients: use 'casadi' or 'auto'")
+        return "chebyshev", poly
+    return "casadi", poly
 
 
 @dataclass
@@ -309,8 +336,9 @@ def build3d(scenario: Scenario) -> Problem3D:
 
     t0 = time.perf_counter()
     order = cons["order"]
-    torque = TorquePolynomials(robot, spline, edges, order, path=PATHS[cons["method"]],
-                               phases=cphases)
+    path, poly = torque_path(cons["method"], cons["derivative_path"])
+    torque = TorquePolynomials(robot, spline, edges, order, path=path, phases=cphases,
+                               polynomial=poly)
     times["torque"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     keys = list(contacts)

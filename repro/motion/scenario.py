@@ -27,6 +27,9 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # (force polynomials per interval as decision variables, repro.motion.qp_forces;
         # methods taylor / taylor_model); force_regularization = w_F [m²]: the cost
         # gains w_F ∫ Σ_i ‖F_i‖² dt (qp_forces only)
+        # derivative_path = "auto" (by method: CasADi jets for taylor / taylor_model,
+        # Pinocchio for chebyshev / grid), "casadi" or "pinocchio" (3D robots; chebyshev
+        # and grid have both, Taylor polynomials CasADi only; the planar NLP: CasADi only)
     [cost]         kind = "torque"
     [solver]       max_iter = 300; tol = 1e-6; hessian = "exact"; ...
         # IPOPT's derivative checker: derivative_test = "first-order" | "second-order" |
@@ -60,6 +63,8 @@ COSTS = ("torque", "acceleration")
 HESSIANS = ("exact", "limited-memory", "gauss-newton")
 #: Self-collision rows of the 3D transcription (:mod:`repro.motion.problem3d`).
 COLLISION_MODES = ("none", "all", "exchange")
+#: Derivative path of the torque polynomials (3D: :data:`repro.motion.problem3d.PATHS`).
+DERIVATIVE_PATHS = ("auto", "casadi", "pinocchio")
 DERIVATIVE_TESTS = ("none", "first-order", "second-order", "only-second-order")
 
 DEFAULTS: dict[str, Any] = {
@@ -76,6 +81,7 @@ DEFAULTS: dict[str, Any] = {
         "margin_rounds": 5, "margin_inflate": 1.25, "certify_order": 6,
         "certify_max_depth": 6, "collision": "exchange", "collision_activation": 0.05,
         "collision_margin": 0.0, "collision_rounds": 4, "drift_continuation": [],
+        "derivative_path": "auto",
     },
     "cost": {"kind": "torque"},
     "solver": {"max_iter": 300, "tol": 1e-6, "acceptable_tol": 1e-4, "hessian": "exact",
@@ -311,6 +317,8 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     c["certify_order"] = _int(c["certify_order"], "constraints.certify_order", 1)
     c["certify_max_depth"] = _int(c["certify_max_depth"], "constraints.certify_max_depth", 0)
     c["collision"] = _choice(c["collision"], "constraints.collision", COLLISION_MODES)
+    c["derivative_path"] = _choice(c["derivative_path"], "constraints.derivative_path",
+                                   DERIVATIVE_PATHS)
     c["collision_activation"] = _num(c["collision_activation"], "constraints.collision_activation",
                                      nonneg=True)
     c["collision_margin"] = _num(c["collision_margin"], "constraints.collision_margin",

@@ -86,18 +86,33 @@ def slug(name: str) -> str:
     return name.replace("-", "_")
 
 
+def run_json_path(name: str, out: Path | str = ".", quick: bool = False) -> Path:
+    """Where experiment ``name`` writes its ``run.json``.
+
+    By default ``<out>/paper_results/<slug>[_quick]/run.json``; a module may set
+    ``RESULTS_DIR`` (a shared directory, e.g. ``"ablations"``) and ``RUN_JSON`` (the
+    file name there, e.g. ``"motion_2d.run.json"``) so that several experiments share
+    one results directory without their run records colliding.
+    """
+    mod = get(name)
+    sub = getattr(mod, "RESULTS_DIR", slug(name)) + ("_quick" if quick else "")
+    return Path(out) / "paper_results" / sub / getattr(mod, "RUN_JSON", "run.json")
+
+
 def run(name: str, out: Path | str = ".", quick: bool = False, seed: int | None = None,
         show_progress: bool | None = None) -> dict[str, Any]:
     """Run experiment ``name`` writing under ``out`` and return its summary.
 
     Tables go to ``out/paper_results/<slug>/`` (``<slug>_quick`` for quick runs,
-    so a quick run never overwrites the committed full results), figures to
-    ``out/figures/``, and ``run.json`` next to the tables.
+    so a quick run never overwrites the committed full results; or the module's
+    ``RESULTS_DIR``), figures to ``out/figures/``, and ``run.json`` next to the tables
+    (:func:`run_json_path`).
     """
     mod = get(name)
     out = Path(out)
     seed = getattr(mod, "DEFAULT_SEED", 0) if seed is None else int(seed)
-    results_dir = out / "paper_results" / (slug(name) + ("_quick" if quick else ""))
+    record = run_json_path(name, out, quick)
+    results_dir = record.parent
     ctx = RunContext(name=name, results_dir=results_dir, figures_dir=out / "figures",
                      quick=quick, seed=seed,
                      show_progress=interactive() if show_progress is None else show_progress)
@@ -105,5 +120,6 @@ def run(name: str, out: Path | str = ".", quick: bool = False, seed: int | None 
     ctx.figures_dir.mkdir(parents=True, exist_ok=True)
     started = time.time()
     summary = mod.run(ctx) or {}
-    write_run_json(results_dir, name, {"quick": quick, **ctx.config}, seed, started, summary)
+    write_run_json(results_dir, name, {"quick": quick, **ctx.config}, seed, started, summary,
+                   filename=record.name)
     return summary

@@ -2,9 +2,11 @@
 
 Every ablation writes its table to ``<out>/paper_results/ablations/<short>.csv``
 (``ablations_quick`` for quick runs; resumable sweep files, see
-:mod:`repro.sweeps`) with a markdown twin, its figure to
-``figures/ablations_<short>.png``; ``run.json`` stays where the registry puts it
-(``paper_results/ablation_<short>/``) with the configuration and the sweep counts.
+:mod:`repro.sweeps`) with a markdown twin, its run record ``<short>.run.json``
+(configuration, seed, sweep counts) beside them, its figure to
+``figures/ablations_<short>.png``.  An ablation module declares
+``RESULTS_DIR = RESULTS_DIR`` and ``RUN_JSON = run_json("<short>")``
+(:func:`repro.studies.run_json_path`).
 """
 
 from __future__ import annotations
@@ -14,10 +16,21 @@ from pathlib import Path
 
 from repro.studies import RunContext
 
+#: the results directory every ablation shares (``paper_results/ablations[_quick]``)
+RESULTS_DIR = "ablations"
+
+
+def run_json(short: str) -> str:
+    """File name of an ablation's run record in :data:`RESULTS_DIR`."""
+    return f"{short}.run.json"
+
 
 def table_path(ctx: RunContext, short: str) -> Path:
     """``<out>/paper_results/ablations[_quick]/<short>.csv``."""
-    d = ctx.results_dir.parent / ("ablations_quick" if ctx.quick else "ablations")
+    d = ctx.results_dir
+    if d.name != RESULTS_DIR + ("_quick" if ctx.quick else ""):
+        raise RuntimeError(f"{ctx.name}: an ablation module must set RESULTS_DIR = "
+                           f"{RESULTS_DIR!r} (its results directory is {d})")
     d.mkdir(parents=True, exist_ok=True)
     return d / f"{short}.csv"
 

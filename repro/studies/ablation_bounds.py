@@ -26,11 +26,14 @@ import repro.continuous as rc
 from repro import sweeps
 from repro.plotting import plt, savefig
 from repro.studies import RunContext
+from repro.studies import _ablations_common as _ac
 from repro.studies._ablations_common import figure_path, table_path
 from repro.studies._bounds_common import arm_function, median_time, true_extrema
 from repro.studies.taylor_vs_grid import taylor_model_available
 
 NAME = "ablation-bounds"
+RESULTS_DIR = _ac.RESULTS_DIR
+RUN_JSON = _ac.run_json("bounds")
 DESCRIPTION = ("ablation: Taylor order x intervals x expansion point; Taylor vs Chebyshev vs "
                "Taylor model on arm torques")
 DEFAULT_SEED = 20101001

@@ -41,9 +41,12 @@ from repro.contact import (
 from repro.errors import InfeasibleContactError, SolverError
 from repro.plotting import plt, savefig
 from repro.studies import RunContext
+from repro.studies import _ablations_common as _ac
 from repro.studies._ablations_common import contact_test_set, figure_path, table_path
 
 NAME = "ablation-contact-qp"
+RESULTS_DIR = _ac.RESULTS_DIR
+RUN_JSON = _ac.run_json("contact_qp")
 DESCRIPTION = ("ablation: QP backend and cone linearisation for the contact-force recomputation "
                "(test set + along the motion) vs SOCP and closed form")
 DEFAULT_SEED = 7

@@ -37,6 +37,7 @@ from repro.contact.planar import solve_qp_2d
 from repro.errors import InfeasibleContactError, SolverError
 from repro.plotting import plt, savefig
 from repro.studies import RunContext
+from repro.studies import _ablations_common as _ac
 from repro.studies._ablations_common import (
     contact_test_set,
     figure_path,
@@ -45,6 +46,8 @@ from repro.studies._ablations_common import (
 )
 
 NAME = "ablation-contact-weights"
+RESULTS_DIR = _ac.RESULTS_DIR
+RUN_JSON = _ac.run_json("contact_weights")
 DESCRIPTION = "ablation: μ and β/α of Eq. 9 on the closed-form forces (Eq. 8 violations, load)"
 DEFAULT_SEED = 7
 

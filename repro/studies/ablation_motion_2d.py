@@ -29,9 +29,10 @@ verification with Pinocchio, rigorous certificate of the torque limits):
 
 Measured: IPOPT status, solve time [s], iterations, cost, verified maximum
 violations (torque [N·m], position [rad], velocity [rad/s], friction and
-unilaterality [N]), contact drift [m], certificate verdict.  Not ablated here
-because :mod:`repro.motion` does not offer it (yet): the derivative path
-(CasADi jets versus Chebyshev-from-Pinocchio).
+unilaterality [N]), contact drift [m], certificate verdict.  Not ablated here:
+the derivative path (the planar transcription differentiates CasADi jets only;
+``ablation-flexing`` ablates it on the 3D HRP-2 motion, Pinocchio versus CasADi on the
+same Chebyshev rows).
 Table ``paper_results/ablations/motion_2d.csv``, figure ``figures/ablations_motion_2d.png``.
 """
 
@@ -45,9 +46,12 @@ from repro import sweeps
 from repro.errors import InputError, OverdeterminedError, ScenarioError
 from repro.plotting import plt, savefig
 from repro.studies import RunContext
+from repro.studies import _ablations_common as _ac
 from repro.studies._ablations_common import figure_path, table_path
 
 NAME = "ablation-motion-2d"
+RESULTS_DIR = _ac.RESULTS_DIR
+RUN_JSON = _ac.run_json("motion_2d")
 DESCRIPTION = ("ablation: constraint method, Taylor order, control points, B-spline degree, "
                "contact equalities (Eq. 6) on the quick 2D flexing motion")
 DEFAULT_SEED = 0
