@@ -167,3 +167,26 @@ def test_multistart_seeds_give_different_starts_and_record_the_spread(quick_prob
     assert np.abs(out[0][0] - out[1][0]).max() > 0.01
     again = np.random.default_rng(1).normal(0.0, scale, int(free.sum()))
     assert np.allclose(out[1][0][free] - x_ref[free], again, rtol=0, atol=1e-15)
+
+
+def test_ipopt_timing_statistics_parse_cpu_and_wall(tmp_path):
+    """The timing parser reads IPOPT's user CPU, sys and wall times (a real IPOPT log)."""
+    import casadi as ca
+
+    from repro.motion.nlp import _parse_timing
+
+    line = "OverallAlgorithm....................:     12.500 (sys:      0.250 wall:     20.000)"
+    t = _parse_timing(line)
+    assert (t["overall"], t["overall_sys"], t["overall_wall"]) == (12.5, 0.25, 20.0)
+    assert _parse_timing("OverallAlgorithm....: 3.0") == {"overall": 3.0}   # older format
+    x = ca.MX.sym("x", 2)
+    log = tmp_path / "ipopt.log"
+    s = ca.nlpsol("s", "ipopt", {"x": x, "f": (x[0] - 1) ** 2 + (x[1] - 2) ** 4},
+                  {"ipopt": {"print_timing_statistics": "yes", "output_file": str(log),
+                             "file_print_level": 5, "print_level": 0, "sb": "yes"},
+                   "print_time": False})
+    s(x0=[0.0, 0.0])
+    t = _parse_timing(log.read_text())
+    assert {"overall", "overall_wall", "function_evaluations", "function_evaluations_wall"} \
+        <= set(t)
+    assert 0.0 <= t["function_evaluations_wall"] <= t["overall_wall"] + 1e-3

@@ -739,14 +739,16 @@ class Solution:
         P: control points (n_ctrl, nq) of the last iterate [m, rad].
         cost: unscaled cost (∫ΣΓ² dt [N²·m²·s] or ∫Σq̈² dt).
         iterations: IPOPT iterations; solve_time: wall time of the solver call [s]
-            (IPOPT's own time plus CasADi's overhead in the call, ``extras["t_setup"]``;
+            (IPOPT's own time plus CasADi's overhead in the call, ``extras["t_setup"]``
+            = wall time of the call − IPOPT's wall time;
             building the solver — SX expansion, derivative graphs — is not included:
             ``extras["t_construct"]``, 0 when the :class:`Solver`'s nlpsol was reused,
             ``extras["solver_reused"]``);
-        t_function: time in function evaluations [s] (IPOPT's timing statistics:
-            f, g, their derivatives and the Hessian); t_linear_algebra: the rest of
-            IPOPT's own time (the KKT factorisations and solves with MUMPS, and IPOPT's
-            bookkeeping) [s];
+        t_function: time in function evaluations [s] (IPOPT's timing statistics, user
+            CPU time: f, g, their derivatives and the Hessian); t_linear_algebra: the rest
+            of IPOPT's own CPU time (the KKT factorisations and solves with MUMPS, and
+            IPOPT's bookkeeping) [s] (their wall-clock counterparts are in
+            ``extras["timing"]``, keys ``*_wall``);
         max_violation: scaled max bound violation of g at the solution, per family.
         log: path of the IPOPT log file; derivative_check: parsed derivative-checker
             report (None if not run): ``ran``, ``errors`` (IPOPT's count of flagged
@@ -820,15 +822,21 @@ def _parse_derivative_check(text: str, print_all: bool = False) -> dict:
 
 
 def _parse_timing(text: str) -> dict[str, float]:
+    """IPOPT's timing statistics: ``key`` = user CPU time [s] (the first number IPOPT
+    prints; with 2 threads it can exceed the wall time), ``key_sys`` and ``key_wall``
+    [s] (IPOPT >= 3.14 prints ``cpu (sys: s wall: w)``)."""
     out = {}
-    for key, lab in (("function_evaluations", r"Function Evaluations\.*:\s+([\d.]+)"),
-                     ("linear_system_factorization",
-                      r"LinearSystemFactorization\.*:\s+([\d.]+)"),
-                     ("linear_system_backsolve", r"LinearSystemBackSolve\.*:\s+([\d.]+)"),
-                     ("overall", r"OverallAlgorithm\.*:\s+([\d.]+)")):
-        m = re.search(lab, text)
+    for key, lab in (("function_evaluations", r"Function Evaluations"),
+                     ("linear_system_factorization", r"LinearSystemFactorization"),
+                     ("linear_system_backsolve", r"LinearSystemBackSolve"),
+                     ("overall", r"OverallAlgorithm")):
+        m = re.search(lab + r"\.*:\s+([\d.]+)(?:\s+\(sys:\s+([\d.]+)\s+wall:\s+([\d.]+)\))?",
+                      text)
         if m:
             out[key] = float(m.group(1))
+            if m.group(3) is not None:
+                out[key + "_sys"] = float(m.group(2))
+                out[key + "_wall"] = float(m.group(3))
     return out
 
 
@@ -954,7 +962,10 @@ class Solver:
         dc = (_parse_derivative_check(text, bool(self.opts["derivative_test_print_all"]))
               if self.opts["derivative_test"] != "none" else None)
         t_ipopt = timing.get("overall", wall)
-        extras = {"timing": timing, "t_setup": max(wall - t_ipopt, 0.0),
+        # outside IPOPT's algorithm: wall time of the call minus IPOPT's own *wall* time
+        # (its CPU time would count the waits of a shared machine as "setup")
+        extras = {"timing": timing,
+                  "t_setup": max(wall - timing.get("overall_wall", t_ipopt), 0.0),
                   "t_construct": t_construct, "solver_reused": t_construct == 0.0,
                   "x": xs, "x0": x0}
         if tr.n_force:

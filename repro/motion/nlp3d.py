@@ -597,7 +597,8 @@ def _ipopt_solve(tr: Transcription3D, x0: np.ndarray, opts: dict, log: Path,
     viol = tr.violations(v["g"])
     sol = Solution(status, success, tr.P_of(xs), v["cost"], int(st.get("iter_count", -1)), wall,
                    t_fun, max(t_ipopt - t_fun, 0.0), viol, str(log),
-                   extras={"timing": timing, "t_setup": max(wall - t_ipopt, 0.0),
+                   extras={"timing": timing,
+                           "t_setup": max(wall - timing.get("overall_wall", t_ipopt), 0.0),
                            "t_construct": t_construct, "oracle_time": dict(oracle.t),
                            "oracle_calls": dict(oracle.n), "n_rows": tr.ng,
                            "nnz_jacobian": tr.nnz})
