@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from repro import studies
 from repro.errors import ReproError
@@ -30,7 +31,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="root directory: tables go to OUT/paper_results, figures to OUT/figures")
     r.add_argument("--seed", type=int, default=None, help="seed (default: the experiment's)")
     r.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    v = sub.add_parser("verify", help="re-verify a saved motion (trajectory.json / .npz / dir)")
+    v = sub.add_parser("verify", help="re-verify a saved motion (trajectory.json / .npz / dir; "
+                       "a qp_forces motion's forces file too)")
     v.add_argument("file", help="trajectory.json, trajectory.npz or their directory")
     v.add_argument("--rate", type=float, default=1000.0, help="dense sampling rate [Hz] (>= 1000)")
     v.add_argument("--no-certificate", action="store_true", help="skip the rigorous certificate")
@@ -67,6 +69,17 @@ def main(argv: list[str] | None = None) -> int:
             out = res.to_dict()
             out.pop("times_s", None)
             out["dynamic"] = report.dynamic_report(res.samples, tr.robot)
+            ff = tr.contact_model.get("forces_file")
+            if ff:  # a qp_forces motion: also verify the optimiser's forces (its file)
+                from repro.motion import qp_forces
+
+                here = Path(args.file)
+                fp = qp_forces.load((here if here.is_dir() else here.parent) / ff)
+                qv = qp_forces.verify_forces(tr, fp, rate=args.rate,
+                                             certificate=not args.no_certificate,
+                                             certify_order=args.certify_order,
+                                             certify_max_depth=args.certify_max_depth)
+                out["qp_forces"] = {k: v for k, v in qv.to_dict().items() if k != "times_s"}
             print(json.dumps(out, indent=2, default=str))
             return 0
     except ReproError as exc:

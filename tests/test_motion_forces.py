@@ -247,3 +247,22 @@ def test_qp_forces_refused_with_grid_and_file_checks(tmp_path):
     (tmp_path / "forces.json").write_text(json.dumps({"format": "other"}))
     with pytest.raises(InputError, match="repro-forces"):
         qp_forces.load(tmp_path)
+
+
+def test_repro_verify_reads_the_forces_file(study, capsys):
+    """`repro verify` on a qp_forces directory verifies the optimiser's forces too (the
+    forces file the trajectory names), to the numbers of the study's own verification."""
+    from repro.cli import main as cli_main
+
+    row = study["df"].iloc[1]
+    assert row.forces == "qp_forces"
+    capsys.readouterr()
+    assert cli_main(["verify", str(study["qp"]), "--no-certificate"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    q = out["qp_forces"]
+    assert np.isclose(q["max_violation_torque"], row.qp_viol_torque_Nm, rtol=1e-6, atol=1e-9)
+    assert np.isclose(q["balance_force_N"], row.qp_balance_residual_N, rtol=1e-6)
+    assert np.isclose(q["balance_moment_Nm"], row.qp_balance_residual_Nm, rtol=1e-6)
+    # a closed-form motion has no forces file: no qp_forces entry
+    assert cli_main(["verify", str(study["cf"]), "--no-certificate"]) == 0
+    assert "qp_forces" not in json.loads(capsys.readouterr().out)
