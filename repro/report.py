@@ -668,6 +668,7 @@ def extensions(r: Results) -> list[str]:
 ABLATION_COVERAGE = [
     ("Taylor order (2–6) × number of intervals", "bounds.csv", "order", None),
     ("expansion point (start / mid)", "bounds.csv", "expansion", None),
+    ("expansion point (mid) on the HRP-2 motion", "flexing.csv", "ablation", "expansion"),
     ("Taylor vs Chebyshev vs Taylor model (bounds)", "bounds.csv", "method", None),
     ("Taylor vs grid vs Chebyshev vs Taylor model (motion)", "motion_2d.csv", "ablation",
      "method"),

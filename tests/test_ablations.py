@@ -134,7 +134,10 @@ def test_ablation_flexing_cases_and_quick_run(tmp_path):
     sc = af.scenario_of({**af._base_case(), "order": 6, "intervals_per_span": 1, "mu": 0.5,
                          "beta_hands": 0.5, "max_iter": 7})
     assert (sc.constraints["order"], sc.constraints["intervals_per_span"]) == (6, 1)
-    assert sc.solver["max_iter"] == 7
+    assert sc.solver["max_iter"] == 7 and sc.constraints["expansion"] == "start"
+    assert {c["intervals_per_span"] for c in full if c.get("expansion") == "mid"} == {1, 2}
+    mid = next(c for c in full if c["ablation"] == "expansion")
+    assert af.scenario_of(mid).constraints["expansion"] == "mid"
     assert sc.physics["mu"] == 0.5
     assert {k: sc.contacts[k].beta for k in af.HANDS} == {"r_hand": 0.5, "l_hand": 0.5}
     assert sc.contacts["r_foot"].beta in (None, 1.0)

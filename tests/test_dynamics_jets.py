@@ -391,6 +391,56 @@ def test_casadi_chebyshev_path_equals_the_pinocchio_path(hrp2):
         TorquePolynomials(hrp2, spline, edges, ORDER, path="casadi", polynomial="bernstein")
 
 
+def test_mid_expansion_is_the_taylor_polynomial_about_the_midpoint(hrp2):
+    """expansion="mid": exact at each interval's midpoint (value of the true dynamics,
+    generic joint_torques), the CasADi path equals the numpy path and its Jacobian the
+    central differences, and on long intervals it is closer to the true torques than the
+    expansion about the start (the remainder shrinks like (h/2)^(n+1))."""
+    from repro.dynamics import joint_torques
+    from repro.dynamics.paths import shift_to_start
+
+    rng = np.random.default_rng(13)
+    S = shift_to_start(np.array([0.3]), 4)[0]
+    c_mid = rng.standard_normal(5)
+    tau = rng.uniform(0, 0.3, 7)
+    assert np.allclose(np.polynomial.polynomial.polyval(tau - 0.15, c_mid),
+                       np.polynomial.polynomial.polyval(tau, S @ c_mid), rtol=1e-12)
+    spline, edges, P = _setup(hrp2, per_span=1, seed=3, amp=0.05)
+    N = len(edges) - 1
+    ph = [_phase_for(hrp2, spline, P, edges, ["r_sole", "l_sole"], list(range(N)))]
+    tp = {e: TorquePolynomials(hrp2, spline, edges, ORDER, path="numpy", phases=ph,
+                               expansion=e) for e in ("start", "mid")}
+    mid = 0.5 * (edges[:-1] + edges[1:])
+
+    def truth(t):
+        q, v, a = (spline.evaluate(P, t, r) for r in range(3))
+        _, D2 = split(hrp2, q, v, a)
+        F = (D2 @ ph[0].force_map.T).reshape(len(t), -1, 3)
+        return joint_torques(hrp2, q, v, a, ph[0].points, F)
+
+    vm = tp["mid"].values(P)
+    ref = truth(mid)
+    assert np.max(np.abs(vm.evaluate(edges, mid)[:, :tp["mid"].n_act] - ref)) < \
+        1e-9 * np.max(np.abs(ref))
+    # dense error inside the intervals (the edges excluded: both sides meet there)
+    t = np.concatenate([np.linspace(a, b, 23)[1:-1] for a, b in zip(edges[:-1], edges[1:],
+                                                                     strict=True)])
+    g = truth(t)
+    err = {e: np.max(np.abs(tp[e].values(P).evaluate(edges, t)[:, :tp[e].n_act] - g))
+           for e in tp}
+    assert err["mid"] < 0.2 * err["start"], err
+    cas = TorquePolynomials(hrp2, spline, edges, ORDER, path="casadi", phases=ph,
+                            expansion="mid")
+    vc = cas.values(P)
+    assert np.max(np.abs(vc.coefficients - vm.coefficients)) < 1e-10 * np.max(
+        np.abs(vm.coefficients))
+    _fd_check(cas, P, np.random.default_rng(14).choice(cas.n_params, 6, replace=False))
+    with pytest.raises(InputError, match="expansion"):
+        TorquePolynomials(hrp2, spline, edges, ORDER, path="chebyshev", expansion="mid")
+    with pytest.raises(NotFoundError, match="mid"):
+        TorquePolynomials(hrp2, spline, edges, ORDER, path="numpy", expansion="end")
+
+
 def test_contact_phase_casadi_equals_numpy():
     robot = models.load("hrp2_2d")
     spline, edges, P = _setup(robot, n_ctrl=6, per_span=2, seed=9)

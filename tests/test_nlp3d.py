@@ -199,3 +199,32 @@ def test_derivative_path_casadi_gives_the_same_rows_as_pinocchio(cheb):
             constraints={"derivative_path": "pinocchio"}))
     with pytest.raises(ScenarioError, match="derivative_path"):
         cheb.scenario.with_overrides(constraints={"derivative_path": "finite-differences"})
+
+
+def test_mid_expansion_rows_match_central_differences(cheb):
+    """constraints.expansion = "mid" (taylor): the torque rows are Bernstein coefficients of
+    the Taylor polynomial about each midpoint; their Jacobian matches central differences;
+    other methods and the planar transcription refuse it."""
+    sc = cheb.scenario.with_overrides(constraints={"method": "taylor", "expansion": "mid"})
+    pb = build3d(sc)
+    assert pb.torque.expansion == "mid" and pb.torque.path == "casadi"
+    tr = nlp3d.Transcription3D(pb, None)
+    P = _point(pb, 9)
+    x = tr.x_of(P)
+    v = tr.evaluate(x, True)
+    J = _jac(tr, v)
+    sl = tr.slices["torque"]
+    h = 1e-6
+    for c in np.random.default_rng(4).choice(tr.nx, 3, replace=False):
+        e = np.zeros(tr.nx)
+        e[c] = h
+        fd = (tr.evaluate(x + e, False)["g"][sl] - tr.evaluate(x - e, False)["g"][sl]) / (2 * h)
+        an = J[:, [c]].toarray().ravel()[sl]
+        assert np.max(np.abs(fd - an)) <= 1e-5 * max(1.0, np.abs(an).max())
+    with pytest.raises(ScenarioError, match="expansion"):
+        build3d(cheb.scenario.with_overrides(constraints={"expansion": "mid"}))
+    from repro.motion.problem import build
+
+    with pytest.raises(ScenarioError, match="planar"):
+        build(scenario.shipped("2d-flexing", quick=True).with_overrides(
+            constraints={"expansion": "mid"}))

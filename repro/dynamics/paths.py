@@ -109,17 +109,47 @@ def check_edges(spline, edges) -> tuple[np.ndarray, np.ndarray]:
     return e, span
 
 
-def interval_taylor_maps(spline, edges, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+#: Expansion point of the Taylor polynomial on each interval: its start (the paper) or
+#: its midpoint (half the distance to the farthest point: a remainder about 2^(n+1)
+#: smaller for the same order).
+EXPANSIONS = ("start", "mid")
+
+
+def _expansion_points(e: np.ndarray, expansion: str) -> np.ndarray:
+    if expansion not in EXPANSIONS:
+        raise NotFoundError("expansion point", expansion, EXPANSIONS)
+    return e[:-1] if expansion == "start" else 0.5 * (e[:-1] + e[1:])
+
+
+def shift_to_start(h: np.ndarray, order: int) -> np.ndarray:
+    """S (N, n + 1, n + 1): power coefficients about an interval's midpoint -> about its
+    start, c_start = S c_mid, so that Σ_k c_mid,k (τ − h/2)^k = Σ_j c_start,j τ^j for the
+    local time τ ∈ [0, h] [s] (binomial expansion; exact)."""
+    h = np.asarray(h, dtype=float)
+    n1 = order + 1
+    S = np.zeros((h.size, n1, n1))
+    for k in range(n1):
+        for j in range(k + 1):
+            S[:, j, k] = math.comb(k, j) * (-0.5 * h) ** (k - j)
+    return S
+
+
+def interval_taylor_maps(spline, edges, order: int, expansion: str = "start"
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Local Taylor maps of q on each interval, restricted to the interval's window.
+
+    Args:
+        expansion: ``"start"`` (about e_i, the paper) or ``"mid"`` (about the midpoint).
 
     Returns:
         (edges (N + 1,), first_ctrl (N,), T (N, order + 3, degree + 1)) with
-        q^{(k)}(e_i) / k! = T[i, k] @ P[first_ctrl[i] : first_ctrl[i] + degree + 1]
-        (k up to order + 2, enough for exact order-``order`` jets of q̈).
+        q^{(k)}(t_i) / k! = T[i, k] @ P[first_ctrl[i] : first_ctrl[i] + degree + 1]
+        at the expansion point t_i (k up to order + 2, enough for exact order-``order``
+        jets of q̈).
     """
     e, span = check_edges(spline, edges)
     d = spline.degree
-    M = spline.taylor_map(e[:-1], order + 2)  # (N, order + 3, n_ctrl)
+    M = spline.taylor_map(_expansion_points(e, expansion), order + 2)  # (N, order+3, n_ctrl)
     first = span.copy()  # clamped spline: span s uses control points s .. s + d
     idx = first[:, None] + np.arange(d + 1)[None, :]
     T = np.take_along_axis(M, idx[:, None, :], axis=2)
@@ -131,14 +161,16 @@ def interval_taylor_maps(spline, edges, order: int) -> tuple[np.ndarray, np.ndar
     return e, first, T
 
 
-def spline_jets(spline, P, edges, order: int):
-    """Per-interval Taylor jets of q, q̇, q̈ about every interval start, all at once.
+def spline_jets(spline, P, edges, order: int, expansion: str = "start"):
+    """Per-interval Taylor jets of q, q̇, q̈ about every interval start (or midpoint),
+    all at once.
 
     Args:
         spline: :class:`repro.bspline.BSpline` of the trajectory.
         P: control points (n_ctrl, dim) [m, rad].
         edges: interval edges refining the knot spans (N + 1,) [s].
         order: jet order n.
+        expansion: ``"start"`` or ``"mid"`` (:data:`EXPANSIONS`).
 
     Returns:
         (q, qd, qdd): :class:`repro.taylor.Jet` of shape (N, dim) and order n,
@@ -150,7 +182,7 @@ def spline_jets(spline, P, edges, order: int):
     P = spline.check_control_points(P)
     if P.ndim == 1:
         P = P[:, None]
-    _, first, T = interval_taylor_maps(spline, edges, order)
+    _, first, T = interval_taylor_maps(spline, edges, order, expansion)
     d = spline.degree
     win = P[first[:, None] + np.arange(d + 1)[None, :]]  # (N, d + 1, dim)
     Q = np.einsum("ikc,icj->kij", T, win)  # (order + 3, N, dim)
@@ -326,7 +358,7 @@ class TorquePolynomials:
     def __init__(self, robot, spline, edges, order: int = 4, path: str = "chebyshev",
                  phases: Sequence[ContactPhase] | None = None,
                  casadi_parallel: str = "serial", casadi_jacobian: str = "symbolic",
-                 polynomial: str | None = None):
+                 polynomial: str | None = None, expansion: str = "start"):
         t0 = time.perf_counter()
         if path not in PATHS:
             raise NotFoundError("derivative path", path, PATHS)
@@ -334,6 +366,11 @@ class TorquePolynomials:
             polynomial = "chebyshev" if path == "chebyshev" else "taylor"
         if polynomial not in POLYNOMIALS:
             raise NotFoundError("polynomial", polynomial, POLYNOMIALS)
+        if expansion not in EXPANSIONS:
+            raise NotFoundError("expansion point", expansion, EXPANSIONS)
+        if expansion != "start" and polynomial != "taylor":
+            raise InputError(f"expansion {expansion!r}: an expansion point is a property of "
+                             "the Taylor polynomial (the Chebyshev interpolant has none)")
         if polynomial not in PATH_POLYNOMIALS[path]:
             raise InputError(f"polynomial {polynomial!r}: the {path!r} path gives "
                              f"{' / '.join(PATH_POLYNOMIALS[path])} polynomials only "
@@ -349,8 +386,13 @@ class TorquePolynomials:
         self.order = int(order)
         self.path = path
         self.polynomial = polynomial
+        self.expansion = expansion
         self.edges, self.first_ctrl, self.taylor_maps = interval_taylor_maps(
-            spline, edges, self.order)
+            spline, edges, self.order, expansion)
+        # mid expansion: the coefficients are computed about the midpoint and returned
+        # about the start (one exact linear map per interval), the layout of every path
+        self._shift = (None if expansion == "start"
+                       else shift_to_start(np.diff(self.edges), self.order))
         self.n_intervals = len(self.edges) - 1
         self.n_act = self.c.nv - self.c.n_base
         self.n_out = self.n_act + 6
@@ -460,14 +502,14 @@ class TorquePolynomials:
 
     # --------------------------------------------------------------- numpy
     def _values_numpy(self, P: np.ndarray) -> PolyValues:
-        qj, vj, aj = spline_jets(self.spline, P, self.edges, self.order)
+        qj, vj, aj = spline_jets(self.spline, P, self.edges, self.order, self.expansion)
         C = np.empty((self.n_intervals, self.order + 1, self.n_out))
         for ph, idx in self._groups:
             sub = (qj, vj, aj) if idx.size == self.n_intervals else (qj[idx], vj[idx], aj[idx])
             g, w = _jet_outputs(self.robot, *sub, ph)
             Cg = np.concatenate([np.asarray(g.coefficients), np.asarray(w.coefficients)], -1)
             C[idx] = np.moveaxis(Cg, 0, 1)
-        return PolyValues(C, self.n_act)
+        return PolyValues(self._to_start(C), self.n_act)
 
     # ----------------------------------------------------------- chebyshev
     def _init_cheb_nodes(self) -> None:
@@ -844,7 +886,7 @@ class TorquePolynomials:
             idx = gr["idx"]
             Y = np.asarray(gr["map"](W[idx].T, gr["T"]))  # (rows, n_i)
             C[idx] = Y.T.reshape(idx.size, self.order + 1, self.n_out)
-        return PolyValues(C, self.n_act)
+        return PolyValues(self._to_start(C), self.n_act)
 
     def _jacobian_casadi(self, P: np.ndarray) -> tuple[PolyValues, np.ndarray]:
         W = self._windows(P).reshape(self.n_intervals, -1)
@@ -864,7 +906,14 @@ class TorquePolynomials:
                 Jd = ca_dense(J)  # block diagonal; vec() is column-major
                 blocks[idx] = np.stack([Jd[i * rows:(i + 1) * rows, i * cols:(i + 1) * cols]
                                         for i in range(idx.size)])
-        return PolyValues(C, self.n_act), blocks.reshape(N, n1, r, d1, nq)
+        blocks = blocks.reshape(N, n1, r, d1, nq)
+        if self._shift is not None:
+            blocks = np.matmul(self._shift, blocks.reshape(N, n1, -1)).reshape(blocks.shape)
+        return PolyValues(self._to_start(C), self.n_act), blocks
+
+    def _to_start(self, C: np.ndarray) -> np.ndarray:
+        """Coefficients about the expansion point -> about the interval start."""
+        return C if self._shift is None else np.matmul(self._shift, C)
 
 
 def _skew(p: np.ndarray) -> np.ndarray:
@@ -903,6 +952,6 @@ def order_factorials(order: int) -> np.ndarray:
     return np.array([math.factorial(k) for k in range(order + 1)], dtype=float)
 
 
-__all__ = ["PATHS", "PATH_POLYNOMIALS", "POLYNOMIALS", "ContactPhase", "PolyValues",
+__all__ = ["EXPANSIONS", "PATHS", "PATH_POLYNOMIALS", "POLYNOMIALS", "ContactPhase", "PolyValues",
            "TorquePolynomials", "check_edges", "closed_form_phase", "interval_taylor_maps",
-           "spline_jets", "world_force_map"]
+           "shift_to_start", "spline_jets", "world_force_map"]

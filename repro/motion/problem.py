@@ -356,6 +356,10 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
     sc = scenario.spline
     spline = BSpline(sc["degree"], sc["n_ctrl"], scenario.duration)
     cons = scenario.constraints
+    if cons["expansion"] != "start":
+        raise ScenarioError("constraints.expansion: the planar transcription "
+                            "(repro.motion.nlp) expands about the interval start only; "
+                            "'mid' exists for 3D robots (method taylor)")
     if cons["derivative_path"] == "pinocchio":
         raise ScenarioError("constraints.derivative_path: the planar transcription "
                             "(repro.motion.nlp) differentiates CasADi jets only; "

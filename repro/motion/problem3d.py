@@ -34,7 +34,9 @@ Which constraint method uses which polynomials:
 method          polynomial per interval      rows
 =============== ============================ =====================================
 ``taylor``      Taylor about the interval     Bernstein coefficients (Eqs. 2-5)
-                start (CasADi jets, the paper)
+                start (CasADi jets, the paper;
+                ``expansion = "mid"``: about
+                its midpoint)
 ``chebyshev``   Chebyshev interpolant of      Bernstein coefficients
                 Pinocchio values
 ``grid``        Chebyshev interpolant         its values at its own n + 1 nodes =
@@ -337,8 +339,13 @@ def build3d(scenario: Scenario) -> Problem3D:
     t0 = time.perf_counter()
     order = cons["order"]
     path, poly = torque_path(cons["method"], cons["derivative_path"])
+    if cons["expansion"] != "start" and cons["method"] != "taylor":
+        raise ScenarioError(f"constraints.expansion: {cons['expansion']!r} is offered for "
+                            f"method 'taylor' only (method {cons['method']!r}: the Chebyshev "
+                            "interpolant has no expansion point; taylor_model's margins are "
+                            "about the start)")
     torque = TorquePolynomials(robot, spline, edges, order, path=path, phases=cphases,
-                               polynomial=poly)
+                               polynomial=poly, expansion=cons["expansion"])
     times["torque"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     keys = list(contacts)

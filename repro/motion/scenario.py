@@ -27,6 +27,8 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # (force polynomials per interval as decision variables, repro.motion.qp_forces;
         # methods taylor / taylor_model); force_regularization = w_F [m²]: the cost
         # gains w_F ∫ Σ_i ‖F_i‖² dt (qp_forces only)
+        # expansion = "start" (the paper: Taylor about each interval's start) or "mid"
+        # (about its midpoint; 3D robots, method taylor)
         # derivative_path = "auto" (by method: CasADi jets for taylor / taylor_model,
         # Pinocchio for chebyshev / grid), "casadi" or "pinocchio" (3D robots; chebyshev
         # and grid have both, Taylor polynomials CasADi only; the planar NLP: CasADi only)
@@ -298,7 +300,7 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     c["method"] = _choice(c["method"], "constraints.method", METHODS)
     c["order"] = _int(c["order"], "constraints.order", 1)
     c["intervals_per_span"] = _int(c["intervals_per_span"], "constraints.intervals_per_span", 1)
-    c["expansion"] = _choice(c["expansion"], "constraints.expansion", ("start",))
+    c["expansion"] = _choice(c["expansion"], "constraints.expansion", ("start", "mid"))
     c["grid_samples"] = _int(c["grid_samples"], "constraints.grid_samples", 2)
     for k in ("position_limits", "velocity_limits", "torque_limits", "friction"):
         c[k] = _bool(c[k], f"constraints.{k}")

@@ -14,6 +14,9 @@ the torque limits, sphere-pair self-collision):
   Pinocchio's analytic derivatives (``pinocchio``, the default of that method) or by
   CasADi's AD of the generic RNEA at the nodes (``casadi``): same NLP, same iterates up
   to rounding, different time per iteration;
+* ``expansion``: the Taylor polynomial about each interval's midpoint instead of its
+  start (the paper), with 1 and 2 intervals per span (order 4); the ``expansion``
+  column is empty for the other rows, which expand about the start;
 * ``mu``: the friction coefficient of every contact (the scenario: 0.3);
 * ``beta_hands``: β of Eq. 9 on both hands (the scenario: 1; β = 3 makes the key
   posture itself inadmissible, see the scenario file).
@@ -56,6 +59,7 @@ INTERVALS_PER_SPAN = (1, 2)
 #: one-factor cases: ablation -> values (the base: taylor, order 4, 2 intervals per span)
 FACTORS: dict[str, tuple[Any, ...]] = {
     "derivative_path": ("pinocchio", "casadi"),
+    "expansion": ("mid",),
     "mu": (0.5,),
     "beta_hands": (0.5,),
 }
@@ -80,6 +84,10 @@ def cases(quick: bool) -> list[dict[str, Any]]:
     for dp in FACTORS["derivative_path"]:
         out.append({**base, "ablation": "derivative_path", "method": "chebyshev",
                     "derivative_path": dp})
+    # (the expansion key is only in these cases' parameters: the others' are the paper's
+    # start, and adding the key to them would change their case keys and re-run them)
+    out += [{**base, "ablation": "expansion", "expansion": v, "intervals_per_span": k}
+            for v in FACTORS["expansion"] for k in INTERVALS_PER_SPAN]
     out += [{**base, "ablation": "mu", "mu": float(v)} for v in FACTORS["mu"]]
     out += [{**base, "ablation": "beta_hands", "beta_hands": float(v)}
             for v in FACTORS["beta_hands"]]
@@ -94,7 +102,8 @@ def scenario_of(p: dict[str, Any]):
     raw = sc.to_dict()
     raw["constraints"].update(method=p["method"], order=int(p["order"]),
                               intervals_per_span=int(p["intervals_per_span"]),
-                              derivative_path=p["derivative_path"])
+                              derivative_path=p["derivative_path"],
+                              expansion=p.get("expansion", "start"))
     raw["physics"]["mu"] = float(p["mu"])
     for h in HANDS:
         raw["contacts"][h]["beta"] = float(p["beta_hands"])
@@ -191,6 +200,8 @@ def figure(df: pd.DataFrame, path) -> None:
 def _label(r) -> str:
     if r.ablation == "derivative_path":
         return f"chebyshev rows, derivatives: {r.derivative_path}"
+    if r.ablation == "expansion":
+        return f"expansion = mid, {int(r.intervals_per_span)}/span"
     return f"{r.ablation} = {getattr(r, r.ablation)}"
 
 
@@ -212,6 +223,7 @@ def run(ctx: RunContext) -> dict:
                             "Pinocchio and the closed-form forces; certificate = rigorous "
                             "Taylor-model check of the torque limits. success = False rows are "
                             "FAILED solves: their verified numbers describe the last iterate. "
+                            "expansion: empty = about each interval's start (the paper). "
                             "derivative_path rows: the chebyshev interpolant differentiated by "
                             "Pinocchio (analytic) or by CasADi (AD at the nodes). Times: "
                             f"this {os.cpu_count()}-core machine with {jobs} case(s) at a time "
