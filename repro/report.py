@@ -411,6 +411,39 @@ def _weights(r: Results) -> Evidence:
                     ["Qualitative claim (the paper gives no number)."])
 
 
+def _flexing_grid(r: Results) -> list[str]:
+    """What the HRP-2 ablation grid (ablations/flexing.csv, make ablations-hrp2) says about
+    the paper's rows on the flexing motion: where the true torque escapes them."""
+    try:
+        d = r.csv("ablations", "flexing.csv", "ablation", "order", "intervals_per_span",
+                  "success", "viol_torque_Nm", "certificate")
+    except Missing:
+        return []
+    d = d[d["status"].astype(str) == "ok"] if "status" in d else d
+    grid = d[d["ablation"] == "order_x_intervals"]
+    out = []
+    if len(grid):
+        ok = grid[grid["success"].astype(bool)]
+        esc = ok[(ok["viol_torque_Nm"].astype(float) > 1e-6)
+                 | (ok["certificate"].astype(str) == "violated")]
+        desc = ", ".join(f"n = {int(x.order)} with {int(x.intervals_per_span)}/span "
+                         f"({g(x.viol_torque_Nm)} N·m, certificate {x.certificate})"
+                         for x in esc.itertuples())
+        out.append(f"HRP-2 grid (`ablations/flexing.csv`, coarse spline): {len(ok)} of "
+                   f"{len(grid)} (order × intervals per span) cases solved; the true torque "
+                   f"escapes the paper's rows in {len(esc)} of them"
+                   + (f": {desc}." if len(esc) else ".")
+                   + f" The certificate proves the torque limits in "
+                   f"{int((ok['certificate'].astype(str) == 'proved').sum())} of the solved "
+                   "cases.")
+    mid = d[(d["ablation"] == "expansion") & d["success"].astype(bool)]
+    for x in mid.itertuples():
+        out.append(f"Expansion about the interval midpoint (n = {int(x.order)}, "
+                   f"{int(x.intervals_per_span)}/span): torque violation "
+                   f"{g(x.viol_torque_Nm)} N·m, certificate {x.certificate}.")
+    return out
+
+
 def _flexing(r: Results) -> Evidence:
     frames = []
     for slug in ("flexing", "flexing_full"):
@@ -459,6 +492,7 @@ def _flexing(r: Results) -> Evidence:
                    f"violation {g(row['viol_torque_Nm'])} N·m with active torque limits "
                    f"({row['active_torque_limits']}); its rows bound the Taylor polynomial, "
                    f"not the torque (Eq. 5).")
+    cav += _flexing_grid(r)
     if not len(solved):
         verdict = "not reproduced"
     elif len(paper):
