@@ -155,6 +155,9 @@ def figure(df: pd.DataFrame, path) -> None:
             if col in ("viol_torque_Nm", "drift_m"):
                 y = np.maximum(y, 1e-9)
             a.plot(good.order, y, "o-", label=f"{k} interval(s) per span")
+        bad_cert = good[good.certificate.astype(str) == "violated"]
+        ax[0, 2].plot(bad_cert.order, np.maximum(bad_cert.viol_torque_Nm.astype(float), 1e-9),
+                      "x", color="k", ms=10, label="certificate violated" if k == 1 else None)
         bad = g[~g.success.astype(bool)]
         for o, st in zip(bad.order, bad.ipopt_status, strict=True):
             ax[0, 0].annotate(f"n={o}, {k}/span: {st}", (o, 0), fontsize=7, color="0.3",
@@ -170,14 +173,15 @@ def figure(df: pd.DataFrame, path) -> None:
             a.yaxis.set_minor_formatter(NullFormatter())
     if len(grid):
         ax[0, 0].legend(fontsize=8)
+        ax[0, 2].legend(fontsize=8)
     one = ok[ok.ablation != "order_x_intervals"].copy()
     base = grid[(grid.order == 4) & (grid.intervals_per_span == 2)]
     one = pd.concat([base.assign(label="base (taylor, n=4, 2/span)"),
                      one.assign(label=[_label(r) for r in one.itertuples()])])
     y = np.arange(len(one))
     solved = one.success.astype(bool).to_numpy()
-    for a, col, color in zip(ax[1], ("solve_time_s", "t_function_per_iter_s", "cost",
-                                     "viol_friction_N"),
+    for a, col, color in zip(ax[1], ("solve_time_s", "t_function_per_iter_s",
+                                     "viol_torque_Nm", "viol_friction_N"),
                              ("tab:blue", "tab:orange", "tab:green", "tab:red"), strict=True):
         if col not in one:
             continue
@@ -186,7 +190,7 @@ def figure(df: pd.DataFrame, path) -> None:
         a.set_yticks(y, one.label if a is ax[1, 0] else [""] * len(one), fontsize=8)
         a.set_title({"solve_time_s": "IPOPT solve time [s]",
                      "t_function_per_iter_s": "function evaluations per iteration [s]",
-                     "cost": "cost ∫‖Γ‖² dt",
+                     "viol_torque_Nm": "verified torque violation [N·m]",
                      "viol_friction_N": "verified friction violation [N]"}[col], fontsize=9)
     for yi, ok_, st in zip(y, solved, one.ipopt_status, strict=True):
         if not ok_:
