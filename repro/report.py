@@ -440,7 +440,14 @@ def _flexing_grid(r: Results) -> list[str]:
     for x in mid.itertuples():
         out.append(f"Expansion about the interval midpoint (n = {int(x.order)}, "
                    f"{int(x.intervals_per_span)}/span): torque violation "
-                   f"{g(x.viol_torque_Nm)} N·m, certificate {x.certificate}.")
+                   f"{g(x.viol_torque_Nm)} N·m, certificate {x.certificate}, active torque "
+                   f"limits: {x.active_torque_limits}.")
+    one = d[d["ablation"].isin(["mu", "beta_hands"]) & d["success"].astype(bool)]
+    for x in one.itertuples():
+        out.append(f"{x.ablation} = {getattr(x, x.ablation)} (taylor, n = {int(x.order)}, "
+                   f"{int(x.intervals_per_span)}/span): torque violation "
+                   f"{g(x.viol_torque_Nm)} N·m, certificate {x.certificate}, active torque "
+                   f"limits: {x.active_torque_limits}.")
     return out
 
 
@@ -481,9 +488,10 @@ def _flexing(r: Results) -> Evidence:
            "spline, which could not hold 0.1 mm)."]
     hrp = solved[solved["robot"] == "hrp2"]
     if len(hrp) and (hrp["active_torque_limits"].astype(str) == "none").all():
-        cav.append(f"On hrp2 no torque limit is active in any solved motion (dynamic ratio at "
-                   f"most {g(hrp['dynamic_ratio'].max())}): the torque rows do not shape these "
-                   f"motions; position limits and the hands' friction cones do.")
+        cav.append(f"On hrp2 no torque limit is active in any solved motion of `flexing*/` "
+                   f"(dynamic ratio at most {g(hrp['dynamic_ratio'].max())}): the torque rows "
+                   f"do not shape these motions; position limits and the hands' friction "
+                   f"cones do (some variants of the HRP-2 grid below do have active limits).")
     tay = solved[solved["constraint_method"] == "taylor"]
     bad = tay[tay["certificate"].astype(str) != "proved"]
     for _, row in bad.iterrows():
