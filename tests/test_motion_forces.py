@@ -266,3 +266,24 @@ def test_repro_verify_reads_the_forces_file(study, capsys):
     # a closed-form motion has no forces file: no qp_forces entry
     assert cli_main(["verify", str(study["cf"]), "--no-certificate"]) == 0
     assert "qp_forces" not in json.loads(capsys.readouterr().out)
+
+
+def test_spline_at_time_equals_the_bspline_and_its_jets(study):
+    """SplineAtTime (the torque functions' q, q̇, q̈): equal to BSpline.evaluate at float
+    times (the knots included), and on a time jet t0 + τ its coefficients are q and
+    q̇ = dq/dt."""
+    from repro.taylor import Jet
+
+    traj = trajectory.load(study["cf"])
+    st = verify.SplineAtTime(traj)
+    sp = traj.spline()
+    rng = np.random.default_rng(21)
+    t = np.concatenate([rng.uniform(0, traj.duration, 40), sp.breakpoints[1:-1]])
+    q, v, a, centre = st(t)
+    for r, x in enumerate((q, v, a)):
+        ref = sp.evaluate(traj.control_points, t, derivative=r)
+        assert np.allclose(x, ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
+    assert np.all(centre >= t)
+    tj = Jet(np.stack([t[:5], np.ones(5)]))          # t0 + τ
+    qj, vj, _, _ = st(tj)
+    assert np.allclose(qj.coefficients[0], q[:5]) and np.allclose(qj.coefficients[1], v[:5])

@@ -283,10 +283,9 @@ class QPTorqueFunction:
         self.robot = models.load(traj.robot)
         if traj.robot != forces.robot:
             raise InputError(f"forces: file of {forces.robot!r}, trajectory of {traj.robot!r}")
-        self.spline = traj.spline()
-        P = traj.control_points
-        self.C = [self.spline.span_polynomials(P, r) for r in range(3)]
-        self.span_starts = np.asarray(self.spline.breakpoints[:-1], dtype=float)
+        from repro.motion.verify import SplineAtTime
+
+        self.state = SplineAtTime(traj)
         self.maps = _phase_maps(traj, forces)
         self.Ft = forces.taylor()  # (N, n+1, npt, 2)
         e = forces.edges
@@ -301,29 +300,12 @@ class QPTorqueFunction:
     def __call__(self, t):
         from repro import taylor as tl
         from repro.dynamics import generalized_contact_forces, split
+        from repro.motion.verify import horner
 
-        if isinstance(t, tl.Jet):
-            c0 = t.coefficients[0]
-            centre = np.asarray(c0.mid() if hasattr(c0, "mid") else c0, dtype=float)
-        else:
-            t = np.asarray(t, dtype=float)
-            centre = t
-        T = self.traj.duration
-        centre = np.clip(np.atleast_1d(centre) + 1e-9 * T, 0.0, T)
-        s = np.asarray(self.spline.span_index(centre), dtype=int)
+        q, v, a, centre = self.state(t)
+        t, _ = self.state.centre(t)
         i = self.forces.interval_of(centre)
         ph = self.interval_phase[i]
-        tau = t - self.span_starts[s]
-        tcol = tau[:, None]
-
-        def horner(C, x, col):
-            Cs = C[col]
-            out = Cs[:, -1]
-            for j in range(Cs.shape[1] - 2, -1, -1):
-                out = out * x + Cs[:, j]
-            return out
-
-        q, v, a = (horner(C, tcol, s) for C in self.C)
         g, w = split(self.robot.model, q, v, a)
         d2 = [w[:, 1], w[:, 3], w[:, 5]]
         tf = t - self.forces.edges[i]

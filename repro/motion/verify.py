@@ -170,6 +170,64 @@ def _phase_at(st: _Stances, t: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- Γ(t), generic
+def horner(C: np.ndarray, x, rows) -> Any:
+    """Σ_j C[rows, j] x^j by Horner's scheme (generic scalars).
+
+    Args:
+        C: power-basis coefficients (n_pieces, k, ...) of piecewise polynomials.
+        x: local times (m, 1, ...) broadcasting against C[rows, j] (floats, or the
+            coefficients of a :class:`repro.taylor.Jet` of local times [s]).
+        rows: (m,) piece of each time.
+    """
+    Cs = C[rows]
+    out = Cs[:, -1]
+    for j in range(Cs.shape[1] - 2, -1, -1):
+        out = out * x + Cs[:, j]
+    return out
+
+
+class SplineAtTime:
+    """q, q̇, q̈ [rad or m, /s, /s²] of a trajectory's B-spline at times or time jets.
+
+    Callable on float times (m,) [s], on time jets (float coefficients) and on time
+    jets with :class:`repro.intervals.Interval` coefficients (what
+    :func:`repro.continuous.certify` passes): Horner's scheme on the knot span's
+    power-form polynomial (:meth:`repro.bspline.BSpline.span_polynomials`) in the local
+    time.  The span is that of the jet's centre; a jet at t0 describes [t0, t0 + h],
+    so at a knot or a switch (up to the rounding of the edges) the span on the right.
+    Shared by the torque functions of :mod:`repro.motion.verify`,
+    :mod:`repro.motion.verify3d` and :mod:`repro.motion.qp_forces`.
+    """
+
+    def __init__(self, traj: Trajectory):
+        self.spline = traj.spline()
+        P = np.asarray(traj.control_points, dtype=float)
+        self.C = [self.spline.span_polynomials(P, r) for r in range(3)]
+        self.span_starts = np.asarray(self.spline.breakpoints[:-1], dtype=float)
+        self.duration = float(traj.duration)
+
+    def centre(self, t) -> tuple[Any, np.ndarray]:
+        """(t as a float array or the jet itself, its centres (m,) nudged to the right)."""
+        from repro import taylor as tl
+
+        if isinstance(t, tl.Jet):
+            c0 = t.coefficients[0]
+            centre = np.asarray(c0.mid() if hasattr(c0, "mid") else c0, dtype=float)
+        else:
+            t = np.asarray(t, dtype=float)
+            centre = t
+        T = self.duration
+        return t, np.clip(np.atleast_1d(centre) + 1e-9 * T, 0.0, T)
+
+    def __call__(self, t) -> tuple[Any, Any, Any, np.ndarray]:
+        """(q, q̇, q̈, centres (m,)) at ``t`` (each (m, nq), floats or jets)."""
+        t, centre = self.centre(t)
+        s = np.asarray(self.spline.span_index(centre), dtype=int)
+        tcol = (t - self.span_starts[s])[:, None]
+        q, v, a = (horner(C, tcol, s) for C in self.C)
+        return q, v, a, centre
+
+
 class TorqueFunction:
     """Γ(t) [N·m] (m, n_act) of a trajectory with the closed-form contact forces.
 
@@ -190,10 +248,7 @@ class TorqueFunction:
         if self.robot.base == "spatial":
             raise InputError(f"traj: {traj.robot!r} is a 3D robot; use "
                              "repro.motion.verify3d.TorqueFunction3D (or torque_function)")
-        self.spline = traj.spline()
-        P = traj.control_points
-        self.C = [self.spline.span_polynomials(P, r) for r in range(3)]
-        self.span_starts = np.asarray(self.spline.breakpoints[:-1], dtype=float)
+        self.state = SplineAtTime(traj)
         self.st = _stances(traj, self.robot)
         from repro.dynamics import ContactPoint
 
@@ -203,30 +258,9 @@ class TorqueFunction:
         from repro import taylor as tl
         from repro.dynamics import generalized_contact_forces, split
 
-        is_jet = isinstance(t, tl.Jet)
-        if is_jet:
-            c0 = t.coefficients[0]
-            centre = np.asarray(c0.mid() if hasattr(c0, "mid") else c0, dtype=float)
-        else:
-            t = np.asarray(t, dtype=float)
-            centre = t
-        # a jet at t0 describes [t0, t0 + h]: at a knot or switch (up to rounding of the
-        # edges) take the span and phase on the right
-        T = self.traj.duration
-        centre = np.clip(np.atleast_1d(centre) + 1e-9 * T, 0.0, T)
-        s = np.asarray(self.spline.span_index(centre), dtype=int)
+        # span and phase of each time: on the right at a knot or switch (SplineAtTime)
+        q, v, a, centre = self.state(t)
         ph = _phase_at(self.st, centre)
-        tau = t - self.span_starts[s]
-        tcol = tau[:, None]
-
-        def horner(C):
-            Cs = C[s]  # (m, k, nq)
-            out = Cs[:, -1, :]
-            for j in range(Cs.shape[1] - 2, -1, -1):
-                out = out * tcol + Cs[:, j, :]
-            return out
-
-        q, v, a = (horner(C) for C in self.C)
         g, w = split(self.robot.model, q, v, a)
         d2 = [w[:, 1], w[:, 3], w[:, 5]]
         K, A = self.st.K_at(centre, ph), self.st.A[ph]  # (m, 2n, 3), (m, n, 2, 2)
@@ -532,5 +566,5 @@ def verify(traj: Trajectory, rate: float = 1000.0, certify_order: int = 6,
     return Verification(viol, marg, peak, cert, summ, counts, cop, s, times)
 
 
-__all__ = ["Samples", "TOLERANCES", "TorqueFunction", "Verification", "certificate_edges",
-           "sample", "torque_function", "verify"]
+__all__ = ["Samples", "SplineAtTime", "TOLERANCES", "TorqueFunction", "Verification",
+           "certificate_edges", "horner", "sample", "torque_function", "verify"]

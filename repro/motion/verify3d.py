@@ -71,6 +71,7 @@ from repro.errors import (
     SolverError,
 )
 from repro.motion.trajectory import Trajectory
+from repro.motion.verify import SplineAtTime
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: Tolerance on the points_local of a file against the robot's contact points [m].
@@ -386,36 +387,15 @@ class TorqueFunction3D:
         self.traj = traj
         self.robot = robot if robot is not None else models.load(traj.robot)
         self.st = stances(traj, self.robot)
-        self.spline = traj.spline()
-        P = np.asarray(traj.control_points, dtype=float)
-        self.C = [self.spline.span_polynomials(P, r) for r in range(3)]
-        self.span_starts = np.asarray(self.spline.breakpoints[:-1], dtype=float)
+        self.state = SplineAtTime(traj)
         self.cpoints = [ContactPoint(f, p) for _, f, p in self.st.points]
 
     def __call__(self, t):
         from repro import taylor as tl
         from repro.dynamics import generalized_contact_forces, split
 
-        if isinstance(t, tl.Jet):
-            c0 = t.coefficients[0]
-            centre = np.asarray(c0.mid() if hasattr(c0, "mid") else c0, dtype=float)
-        else:
-            t = np.asarray(t, dtype=float)
-            centre = t
-        T = self.traj.duration
-        centre = np.clip(np.atleast_1d(centre) + 1e-9 * T, 0.0, T)
-        s = np.asarray(self.spline.span_index(centre), dtype=int)
+        q, v, a, centre = self.state(t)
         ph = self.st.phase_at(centre)
-        tcol = (t - self.span_starts[s])[:, None]
-
-        def horner(C):
-            Cs = C[s]  # (m, k, nq)
-            out = Cs[:, -1, :]
-            for j in range(Cs.shape[1] - 2, -1, -1):
-                out = out * tcol + Cs[:, j, :]
-            return out
-
-        q, v, a = (horner(C) for C in self.C)
         g, w = split(self.robot.model, q, v, a)
         _, Kw = self.st.maps_at(centre, ph)  # (m, 3 n_pts, 6)
         # points active at some time of the batch (the others carry no force)
