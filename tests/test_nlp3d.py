@@ -189,6 +189,11 @@ def test_derivative_path_casadi_gives_the_same_rows_as_pinocchio(cheb):
     assert np.max(np.abs(va["g"] - vb["g"])) < 1e-8 * max(1.0, np.abs(va["g"]).max())
     assert np.max(np.abs(va["jac"] - vb["jac"])) < 1e-8 * np.abs(va["jac"]).max()
     assert abs(va["cost"] - vb["cost"]) < 1e-10 * va["cost"]
+    # solver.casadi_parallel = thread: the same numbers, mapped on one thread per CPU
+    th = build3d(cas.scenario.with_overrides(solver={"casadi_parallel": "thread"}))
+    assert th.torque.casadi_parallel == "thread"
+    vt = nlp3d.Transcription3D(th, None).evaluate(x, True)
+    assert np.array_equal(vt["g"], vb["g"]) and np.array_equal(vt["jac"], vb["jac"])
     with pytest.raises(ScenarioError, match="derivative_path"):
         build3d(cheb.scenario.with_overrides(constraints={"method": "taylor",
                                                           "derivative_path": "pinocchio"}))

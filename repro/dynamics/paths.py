@@ -387,6 +387,7 @@ class TorquePolynomials:
         self.path = path
         self.polynomial = polynomial
         self.expansion = expansion
+        self.casadi_parallel = casadi_parallel
         self.edges, self.first_ctrl, self.taylor_maps = interval_taylor_maps(
             spline, edges, self.order, expansion)
         # mid expansion: the coefficients are computed about the midpoint and returned

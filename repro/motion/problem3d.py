@@ -345,7 +345,8 @@ def build3d(scenario: Scenario) -> Problem3D:
                             "interpolant has no expansion point; taylor_model's margins are "
                             "about the start)")
     torque = TorquePolynomials(robot, spline, edges, order, path=path, phases=cphases,
-                               polynomial=poly, expansion=cons["expansion"])
+                               polynomial=poly, expansion=cons["expansion"],
+                               casadi_parallel=scenario.solver["casadi_parallel"])
     times["torque"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     keys = list(contacts)

@@ -39,6 +39,9 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # derivative_test_tol, derivative_test_radius (IPOPT's point_perturbation_radius
         # [m, rad]: 0 = test at the start point; IPOPT's own default 10 tests at a random
         # point up to 10 m / 10 rad away, inside the bounds), derivative_test_print_all
+        # casadi_parallel = "serial" | "thread": the 3D CasADi torque jets mapped over the
+        # intervals on one thread per CPU (1.8x faster Jacobian on 2 idle cores; keep
+        # "serial" when several solves share the machine, e.g. JOBS=2 sweeps)
     [quick]        # overrides applied by load(..., quick=True), same keys
 
 Invalid files raise :class:`repro.errors.ScenarioError` whose message names
@@ -91,7 +94,7 @@ DEFAULTS: dict[str, Any] = {
                "derivative_test_perturbation": 1e-8, "derivative_test_radius": 0.0,
                "derivative_test_print_all": False, "linear_solver": "mumps", "multistart": 0,
                "multistart_scale": 0.05, "print_level": 5, "expand": True,
-               "gauss_newton_damping": 1e-2},
+               "gauss_newton_damping": 1e-2, "casadi_parallel": "serial"},
     "verify": {"rate": 1000.0, "socp_every": 1, "certify_order": 6, "certify_max_depth": 6},
 }
 
@@ -341,6 +344,8 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     so["tol"] = _num(so["tol"], "solver.tol", positive=True)
     so["acceptable_tol"] = _num(so["acceptable_tol"], "solver.acceptable_tol", positive=True)
     so["hessian"] = _choice(so["hessian"], "solver.hessian", HESSIANS)
+    so["casadi_parallel"] = _choice(so["casadi_parallel"], "solver.casadi_parallel",
+                                    ("serial", "thread"))
     so["derivative_test"] = _choice(so["derivative_test"], "solver.derivative_test",
                                     DERIVATIVE_TESTS)
     so["derivative_test_tol"] = _num(so["derivative_test_tol"], "solver.derivative_test_tol",
