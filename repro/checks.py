@@ -433,14 +433,22 @@ def probe_motion_2d(seed: int = 0) -> dict[str, Any]:
     (status, cost, verified violations [N·m, rad, rad/s, N], drift [m],
     certificate verdict) and the scenario's tolerances.
     """
-    from repro.motion import pipeline, scenario
+    return _probe_motion("2d-flexing", seed)
 
-    sc = scenario.shipped("2d-flexing", quick=True)
-    t0 = time.perf_counter()
-    res = pipeline.run_scenario(sc, out_dir=None, seed=seed, certificate=True)
+
+def _probe_motion(name: str, seed: int) -> dict[str, Any]:
+    """The quick variant of shipped scenario ``name`` solved, verified densely and
+    certified (:func:`repro.motion.pipeline.run_scenario`): its tidy row (with the closest
+    sphere pair [m] of a 3D motion), the verification tolerances, the drift tolerance."""
+    from repro.motion import pipeline, scenario
     from repro.motion.verify import TOLERANCES
 
+    sc = scenario.shipped(name, quick=True)
+    t0 = time.perf_counter()
+    res = pipeline.run_scenario(sc, out_dir=None, seed=seed, certificate=True)
     row = jsonable(res.row())
+    if "collision" in res.verification.margins:
+        row["min_distance_m"] = -float(res.verification.margins["collision"])
     return {"row": row, "tolerances": dict(TOLERANCES),
             "drift_tolerance_m": sc.constraints["drift_tolerance"],
             "wall_time_s": time.perf_counter() - t0, "seed": seed}
@@ -454,17 +462,7 @@ def probe_flexing(seed: int = 0) -> dict[str, Any]:
     rigorous certificate, sphere-pair self-collision.  Returns the tidy row, the
     verification tolerances and the closest sphere pair [m].
     """
-    from repro.motion import pipeline, scenario
-    from repro.motion.verify import TOLERANCES
-
-    sc = scenario.shipped("flexing-hrp2", quick=True)
-    t0 = time.perf_counter()
-    res = pipeline.run_scenario(sc, out_dir=None, seed=seed, certificate=True)
-    row = jsonable(res.row())
-    row["min_distance_m"] = -float(res.verification.margins.get("collision", float("nan")))
-    return {"row": row, "tolerances": dict(TOLERANCES),
-            "drift_tolerance_m": sc.constraints["drift_tolerance"],
-            "wall_time_s": time.perf_counter() - t0, "seed": seed}
+    return _probe_motion("flexing-hrp2", seed)
 
 
 #: probe name -> function returning a dict (run like an experiment, in a worker)

@@ -436,18 +436,13 @@ def _flexing_grid(r: Results) -> list[str]:
                    + f" The certificate proves the torque limits in "
                    f"{int((ok['certificate'].astype(str) == 'proved').sum())} of the solved "
                    "cases.")
-    mid = d[(d["ablation"] == "expansion") & d["success"].astype(bool)]
-    for x in mid.itertuples():
-        out.append(f"Expansion about the interval midpoint (n = {int(x.order)}, "
-                   f"{int(x.intervals_per_span)}/span): torque violation "
-                   f"{g(x.viol_torque_Nm)} N·m, certificate {x.certificate}, active torque "
-                   f"limits: {x.active_torque_limits}.")
-    one = d[d["ablation"].isin(["mu", "beta_hands"]) & d["success"].astype(bool)]
+    one = d[d["ablation"].isin(["expansion", "mu", "beta_hands"]) & d["success"].astype(bool)]
     for x in one.itertuples():
-        out.append(f"{x.ablation} = {getattr(x, x.ablation)} (taylor, n = {int(x.order)}, "
-                   f"{int(x.intervals_per_span)}/span): torque violation "
-                   f"{g(x.viol_torque_Nm)} N·m, certificate {x.certificate}, active torque "
-                   f"limits: {x.active_torque_limits}.")
+        what = ("Expansion about the interval midpoint (" if x.ablation == "expansion" else
+                f"{x.ablation} = {getattr(x, x.ablation)} (taylor, ")
+        out.append(f"{what}n = {int(x.order)}, {int(x.intervals_per_span)}/span): torque "
+                   f"violation {g(x.viol_torque_Nm)} N·m, certificate {x.certificate}, "
+                   f"active torque limits: {x.active_torque_limits}.")
     return out
 
 
@@ -501,12 +496,8 @@ def _flexing(r: Results) -> Evidence:
                    f"({row['active_torque_limits']}); its rows bound the Taylor polynomial, "
                    f"not the torque (Eq. 5).")
     cav += _flexing_grid(r)
-    if not len(solved):
-        verdict = "not reproduced"
-    elif len(paper):
-        verdict = "reproduced with caveats"
-    else:
-        verdict = "reproduced with caveats"
+    verdict = "reproduced with caveats" if len(solved) else "not reproduced"
+    if len(solved) and not len(paper):
         cav.append("The paper's own method (taylor on hrp2) did not produce a solved motion; "
                    "only other configurations did.")
     return Evidence(verdict, lines, [("flexing_snapshots.png", "Fig. 1 reproduced (label "

@@ -44,7 +44,7 @@ Paths:
       values and Jacobian at the nodes by CasADi (one node's SX graph of the generic
       RNEA with order-0 jets, its ``jacobian``, mapped over every node): the second
       derivative path of the same polynomial, for the derivative-path ablation.
-      Equal to the Pinocchio path to rounding (``tests/test_dynamics_paths.py``).
+      Equal to the Pinocchio path to rounding (``tests/test_dynamics_jets.py``).
 """
 
 from __future__ import annotations
@@ -746,8 +746,7 @@ class TorquePolynomials:
 
         from repro.taylor import Jet
 
-        if parallel not in ("serial", "thread", "openmp"):
-            raise InputError(f"casadi_parallel: expected serial/thread/openmp, got {parallel!r}")
+        mapargs = _map_args(parallel)
         if jac_mode not in ("symbolic", "lazy"):
             raise InputError(f"casadi_jacobian: expected symbolic/lazy, got {jac_mode!r}")
         n, d, nq = self.order, self.degree, self.nq
@@ -782,8 +781,6 @@ class TorquePolynomials:
             self.casadi_graph_time += time.perf_counter() - t0
             t0 = time.perf_counter()
             f = ca.Function("dyn_interval", [Pw, Tw], [y])
-            nthreads = max(1, os.cpu_count() or 1)
-            mapargs = (parallel, nthreads) if parallel == "thread" else (parallel,)
             fmap = f.map(int(idx.size), *mapargs)
             if jac_mode == "symbolic":
                 J = ca.jacobian(y, Pw)
@@ -812,14 +809,11 @@ class TorquePolynomials:
 
         from repro.taylor import Jet
 
-        if parallel not in ("serial", "thread", "openmp"):
-            raise InputError(f"casadi_parallel: expected serial/thread/openmp, got {parallel!r}")
+        mapargs = _map_args(parallel)
         n1, d1, nq = self.order + 1, self.degree + 1, self.nq
         self.casadi_graph_time = 0.0
         self.casadi_function_time = 0.0
         self._casadi_node_groups = []
-        nthreads = max(1, os.cpu_count() or 1)
-        mapargs = (parallel, nthreads) if parallel == "thread" else (parallel,)
         for ph, idx in self._groups:
             t0 = time.perf_counter()
             Pw = ca.SX.sym("P", d1 * nq)
@@ -907,14 +901,22 @@ class TorquePolynomials:
                 Jd = ca_dense(J)  # block diagonal; vec() is column-major
                 blocks[idx] = np.stack([Jd[i * rows:(i + 1) * rows, i * cols:(i + 1) * cols]
                                         for i in range(idx.size)])
-        blocks = blocks.reshape(N, n1, r, d1, nq)
-        if self._shift is not None:
-            blocks = np.matmul(self._shift, blocks.reshape(N, n1, -1)).reshape(blocks.shape)
-        return PolyValues(self._to_start(C), self.n_act), blocks
+        return (PolyValues(self._to_start(C), self.n_act),
+                self._to_start(blocks.reshape(N, n1, r, d1, nq)))
 
     def _to_start(self, C: np.ndarray) -> np.ndarray:
-        """Coefficients about the expansion point -> about the interval start."""
-        return C if self._shift is None else np.matmul(self._shift, C)
+        """Coefficients (N, n + 1, ...) about the expansion point -> about the interval
+        start (values, or Jacobian blocks: the shift is linear in the coefficients)."""
+        if self._shift is None:
+            return C
+        return np.matmul(self._shift, C.reshape(C.shape[0], C.shape[1], -1)).reshape(C.shape)
+
+
+def _map_args(parallel: str) -> tuple:
+    """Arguments of CasADi's ``Function.map`` after the count (one thread per CPU)."""
+    if parallel not in ("serial", "thread", "openmp"):
+        raise InputError(f"casadi_parallel: expected serial/thread/openmp, got {parallel!r}")
+    return (parallel, max(1, os.cpu_count() or 1)) if parallel == "thread" else (parallel,)
 
 
 def _skew(p: np.ndarray) -> np.ndarray:

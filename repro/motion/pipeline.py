@@ -111,6 +111,21 @@ class MotionResult:
             if qp is not None else "not applicable",
         }
 
+    def solve_details(self) -> dict[str, Any]:
+        """Per-iteration split of IPOPT's time [s] (CPU, its timing statistics), the number
+        of IPOPT solves (continuation stages, exchange rounds, margin rounds), build and
+        verification times [s], and the self-collision family (violation [m], closest
+        sphere pair [m], NaN without sphere pairs): the 3D tables' columns beside
+        :meth:`row`."""
+        s, v = self.solution, self.verification
+        it = max(int(s.iterations), 1)
+        return {"t_function_per_iter_s": float(s.t_function) / it,
+                "t_linear_algebra_per_iter_s": float(s.t_linear_algebra) / it,
+                "solves": int(s.extras.get("solves", 1)),
+                "viol_collision_m": float(v.max_violation.get("collision", float("nan"))),
+                "min_distance_m": -float(v.margins.get("collision", float("nan"))),
+                "verify_time_s": float(self.verify_time), "build_time_s": float(self.build_time)}
+
 
 def run_scenario(sc: Scenario, out_dir: str | Path | None = None, show_progress: bool = False,
                  seed: int = 0, certificate: bool = True) -> MotionResult:

@@ -119,22 +119,18 @@ def measure(p: dict[str, Any], seed: int) -> dict[str, Any]:
     sc = scenario_of(p)
     r = pipeline.run_scenario(sc, out_dir=None, seed=seed, certificate=bool(p["run_certificate"]))
     row = r.row()
-    s = r.solution
-    it = max(int(s.iterations), 1)
     keep = ("status", "success", "solve_time_s", "iterations", "cost", "viol_torque_Nm",
             "viol_position_rad", "viol_velocity_rad_s", "viol_friction_N",
             "viol_unilaterality_N", "drift_m", "certificate", "n_variables", "n_constraints",
             "active_torque_limits", "dynamic_ratio", "socp_infeasible_samples")
     out = {("ipopt_status" if k == "status" else k): row[k] for k in keep}
+    d = r.solve_details()
     out.update({
         "torque_path": r.problem.torque.path, "torque_polynomial": r.problem.torque.polynomial,
         "n_intervals": int(r.problem.n_intervals),
-        "solves": int(s.extras.get("solves", 1)),
-        "t_function_per_iter_s": float(s.t_function) / it,
-        "t_linear_algebra_per_iter_s": float(s.t_linear_algebra) / it,
-        "build_time_s": float(r.build_time), "verify_time_s": float(r.verify_time),
-        "viol_collision_m": float(r.verification.max_violation.get("collision", np.nan)),
-        "min_distance_m": -float(r.verification.margins.get("collision", np.nan)),
+        **{k: d[k] for k in ("solves", "t_function_per_iter_s", "t_linear_algebra_per_iter_s",
+                             "build_time_s", "verify_time_s", "viol_collision_m",
+                             "min_distance_m")},
     })
     return out
 

@@ -105,16 +105,7 @@ def run_tier(ctx, confs, coarse: bool, prefix: str, tractable: bool) -> dict:
         row = {"robot": robot, "resolution": "file" if file_res or not coarse else "coarse",
                **r.row()}
         s = r.solution
-        it = max(s.iterations, 1)
-        row.update({
-            "t_function_per_iter_s": s.t_function / it,
-            "t_linear_algebra_per_iter_s": s.t_linear_algebra / it,
-            "solves": s.extras.get("solves", 1),
-            "viol_collision_m": r.verification.max_violation.get("collision", float("nan")),
-            "min_distance_m": -r.verification.margins.get("collision", float("nan")),
-            "verify_time_s": r.verify_time, "build_time_s": r.build_time,
-            "peak_rss_mb": _peak_rss_mb(),
-        })
+        row.update({**r.solve_details(), "peak_rss_mb": _peak_rss_mb()})
         rows.append(row)
         results[tag] = r
         write_table(pd.DataFrame(rows), ctx.results_dir / "results_partial.csv",
