@@ -15,7 +15,7 @@ PKG := pyproject.toml $(shell find repro -name '*.py' -not -path '*/__pycache__/
 RUN = MPLBACKEND=Agg $(PY)
 
 .DEFAULT_GOAL := help
-.PHONY: help venv all test lint clean check check-reference report ablations ablations-hrp2 paper \
+.PHONY: help venv all test test-fast lint clean check check-reference report ablations ablations-hrp2 paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
         bench-dynamics 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d
 
@@ -42,13 +42,16 @@ all: $(EXPERIMENTS) ## regenerate every figure and results table (default settin
 test: $(STAMP) ## run the test suite (includes --quick runs of the experiments)
 	MPLBACKEND=Agg $(PY) -m pytest -q
 
+test-fast: $(STAMP) ## the tests without the slow ones (solves, quick experiment runs)
+	MPLBACKEND=Agg $(PY) -m pytest -q -m "not slow"
+
 # CI accuracy checks (repro/checks.py): quick runs of the experiments compared with the
 # committed quick-run references paper_results/checks/reference.json (run by .ci/run).
 check: $(STAMP) ## CI accuracy checks: quick runs vs committed references (fails on a drift)
-	$(RUN) -m repro.cli check --jobs 2
+	$(RUN) -m repro.app.cli check --jobs 2
 
 check-reference: $(STAMP) ## re-record paper_results/checks/reference.json (after a deliberate change)
-	$(RUN) -m repro.cli check --jobs 2 --write-reference
+	$(RUN) -m repro.app.cli check --jobs 2 --write-reference
 
 # Ablations (issue 10): resumable sweeps, one table paper_results/ablations/<name>.csv and one
 # figure figures/ablations_<name>.png each (Taylor order x intervals x expansion; Taylor vs
@@ -80,7 +83,7 @@ paper: ## everything at full resolution + ablations + report (long)
 # paper_results/REPORT.md: every claim of the paper with its evidence, figure, numbers
 # and verdict, generated from the committed results files (never edited by hand).
 report: $(STAMP) ## generate paper_results/REPORT.md from the results files
-	$(RUN) -m repro.report
+	$(RUN) -m repro.app.report
 
 lint: $(STAMP) ## ruff on the package, tests and experiments
 	$(VENV)/bin/ruff check repro tests experiments

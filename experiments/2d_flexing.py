@@ -8,6 +8,6 @@ and closed-form contact forces (Eqs. 9-15) within their friction cones (Eq. 8).
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "2d-flexing", *sys.argv[1:]]))

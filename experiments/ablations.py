@@ -21,7 +21,7 @@ import os
 import sys
 from pathlib import Path
 
-from repro.cli import main
+from repro.app.cli import main
 
 ABLATIONS = ["ablation-bounds", "ablation-contact-qp", "ablation-contact-weights",
              "ablation-motion-2d"]

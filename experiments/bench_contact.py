@@ -10,6 +10,6 @@ closed form; soundness of the continuous Eq. 8 certificates; solve rates.
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "bench-contact", *sys.argv[1:]]))

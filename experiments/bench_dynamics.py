@@ -12,6 +12,6 @@ values + Jacobian, the build time and the peak memory, against the targets
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "bench-dynamics", *sys.argv[1:]]))

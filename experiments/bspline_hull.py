@@ -10,6 +10,6 @@ at N sampled times (baseline), with true violations from the exact range.
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "bspline-hull", *sys.argv[1:]]))

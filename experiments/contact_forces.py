@@ -10,6 +10,6 @@ and how β/α move load between feet and hands.
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "contact-forces", *sys.argv[1:]]))

@@ -14,6 +14,6 @@ full-body model.
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "flexing", *sys.argv[1:]]))

@@ -8,6 +8,6 @@ figures/flexing_full_*.png.  Claim tested: §3 (see experiments/flexing.py).
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "flexing-full", *sys.argv[1:]]))

@@ -12,6 +12,6 @@ concerned: the contact forces are computed in closed form from the stance and D2
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "forces-2d", *sys.argv[1:]]))

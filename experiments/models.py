@@ -8,6 +8,6 @@ reconstruction that every later experiment runs on.
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "models", *sys.argv[1:]]))

@@ -10,6 +10,6 @@ models never (certified).
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "motion-2d", *sys.argv[1:]]))

@@ -10,6 +10,6 @@ figures/peer_drake_{torques,sweep}.png.  Needs the optional group: pip install -
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "peer-drake", *sys.argv[1:]]))

@@ -13,6 +13,6 @@ findings.md, run.json and figures/taylor_vs_grid_{interval,pareto,missrate,conve
 
 import sys
 
-from repro.cli import main
+from repro.app.cli import main
 
 sys.exit(main(["run", "taylor-vs-grid", *sys.argv[1:]]))

@@ -38,8 +38,9 @@ from scipy.spatial import ConvexHull
 from repro.errors import InputError, NotFoundError, SolverError
 from repro.models import RobotModel, load
 from repro.models.base import base_rotation
+from repro.units import GRAVITY
 
-G = 9.81                 # [m/s²]
+G = GRAVITY  # [m/s²] (repro.units)
 TARGET_TOL = 1e-6        # [m] every posture reaches its targets within this distance
 DEFAULT_MU = 0.3         # friction coefficient when the robot states none [-]
 FMIN = 1e-3              # [N] minimum normal force (public HRP-2 setup, pinocchio_inv_dyn)

@@ -154,8 +154,8 @@ def apply_map(K: np.ndarray, wrench):
     """Forces ``K · D2`` reshaped to (..., n, 3), for D2 of shape (..., 6).
 
     Works on float arrays, numpy object arrays (CasADi ``SX`` coefficients),
-    :class:`repro.intervals.Interval` arrays (outward-rounded matmul) and on
-    :class:`repro.taylor.Jet` of any of these (anything exposing
+    :class:`repro.scalars.intervals.Interval` arrays (outward-rounded matmul) and on
+    :class:`repro.scalars.taylor.Jet` of any of these (anything exposing
     ``coefficients`` with the degree on axis 0 and the wrench on the last
     axis): the map is linear, so it is applied coefficient by coefficient,
     exactly (K itself is a float matrix: its own rounding is not enclosed).
@@ -172,7 +172,7 @@ def apply_map(K: np.ndarray, wrench):
 
 def _apply(K: np.ndarray, n: int, x):
     if not isinstance(x, np.ndarray) and hasattr(x, "shape") and hasattr(x, "__array_function__"):
-        # e.g. repro.intervals.Interval coefficient arrays: rigorous matmul
+        # e.g. repro.scalars.intervals.Interval coefficient arrays: rigorous matmul
         if tuple(x.shape[-1:]) != (6,):
             raise InputError(f"wrench must end with an axis of length 6, got shape {x.shape}")
         return np.reshape(np.matmul(x, K.T), (*x.shape[:-1], n, 3))

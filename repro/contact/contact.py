@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from repro.errors import DegenerateContactError, InputError
+from repro.units import GRAVITY
 
 
 def cross3(a, b) -> np.ndarray:
@@ -195,7 +196,7 @@ def check_wrench(wrench, name: str = "wrench") -> np.ndarray:
     return w
 
 
-def weight_wrench(mass: float, com, g: float = 9.81) -> np.ndarray:
+def weight_wrench(mass: float, com, g: float = GRAVITY) -> np.ndarray:
     """D2 of a robot at rest: its weight (force ``-m g z`` [N]) applied at ``com`` [m].
 
     Args:

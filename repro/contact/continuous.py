@@ -19,8 +19,8 @@ Both imply ``‖F_t(τ)‖ ≤ μ F_n(τ)`` and ``F_n(τ) >= fmin`` on the whole
 interval (soundness); neither is exact (tightness improves with
 ``subdivisions`` and ``elevate``).  Input arrays have the degree on the LAST
 axis and the force components (t1, t2, n) on the one before, i.e. shape
-``(..., 3, d + 1)`` (the convention of :mod:`repro.bernstein`); a
-:class:`repro.taylor.Jet` of forces (coefficients ``(d + 1, ..., 3)``) is
+``(..., 3, d + 1)`` (the convention of :mod:`repro.bounds.bernstein`); a
+:class:`repro.scalars.taylor.Jet` of forces (coefficients ``(d + 1, ..., 3)``) is
 accepted too.  Margins are returned so that ``>= 0`` means satisfied; they
 work on numpy object arrays (CasADi ``SX``) for the optimiser, except where
 noted.
@@ -31,10 +31,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.optimize
 
-from repro.bernstein import elevate_degree, from_jet, power_to_bernstein, subdivide
+from repro.bounds.bernstein import elevate_degree, from_jet, power_to_bernstein, subdivide
 from repro.contact.cones import pyramid_facets
 from repro.errors import InputError
-from repro.polynomials import poly_mul
+from repro.scalars.polynomials import poly_mul
 
 
 def force_coefficients(F) -> np.ndarray:
@@ -79,7 +79,8 @@ def hull_margins(F, mu, dt=None, *, interval=None, cone: str = "exact", facets: 
     Args:
         F: force power coefficients (..., 3, d + 1) or a Jet.
         mu: friction coefficient(s), broadcast to ``F.shape[:-2]``.
-        dt, interval: local-time interval [s] (see :func:`repro.bernstein.power_to_bernstein`).
+        dt, interval: local-time interval [s] (see
+            :func:`repro.bounds.bernstein.power_to_bernstein`).
         cone: ``"exact"`` (Coulomb) or ``"pyramid"``.
         facets, inner: pyramid shape (``inner=False`` is NOT sound for the exact cone).
         fmin: lower bound on F_n [N].
@@ -132,7 +133,7 @@ def certify_hull(F, mu, dt=None, *, interval=None, cone: str = "exact", facets: 
 def friction_polynomial(F, mu) -> np.ndarray:
     """Power coefficients (..., 2d + 1) of ``g(τ) = μ² F_n² − F_t1² − F_t2²`` [N²], exact.
 
-    Full-degree products (:func:`repro.polynomials.poly_mul`): no truncation.
+    Full-degree products (:func:`repro.scalars.polynomials.poly_mul`): no truncation.
     """
     a = force_coefficients(F)
     m = _mu(mu, a.shape[:-2])[..., None]

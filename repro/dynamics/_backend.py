@@ -1,11 +1,11 @@
 """Generic helpers: inputs -> per-coordinate components, components -> stacked outputs.
 
 The dynamics accept numpy float arrays (any leading batch shape, last axis the
-coordinate), Python sequences, and :class:`repro.taylor.Jet` objects (numpy,
+coordinate), Python sequences, and :class:`repro.scalars.taylor.Jet` objects (numpy,
 CasADi or interval coefficients) whose last axis is the coordinate.  Internally
 every quantity is a tuple of per-coordinate components (see
 :mod:`repro.dynamics.spatial`).  ``sin``/``cos`` and ``stack`` come from
-:mod:`repro.taylor`, which accepts floats, arrays and jets alike.
+:mod:`repro.scalars.taylor`, which accepts floats, arrays and jets alike.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ def is_jet(x: Any) -> bool:
 
 
 def _taylor():
-    from repro import taylor
+    from repro.scalars import taylor
 
     return taylor
 

@@ -134,7 +134,7 @@ def _rot_out(cols, ref) -> Any:
     from repro.dynamics._backend import is_jet
 
     if any(is_jet(r) for r in rows):
-        from repro import taylor
+        from repro.scalars import taylor
 
         return taylor.stack(rows, axis=-2)
     return np.stack(rows, axis=-2)
@@ -198,7 +198,7 @@ def contact_point_positions(model, q, points) -> Any:
     from repro.dynamics._backend import is_jet
 
     if any(is_jet(r) for r in rows):
-        from repro import taylor
+        from repro.scalars import taylor
 
         return taylor.stack(rows, axis=-2)
     return np.stack(rows, axis=-2)
@@ -240,7 +240,7 @@ def _jac_out(cols, ref, rows: int = 6) -> Any:
         lin_ang += [[cols[k][1][r] for k in range(len(cols))] for r in range(3)]
     rr = [stack(row, ref) for row in lin_ang]
     if any(is_jet(x) for x in rr):
-        from repro import taylor
+        from repro.scalars import taylor
 
         return taylor.stack(rr, axis=-2)
     return np.stack(rr, axis=-2)
@@ -287,7 +287,7 @@ def contact_jacobians(model, q, points) -> Any:
     from repro.dynamics._backend import is_jet
 
     if any(is_jet(j) for j in js):
-        from repro import taylor
+        from repro.scalars import taylor
 
         return taylor.stack(js, axis=-3)
     return np.stack(js, axis=-3)

@@ -2,7 +2,7 @@
 B-spline control points: the derivative paths the optimiser needs.
 
 Setting: every coordinate of q (floating base included, nq == nv) is a
-B-spline q(t) = Σ_c P[c] B_c(t) of one :class:`repro.bspline.BSpline`;
+B-spline q(t) = Σ_c P[c] B_c(t) of one :class:`repro.curves.bspline.BSpline`;
 ``edges`` are interval edges [s] that refine the knot spans (each interval
 lies inside one span, so q, q̇, q̈ are exact polynomials on it).  On interval
 i = [e_i, e_{i+1}] (length h_i), every output is a polynomial of degree
@@ -19,7 +19,7 @@ Layout (all paths):
       n_out = n_act + 6; ``.gamma`` = [..., :n_act], ``.wrench`` = [..., n_act:].
     * parameters: ``P`` of shape (n_ctrl, nq), flattened in C order
       (``P.reshape(-1)[c * nq + j] == P[c, j]``, the convention of
-      :mod:`repro.bspline`).
+      :mod:`repro.curves.bspline`).
     * Jacobian: ``scipy.sparse.csr_array`` of shape
       (N * (order + 1) * n_out, n_ctrl * nq), row ``(i * (order + 1) + k) * n_out + r``;
       or, from :meth:`TorquePolynomials.jacobian_blocks`, dense blocks
@@ -44,7 +44,7 @@ Paths:
       values and Jacobian at the nodes by CasADi (one node's SX graph of the generic
       RNEA with order-0 jets, its ``jacobian``, mapped over every node): the second
       derivative path of the same polynomial, for the derivative-path ablation.
-      Equal to the Pinocchio path to rounding (``tests/test_dynamics_jets.py``).
+      Equal to the Pinocchio path to rounding (``tests/dynamics/test_dynamics_jets.py``).
 """
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ def check_edges(spline, edges) -> tuple[np.ndarray, np.ndarray]:
     """Validate interval edges that refine the knot spans.
 
     Args:
-        spline: a :class:`repro.bspline.BSpline`.
+        spline: a :class:`repro.curves.bspline.BSpline`.
         edges: increasing times (N + 1,) from 0 to ``spline.duration`` [s]
             containing every breakpoint of the spline.
 
@@ -166,18 +166,18 @@ def spline_jets(spline, P, edges, order: int, expansion: str = "start"):
     all at once.
 
     Args:
-        spline: :class:`repro.bspline.BSpline` of the trajectory.
+        spline: :class:`repro.curves.bspline.BSpline` of the trajectory.
         P: control points (n_ctrl, dim) [m, rad].
         edges: interval edges refining the knot spans (N + 1,) [s].
         order: jet order n.
         expansion: ``"start"`` or ``"mid"`` (:data:`EXPANSIONS`).
 
     Returns:
-        (q, qd, qdd): :class:`repro.taylor.Jet` of shape (N, dim) and order n,
+        (q, qd, qdd): :class:`repro.scalars.taylor.Jet` of shape (N, dim) and order n,
         exact on each interval (q is a polynomial of the spline degree there).
         Units [m, rad], [·/s], [·/s²]; coefficient k in [· / s^k].
     """
-    from repro.taylor import Jet
+    from repro.scalars.taylor import Jet
 
     P = spline.check_control_points(P)
     if P.ndim == 1:
@@ -274,7 +274,7 @@ def closed_form_phase(robot, q, contacts: Sequence[str], intervals: Sequence[int
 def _jet_outputs(robot, qj, vj, aj, phase: ContactPhase | None):
     """(Γ, D2) jets: Γ_free, or Γ with the phase's contact forces applied."""
     from repro.dynamics.torques import _gcf
-    from repro.taylor import Jet
+    from repro.scalars.taylor import Jet
 
     g, w = split(robot, qj, vj, aj)
     if phase is None:
@@ -337,7 +337,7 @@ class TorquePolynomials:
 
     Args:
         robot: ``pinocchio.Model`` or ``RobotModel`` with nq == nv (composite base).
-        spline: :class:`repro.bspline.BSpline` shared by all coordinates.
+        spline: :class:`repro.curves.bspline.BSpline` shared by all coordinates.
         edges: interval edges (N + 1,) [s] refining the knot spans.
         order: polynomial order n (n + 1 coefficients per interval).
         path: ``"chebyshev"`` (default), ``"casadi"`` or ``"numpy"``.
@@ -744,7 +744,7 @@ class TorquePolynomials:
     def _init_casadi(self, parallel: str, jac_mode: str) -> None:
         import casadi as ca
 
-        from repro.taylor import Jet
+        from repro.scalars.taylor import Jet
 
         mapargs = _map_args(parallel)
         if jac_mode not in ("symbolic", "lazy"):
@@ -807,7 +807,7 @@ class TorquePolynomials:
         window P_w (SX, mapped over the nodes of every interval of a phase group)."""
         import casadi as ca
 
-        from repro.taylor import Jet
+        from repro.scalars.taylor import Jet
 
         mapargs = _map_args(parallel)
         n1, d1, nq = self.order + 1, self.degree + 1, self.nq

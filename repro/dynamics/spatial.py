@@ -2,7 +2,7 @@
 
 A 3-vector is a tuple ``(x, y, z)`` of *components*; a component is anything
 that supports ``+ - *`` with floats: a Python float, a numpy array of the batch
-shape, a :class:`repro.taylor.Jet` (numpy, CasADi or interval coefficients).
+shape, a :class:`repro.scalars.taylor.Jet` (numpy, CasADi or interval coefficients).
 Components known to be exactly zero at build time are the Python float
 ``0.0``: the helpers below skip them, so a joint placement with an identity
 rotation, or the zero velocity of the world, costs nothing.  Only ``+ - *``

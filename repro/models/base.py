@@ -25,7 +25,7 @@ Pinocchio's free-flyer uses ``q = (p, quaternion xyzw)`` and a velocity
 ``v = (R^T ṗ, ω_body)``, the base spatial velocity in the *base* frame.
 :func:`to_freeflyer` maps a composite state ``(q, v, a)`` to the free-flyer
 state of the same motion; the joint torques and the base body's spatial force
-agree between the two models (tested in ``tests/test_models.py``).
+agree between the two models (tested in ``tests/models/test_models.py``).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 HRP-2's full model (masses, inertias, velocity and torque limits) is not
 public.  This module *computes* the estimates from installed public models and
 the public facts of ``/work/shared/reference/hrp2_public_data.md``; the
-committed CSV files are its output, and ``tests/test_models.py`` checks that
+committed CSV files are its output, and ``tests/models/test_models.py`` checks that
 regenerating them gives the same numbers (so nobody can retune a value by
 hand without the test noticing).  Regenerate with
 ``python -m repro.models.hrp2_tables``.

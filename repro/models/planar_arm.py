@@ -1,4 +1,4 @@
-"""A planar n-link arm under gravity: inverse dynamics written with ``repro.taylor``.
+"""A planar n-link arm under gravity: inverse dynamics written with ``repro.scalars.taylor``.
 
 A small test model for the continuous-constraint experiments (the full
 dynamics of the suite live in :mod:`repro.dynamics`).  Revolute joints about
@@ -11,7 +11,7 @@ The recursive Newton-Euler algorithm is specialised to the plane (absolute
 angles θ_i = Σ_{j<=i} q_j): only ``+ - *``, ``sin``, ``cos`` and ``stack``
 are used, so the same code runs on floats, arrays, Taylor jets (numeric,
 CasADi) and interval jets.  Validated against Pinocchio's RNEA in
-``tests/test_planar_arm.py`` (:meth:`PlanarArm.to_pinocchio` builds the same arm).
+``tests/models/test_planar_arm.py`` (:meth:`PlanarArm.to_pinocchio` builds the same arm).
 """
 
 from __future__ import annotations
@@ -20,8 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from repro import taylor as tl
 from repro.errors import InputError
+from repro.scalars import taylor as tl
+from repro.units import GRAVITY
 
 __all__ = ["PlanarArm", "two_link", "three_link"]
 
@@ -42,7 +43,7 @@ class PlanarArm:
     masses: tuple[float, ...]
     coms: tuple[float, ...]
     inertias: tuple[float, ...]
-    gravity: float = 9.81
+    gravity: float = GRAVITY
 
     def __post_init__(self):
         n = len(self.lengths)

@@ -2,8 +2,8 @@
 
 Data flow: scenario file (:mod:`~repro.motion.scenario`) -> problem
 (:mod:`~repro.motion.problem`) -> NLP (:mod:`~repro.motion.nlp`, CasADi/IPOPT)
--> trajectory file (:mod:`~repro.motion.trajectory`) -> verification
-(:mod:`~repro.motion.verify`) -> report (:mod:`~repro.motion.report`).
+-> trajectory file (:mod:`~repro.trajectory`) -> verification
+(:mod:`~repro.verification.verify`) -> report (:mod:`~repro.verification.dynamic`).
 
 :func:`repro.motion.pipeline.run_scenario` does the whole chain.
 """

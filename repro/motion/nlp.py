@@ -13,7 +13,7 @@ order-n Taylor coefficients (about the point, local time τ [s]) of
 * the pose (x, z, sin pitch) of every robot contact frame and the (x, z) of
   every contact point [m];
 * and ∫_0^h Σ Γ² dτ [N²·m²·s], exact for the order-n polynomial (full-degree
-  product, :func:`repro.polynomials.poly_mul` / ``poly_integral``).
+  product, :func:`repro.scalars.polynomials.poly_mul` / ``poly_integral``).
 
 This is the jets-of-the-generic-RNEA path of :mod:`repro.dynamics.paths`
 (``"casadi"``) extended by the contact-force term Jᵀ F, which that module
@@ -28,7 +28,7 @@ Constraint rows per method (``constraints.method``):
   sound vector-hull condition of :mod:`repro.contact.continuous`, exact cone;
   contact drift |b − target| <= ε).  ``taylor_model`` tightens the torque
   limits per interval by rigorous remainder margins in an outer loop
-  (:func:`repro.continuous.certified_margin_loop`) until the final solution
+  (:func:`repro.bounds.certified_margin_loop`) until the final solution
   certifies;
 * ``chebyshev``: the same on the interpolant at order + 1 Chebyshev nodes per
   interval (values → Bernstein by one constant matrix);
@@ -57,7 +57,7 @@ IPOPT's derivative checker (``solver.derivative_test``) runs at the start point
 :func:`derivative_entries` parses its report.  Its flags at the default tolerance are
 forward-difference error (truncation (h/2)·|F''| of the rows scaled by 1/ε, rounding of
 rows with large intermediate values), not derivative errors: see
-``tests/test_motion_solver.py``, which bounds every flagged entry.
+``tests/motion/test_motion_solver.py``, which bounds every flagged entry.
 """
 
 from __future__ import annotations
@@ -76,11 +76,12 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from repro import bernstein
+from repro.bounds import bernstein
 from repro.errors import InputError, SolverError
 from repro.motion.problem import Family, Problem
+from repro.units import GRAVITY
 
-G = 9.81  # [m/s²]
+G = GRAVITY  # [m/s²] (repro.units)
 
 
 # --------------------------------------------------------------------------- point function
@@ -135,8 +136,8 @@ def point_function(prob: Problem, order: int, h: float, forces: str = "closed_fo
         raise InputError(f"forces: 'closed_form' or 'qp_forces', got {forces!r}")
     qp = forces == "qp_forces"
     from repro.dynamics import ContactPoint, frame_placement, generalized_contact_forces, split
-    from repro.polynomials import poly_integral, poly_mul
-    from repro.taylor import Jet, stack
+    from repro.scalars.polynomials import poly_integral, poly_mul
+    from repro.scalars.taylor import Jet, stack
 
     robot = prob.robot
     model = robot.model
@@ -462,7 +463,7 @@ def transcribe(prob: Problem) -> Transcription:
         pose_b, pts_b = bern("pose", 3 * len(frames)), bern("pts", 2 * npt)
         label = f"Bernstein coefficients of the order-{n} Taylor polynomials, {N} intervals"
     elif method == "chebyshev":
-        from repro.continuous import ChebyshevBernstein
+        from repro.bounds import ChebyshevBernstein
 
         cb = ChebyshevBernstein(n, prob.edges)
         nodes = cb.nodes(sc.duration)  # (N, n+1)
@@ -1048,9 +1049,9 @@ def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool 
 def _margin_loop(prob: Problem, s: Solver) -> Solution:
     """taylor_model: Taylor-Bernstein torque rows with per-interval limits tightened by
     rigorous remainder margins, re-solved until the final solution certifies."""
-    from repro.continuous import certified_margin_loop
-    from repro.motion.trajectory import from_solution
-    from repro.motion.verify import torque_function
+    from repro.bounds import certified_margin_loop
+    from repro.trajectory import from_solution
+    from repro.verification.verify import torque_function
 
     tr = prob.nlp
     cons = prob.scenario.constraints
@@ -1093,7 +1094,7 @@ def _margin_loop(prob: Problem, s: Solver) -> Solution:
         # of the whole-body dynamics); tighten instead by the certificate's proved
         # excess (plus 1e-3 of the limit) where a (interval, joint) is not proved and
         # re-solve.  Not a bound by itself: the final certificate decides.
-        from repro.continuous import certificate_summary, certify
+        from repro.bounds import certificate_summary, certify
 
         lower_t = np.tile(-tau, (prob.n_intervals, 1))
         upper_t = np.tile(tau, (prob.n_intervals, 1))

@@ -63,13 +63,14 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from repro.bernstein import conversion_matrix
+from repro.bounds.bernstein import conversion_matrix
 from repro.errors import ScenarioError, SolverError
 from repro.motion.nlp import Solution, _parse_timing
 from repro.motion.problem3d import Problem3D
 from repro.motion.rows3d import force_rows
+from repro.units import GRAVITY
 
-G0 = 9.81  #: [m/s²]
+G = GRAVITY  # [m/s²] (repro.units)
 DRIFT_UNIT = 1e-3  #: [m] scale of the drift rows
 DISTANCE_UNIT = 1e-2  #: [m] scale of the collision rows
 
@@ -137,7 +138,7 @@ class Transcription3D:
         self.H = h[:, None, None] ** (kk[:, None] + kk[None, :] + 1) / (
             kk[:, None] + kk[None, :] + 1)
         self.tau = np.asarray(robot.torque_limit, dtype=float)
-        self.weight = robot.total_mass * G0
+        self.weight = robot.total_mass * G
         self.families: list[_Family] = []
         self.slices: dict[str, slice] = {}
         lb, ub = [], []
@@ -417,9 +418,9 @@ class Transcription3D:
         (``drift``) or the sphere-pair distances (``collision``); built once."""
         cache = self.__dict__.setdefault("_kh", {})
         if name not in cache:
-            from repro import taylor
-            from repro.collision import distances
-            from repro.motion.contact3d import pose_residuals
+            from repro.contact.pose import pose_residuals
+            from repro.dynamics.collision import distances
+            from repro.scalars import taylor
 
             prob = self.prob
             q = ca.SX.sym("q", self.nq)
@@ -720,11 +721,11 @@ def solve3d(prob: Problem3D, log_dir: str | Path | None = None, show_progress: b
 
 
 def _margin_loop3d(prob: Problem3D, exchange, records) -> Solution:
-    """taylor_model on 3D: :func:`repro.continuous.certified_margin_loop` around the
+    """taylor_model on 3D: :func:`repro.bounds.certified_margin_loop` around the
     exchange-method solve."""
-    from repro.continuous import certified_margin_loop
-    from repro.motion.trajectory import from_solution
-    from repro.motion.verify import torque_function
+    from repro.bounds import certified_margin_loop
+    from repro.trajectory import from_solution
+    from repro.verification.verify import torque_function
 
     cons = prob.scenario.constraints
     tau = np.asarray(prob.robot.torque_limit, dtype=float)

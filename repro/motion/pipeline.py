@@ -9,7 +9,7 @@ With ``constraints.forces = "qp_forces"`` the optimiser's force polynomials are 
 as ``forces.json`` beside the trajectory (named in its ``contact_model.forces_file``)
 and verified by :func:`repro.motion.qp_forces.verify_forces` (``extras["qp_forces"]``,
 the ``qp_*`` columns of :meth:`MotionResult.row`); the ``viol_*`` columns stay those of
-:mod:`repro.motion.verify`, i.e. of the closed-form forces applied to the motion.
+:mod:`repro.verification.verify`, i.e. of the closed-form forces applied to the motion.
 """
 
 from __future__ import annotations
@@ -19,8 +19,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from repro.motion import nlp, problem, report, trajectory, verify
+from repro import trajectory
+from repro.motion import nlp, problem
 from repro.motion.scenario import Scenario
+from repro.verification import dynamic as report
+from repro.verification import verify
 
 
 @dataclass
@@ -29,7 +32,7 @@ class MotionResult:
 
     Attributes:
         scenario, problem, solution, trajectory, verification: the pieces.
-        dynamic: :func:`repro.motion.report.dynamic_report`.
+        dynamic: :func:`repro.verification.dynamic.dynamic_report`.
         trajectory_path: the saved JSON sidecar (or None).
         build_time, verify_time: [s].
     """

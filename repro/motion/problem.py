@@ -56,7 +56,7 @@ import numpy as np
 import pandas as pd
 
 from repro import models
-from repro.bspline import BSpline
+from repro.curves.bspline import BSpline
 from repro.errors import InputError, OverdeterminedError, ScenarioError
 from repro.motion.scenario import Scenario
 

@@ -21,11 +21,11 @@ nq == nv).  ``build3d(scenario)`` resolves, once:
 
   - torques and D2: :class:`repro.dynamics.TorquePolynomials` with the
     phases' force maps (Γ = Γ_free − Jᵀ F);
-  - contact drift on minimal coordinates: :class:`repro.motion.contact3d.PosePolynomials`
+  - contact drift on minimal coordinates: :class:`repro.contact.pose.PosePolynomials`
     (a sole: 6 rows, its frame's position [m] and orientation error [-]; a
     hand: 3 rows [m]); the rows of a contact count on the intervals of the
     phases where it is active;
-  - self-collision: :class:`repro.collision.DistancePolynomials` of the
+  - self-collision: :class:`repro.dynamics.collision.DistancePolynomials` of the
     robot's sphere pairs (arms against torso and legs) [m].
 
 Which constraint method uses which polynomials:
@@ -63,7 +63,7 @@ import numpy as np
 import pandas as pd
 
 from repro import models
-from repro.bspline import BSpline
+from repro.curves.bspline import BSpline
 from repro.errors import InputError, ScenarioError
 from repro.motion.problem import (
     ProblemSizes,
@@ -106,14 +106,14 @@ def torque_path(method: str, derivative_path: str) -> tuple[str, str]:
 
 @dataclass
 class Contact3D:
-    """A resolved scenario contact (fields read by :func:`repro.motion.trajectory.from_solution`).
+    """A resolved scenario contact (fields read by :func:`repro.trajectory.from_solution`).
 
     Attributes:
         key: scenario key; frame: robot contact frame (``robot.contact_frames``).
         point_index: indices into :attr:`Problem3D.points`.
         targets: (k, 3) world target points [m]; normal: (3,) world normal (into the robot).
         beta, alpha: Eq. 9 weights; ramp: β ramp [s] (0: none; 3D ramps are not supported).
-        pose_target: :class:`repro.motion.contact3d.PoseTarget` of its minimal coordinates.
+        pose_target: :class:`repro.contact.pose.PoseTarget` of its minimal coordinates.
         length: largest distance of a point from the frame origin [m].
     """
 
@@ -239,11 +239,10 @@ def build3d(scenario: Scenario) -> Problem3D:
     """
     import time
 
-    from repro import collision
     from repro.contact import Contact, closed_form_map
-    from repro.dynamics import ContactPhase, TorquePolynomials, world_force_map
+    from repro.contact import pose as contact3d
+    from repro.dynamics import ContactPhase, TorquePolynomials, collision, world_force_map
     from repro.errors import DegenerateContactError
-    from repro.motion import contact3d
 
     times: dict[str, float] = {}
     t_all = time.perf_counter()

@@ -42,7 +42,7 @@ motion exactly (W·F* = −D2 because W·K = −I; for F = 0 they are the closed
 from the optimiser's by K·r, and are the forces of the rigorous statements here:
 :class:`QPTorqueFunction` (Γ with F*, generic over floats / jets / interval jets, the
 quantity the ``taylor_model`` margin loop certifies) and :func:`verify_forces` (dense
-1 kHz Pinocchio check of the optimiser's forces and of F*).  :mod:`repro.motion.verify`
+1 kHz Pinocchio check of the optimiser's forces and of F*).  :mod:`repro.verification.verify`
 stays independent of all this: it verifies every motion with the closed-form forces, so
 for a ``qp_forces`` motion its torque / friction numbers are those of the closed form
 applied to that motion, NOT of the optimised forces (the trajectory file says
@@ -75,12 +75,14 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from repro import bernstein, models
+from repro import models
+from repro.bounds import bernstein
 from repro.errors import InputError
+from repro.units import GRAVITY
 
 FORMAT = "repro-forces"
 VERSION = 1
-G = 9.81  # [m/s²]
+G = GRAVITY  # [m/s²] (repro.units)
 
 
 # --------------------------------------------------------------------------- the polynomials
@@ -266,9 +268,9 @@ class QPTorqueFunction:
     """Γ(t) [N·m] (m, n_act) of a motion with the corrected optimiser forces
     F* = F + K·(D2 + W·F) (exactly balanced; see the module docstring).
 
-    Callable like :class:`repro.motion.verify.TorqueFunction` — float times (m,) [s],
-    time jets, time jets with :class:`repro.intervals.Interval` coefficients (what
-    :func:`repro.continuous.certify` passes) — written once with ``repro.taylor``: q, q̇,
+    Callable like :class:`repro.verification.verify.TorqueFunction` — float times (m,) [s],
+    time jets, time jets with :class:`repro.scalars.intervals.Interval` coefficients (what
+    :func:`repro.bounds.certify` passes) — written once with ``repro.scalars.taylor``: q, q̇,
     q̈ by Horner on the knot span's power polynomial, the generic RNEA
     (:func:`repro.dynamics.split`), the interval's force polynomial by Horner in its
     local time, Σ Jᵀ F* (:func:`repro.dynamics.generalized_contact_forces`).  Each time
@@ -283,7 +285,7 @@ class QPTorqueFunction:
         self.robot = models.load(traj.robot)
         if traj.robot != forces.robot:
             raise InputError(f"forces: file of {forces.robot!r}, trajectory of {traj.robot!r}")
-        from repro.motion.verify import SplineAtTime
+        from repro.verification.verify import SplineAtTime
 
         self.state = SplineAtTime(traj)
         self.maps = _phase_maps(traj, forces)
@@ -298,9 +300,9 @@ class QPTorqueFunction:
                         for p in forces.points]
 
     def __call__(self, t):
-        from repro import taylor as tl
         from repro.dynamics import generalized_contact_forces, split
-        from repro.motion.verify import horner
+        from repro.scalars import taylor as tl
+        from repro.verification.verify import horner
 
         q, v, a, centre = self.state(t)
         t, _ = self.state.centre(t)
@@ -353,7 +355,7 @@ class ForceVerification:
         fmin_margin: min F_n − fmin of F over the samples [N].
         peak_torque_ratio: (n_act,) max |Γ_j| / Γ_max,j with F*.
         cost_dense: ∫ Σ Γ² dt with F* by the trapezoidal rule on the samples [N²·m²·s].
-        certificate: :func:`repro.continuous.certify` table of Γ with F* (or None);
+        certificate: :func:`repro.bounds.certify` table of Γ with F* (or None);
             certificate_summary: its summary.
         times: seconds per part.
     """
@@ -390,19 +392,19 @@ def verify_forces(traj, forces: ForcePolynomials, rate: float = 1000.0,
                   certificate: bool = True, certify_order: int = 6, certify_max_depth: int = 6
                   ) -> ForceVerification:
     """Verify the optimiser's forces of a ``qp_forces`` motion densely, independently of
-    the NLP: Pinocchio's D2 and joint torques (:func:`repro.motion.verify.sample`, which
+    the NLP: Pinocchio's D2 and joint torques (:func:`repro.verification.verify.sample`, which
     also gives the closed-form forces), the force polynomials evaluated from the file,
     Pinocchio frame Jacobians for Σ Jᵀ (F* − K·D2); optionally the rigorous certificate
     of the torque limits with F* (:class:`QPTorqueFunction`).
 
     Args:
-        traj: the motion (:class:`repro.motion.trajectory.Trajectory`).
+        traj: the motion (:class:`repro.trajectory.Trajectory`).
         forces: its force polynomials.
         rate: samples per second [Hz] (>= 1000, both sides of every switch added).
-        certificate: run :func:`repro.continuous.certify` on Γ with F*.
+        certificate: run :func:`repro.bounds.certify` on Γ with F*.
         certify_order, certify_max_depth: its settings.
     """
-    from repro.motion import verify
+    from repro.verification import verify
 
     times: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -460,7 +462,7 @@ def verify_forces(traj, forces: ForcePolynomials, rate: float = 1000.0,
         peak_torque_ratio=np.max(np.abs(gam), axis=0) / tau,
         cost_dense=float(np.sum(0.5 * (sq[1:] + sq[:-1]) * np.diff(s.t))), times=times)
     if certificate:
-        from repro.continuous import certificate_summary, certify
+        from repro.bounds import certificate_summary, certify
 
         t0 = time.perf_counter()
         out.certificate = certify(QPTorqueFunction(traj, forces),

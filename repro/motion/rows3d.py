@@ -21,7 +21,7 @@ kind is a constant linear map of that vector followed by bounds:
   in the hull of its Bernstein control points, the pyramid is convex) the rows
   >= lb certify Eq. 8 with the pyramid on the whole interval — for the
   polynomial; the polynomial is the Taylor / Chebyshev approximation of the
-  true forces, whose remainder is the evaluator's business (:mod:`repro.continuous`).
+  true forces, whose remainder is the evaluator's business (:mod:`repro.bounds`).
 
 New for the 3D transcription (issue 9); the planar NLP builds its own rows.
 """
@@ -33,7 +33,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.sparse as sps
 
-from repro.bernstein import conversion_matrix
+from repro.bounds.bernstein import conversion_matrix
 from repro.contact.cones import pyramid_facets
 from repro.errors import InputError
 

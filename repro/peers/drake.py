@@ -15,12 +15,12 @@ Export (one function per step, all from the problem's numbers):
   B-spline basis and control points), duration fixed by
   ``AddDurationConstraint(T, T)``, ``AddPositionBounds`` and
   ``AddVelocityBounds`` (control points of r and r', like the convex-hull
-  rows of :meth:`repro.bspline.BSpline.limit_constraints`), rest-to-rest by
+  rows of :meth:`repro.curves.bspline.BSpline.limit_constraints`), rest-to-rest by
   ``AddPathPositionConstraint`` / ``AddPathVelocityConstraint`` at s = 0 and 1,
   torques by ``AddEffortBoundsAtNormalizedTimes`` at N uniform normalised
   times (endpoints included), and the cost ∫_0^T Σ q̈² dt as the exact quadratic
   form of the control points (``prog.AddQuadraticCost`` with the Gram matrix of
-  :meth:`repro.bspline.BSpline.gram`, the same matrix the ``repro`` NLP uses;
+  :meth:`repro.curves.bspline.BSpline.gram`, the same matrix the ``repro`` NLP uses;
   Drake's own ``AddPathEnergyCost`` is an upper bound of ∫|r'|² ds, another cost).
   Duration is a decision variable of Drake's program pinned to T.
 

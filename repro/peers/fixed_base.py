@@ -6,7 +6,7 @@ problems of :mod:`repro.peers.problems` and can be merged into it later.  It
 assembles components only:
 
 * variables: the control points P (n_ctrl, n) of the problem's
-  :class:`repro.bspline.BSpline` (x = P.reshape(-1), C order);
+  :class:`repro.curves.bspline.BSpline` (x = P.reshape(-1), C order);
 * rest to rest: P_0 = P_1 = q_start, P_{n-2} = P_{n-1} = q_goal (variable bounds;
   exactly Drake's AddPathPositionConstraint / AddPathVelocityConstraint at s = 0, 1);
 * position limits: bounds on every control point; velocity limits: the rows of
@@ -17,11 +17,11 @@ assembles components only:
   (CasADi jets of the generic RNEA :func:`repro.dynamics.rnea` through the
   span's Taylor map, :func:`repro.dynamics.paths.interval_taylor_maps`; one
   interval's graph, ``Function.map`` over the intervals), converted to
-  Bernstein coefficients (:func:`repro.bernstein.conversion_matrix`) and kept
-  within the limits (Eqs. 2-5, the rows of :class:`repro.continuous.TaylorBernstein`);
+  Bernstein coefficients (:func:`repro.bounds.bernstein.conversion_matrix`) and kept
+  within the limits (Eqs. 2-5, the rows of :class:`repro.bounds.TaylorBernstein`);
   ``taylor_model``: the same rows with the limits tightened per interval by the
-  rigorous remainder margins, in :func:`repro.continuous.certified_margin_loop`
-  until :func:`repro.continuous.certify` proves the limits;
+  rigorous remainder margins, in :func:`repro.bounds.certified_margin_loop`
+  until :func:`repro.bounds.certify` proves the limits;
 * cost: ∫_0^T Σ q̈² dt = x^T (G ⊗ I) x, G = :meth:`BSpline.gram` (2), identical to
   the quadratic cost given to Drake.
 
@@ -37,7 +37,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from repro import bernstein
+from repro.bounds import bernstein
 from repro.errors import InputError, NotFoundError, SolverError
 from repro.peers.problems import PeerProblem, initial_control_points
 from repro.peers.solution import PeerSolution
@@ -83,7 +83,7 @@ class FixedBaseNLP:
                  expansion: str = "start", ipopt_options: dict | None = None,
                  expand: bool = True):
         from repro.dynamics import rnea
-        from repro.taylor import sx_jet, to_casadi
+        from repro.scalars.taylor import sx_jet, to_casadi
 
         if isinstance(order, bool) or not isinstance(order, int | np.integer) or order < 1:
             raise InputError(f"order must be an integer >= 1, got {order!r}")
@@ -204,7 +204,7 @@ def solve(prob: PeerProblem, method: str = "taylor", order: int = 4, per_span: i
         order: Taylor order n; per_span: intervals per knot span; expansion:
             ``"start"`` (the paper) or ``"mid"`` (see :class:`FixedBaseNLP`).
         max_rounds, inflate, certify_order, certify_max_depth: of
-            :func:`repro.continuous.certified_margin_loop` (``taylor_model``).
+            :func:`repro.bounds.certified_margin_loop` (``taylor_model``).
         nlp: reuse a built :class:`FixedBaseNLP` (same order and per_span).
         ipopt_options: extra IPOPT options.
 
@@ -218,7 +218,7 @@ def solve(prob: PeerProblem, method: str = "taylor", order: int = 4, per_span: i
         ``success=False`` (``taylor``) or raises SolverError inside the loop and is
         reported as a failed solution (``taylor_model``).
     """
-    from repro.continuous import certified_margin_loop
+    from repro.bounds import certified_margin_loop
 
     if method not in METHODS:
         raise NotFoundError("method", method, METHODS)

@@ -39,7 +39,7 @@ from functools import cache
 import numpy as np
 import pinocchio as pin
 
-from repro.bspline import BSpline
+from repro.curves.bspline import BSpline
 from repro.errors import InputError, NotFoundError
 
 __all__ = ["PeerProblem", "ankle_rooted_chain", "get", "names", "initial_control_points"]
@@ -177,7 +177,7 @@ def ankle_rooted_chain(robot=None) -> pin.Model:
     ``hrp2_2d`` at (base placed so the sole is at the origin and flat,
     hip = q'_hip, knee = q'_knee, ankle = q'_ankle, chest, shoulder, elbow) has
     the same body placements; its base pitch is -(hip + knee + ankle).
-    ``tests/test_peer_drake.py`` checks the torques against ``hrp2_2d`` with the
+    ``tests/studies/test_peer_drake.py`` checks the torques against ``hrp2_2d`` with the
     sole pinned (contact wrench solved from the base rows).
 
     Args:

@@ -3,7 +3,7 @@
 Peer tools (Drake) read robots from URDF; this module writes one from the
 very numbers of a :class:`repro.peers.problems.PeerProblem`'s model, so the
 two tools integrate the same dynamics (checked to 1e-10 in
-``tests/test_peer_drake.py``).  Every joint of the model becomes a URDF
+``tests/studies/test_peer_drake.py``).  Every joint of the model becomes a URDF
 ``revolute`` joint (axis from the joint type: RX/RY/RZ or the axis of a
 RevoluteUnaligned joint), every body a link with its ``<inertial>`` (mass [kg],
 centre of mass [m] and rotational inertia about it [kg·m²] in the link frame),

@@ -12,9 +12,9 @@ that neither optimiser uses to constrain torques:
 * the boundary conditions (rest to rest) [rad], [rad/s];
 * the cost ∫_0^T Σ q̈² dt by Gauss-Legendre quadrature on every knot span
   (exact for the piecewise polynomial q̈²) [rad²/s³];
-* the certificate of the torque limits, :func:`repro.continuous.certify` on
+* the certificate of the torque limits, :func:`repro.bounds.certify` on
   the Taylor models of τ(t) (generic RNEA on interval jets of the spline,
-  :func:`repro.continuous.spline_of_time`), on the given interval edges:
+  :func:`repro.bounds.spline_of_time`), on the given interval edges:
   ``proved`` (a guarantee for every t), ``violated`` (a violation proved at
   some t) or ``undecided``.
 """
@@ -112,8 +112,8 @@ def dense_torques(prob: PeerProblem, P: np.ndarray, rate: float = 10_000.0):
 
 def torque_function(prob: PeerProblem, P: np.ndarray):
     """τ(t) [N·m] as a function of a time batch (floats, float jets, interval jets):
-    the generic RNEA of :mod:`repro.dynamics` on :func:`repro.continuous.spline_of_time`."""
-    from repro.continuous.taylor_model import spline_of_time
+    the generic RNEA of :mod:`repro.dynamics` on :func:`repro.bounds.spline_of_time`."""
+    from repro.bounds.taylor_model import spline_of_time
     from repro.dynamics import rnea
 
     q_of_t = spline_of_time(prob.spline, np.asarray(P, dtype=float), 2)
@@ -136,10 +136,10 @@ def verify(prob: PeerProblem, P: np.ndarray, edges: np.ndarray | None = None,
         edges: interval edges [s] of the certificate (must refine the knot spans;
             default: the knot spans).
         rate: dense-grid rate [Hz].
-        certificate: run :func:`repro.continuous.certify`.
+        certificate: run :func:`repro.bounds.certify`.
         certify_order, certify_max_depth: its Taylor-model order and bisection depth.
     """
-    from repro.continuous import certificate_summary, certify
+    from repro.bounds import certificate_summary, certify
 
     t0 = time.perf_counter()
     t, q, qd, qdd, tau = dense_torques(prob, P, rate)

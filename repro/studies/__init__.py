@@ -18,8 +18,8 @@ from types import ModuleType
 from typing import Any
 
 from repro.errors import NotFoundError
-from repro.progress import interactive
-from repro.runinfo import write_run_json
+from repro.results.progress import interactive
+from repro.results.runinfo import write_run_json
 
 
 @dataclass

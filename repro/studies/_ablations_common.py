@@ -2,7 +2,7 @@
 
 Every ablation writes its table to ``<out>/paper_results/ablations/<short>.csv``
 (``ablations_quick`` for quick runs; resumable sweep files, see
-:mod:`repro.sweeps`) with a markdown twin, its run record ``<short>.run.json``
+:mod:`repro.results.sweeps`) with a markdown twin, its run record ``<short>.run.json``
 (configuration, seed, sweep counts) beside them, its figure to
 ``figures/ablations_<short>.png``.  An ablation module declares
 ``RESULTS_DIR = RESULTS_DIR`` and ``RUN_JSON = run_json("<short>")``

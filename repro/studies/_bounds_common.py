@@ -1,6 +1,6 @@
 """Shared parts of the ``taylor-vs-grid`` and ``bench-bounds`` experiments.
 
-Test functions of time t [s] written once with ``repro.taylor`` (so the
+Test functions of time t [s] written once with ``repro.scalars.taylor`` (so the
 evaluators can call them on sample arrays and on time jets), random B-spline
 trajectories of planar arms, ground truth by dense sampling followed by local
 refinement with :func:`scipy.optimize.minimize_scalar` (never by a method under
@@ -17,10 +17,10 @@ import numpy as np
 from scipy.interpolate import BSpline as ScipyBSpline
 from scipy.optimize import minimize_scalar
 
-from repro import taylor as tl
-from repro.bspline import BSpline
+from repro.curves.bspline import BSpline
 from repro.errors import InputError
 from repro.models.planar_arm import PlanarArm, three_link, two_link
+from repro.scalars import taylor as tl
 
 
 @dataclass
@@ -106,7 +106,7 @@ class ArmTorques:
     """Joint torques τ(t) [N·m] of a planar arm along B-spline trajectories.
 
     q(t) = Σ P_i B_i(t) [rad] (clamped uniform cubic B-spline of
-    :class:`repro.bspline.BSpline`), possibly many trajectories at once
+    :class:`repro.curves.bspline.BSpline`), possibly many trajectories at once
     (``P`` of shape ``(n_ctrl, n_traj, n_joints)``; the output stacks
     trajectories then joints: column ``k * n_joints + j``).  On a time jet the
     jets of q, q̇, q̈ are the exact span polynomials of the spline

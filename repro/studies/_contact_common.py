@@ -18,6 +18,7 @@ import pinocchio as pin
 from repro.contact import Contact, weight_wrench
 from repro.contact.stances import stance_from_model
 from repro.errors import SolverError
+from repro.units import GRAVITY
 
 #: Table in front of the robot, relative to the centre of the feet [m]:
 #: distance of the hand points ahead, height, lateral half-distance of the hands.
@@ -206,4 +207,4 @@ def robot_stance(robot, q, hands: bool, mu: float, beta_hands: float = 1.0,
 
 def static_wrench(robot, q) -> np.ndarray:
     """D2 of the robot at rest at q: its weight at the CoM [N·m, N]."""
-    return weight_wrench(robot.total_mass, robot.com(q), 9.81)
+    return weight_wrench(robot.total_mass, robot.com(q), GRAVITY)

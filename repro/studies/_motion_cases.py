@@ -14,9 +14,9 @@ import pinocchio as pin
 
 from repro import models
 from repro.motion import pipeline, scenario
-from repro.motion.verify import _stances
-from repro.plotting import plt, savefig
-from repro.tables import write_table
+from repro.results.plotting import plt, savefig
+from repro.results.tables import write_table
+from repro.verification.verify import _stances
 
 
 def case_scenario(name: str, quick: bool) -> scenario.Scenario:
@@ -148,8 +148,8 @@ def _phase_lines(ax, r) -> None:
 def figure_torques(r: pipeline.MotionResult, path: Path) -> None:
     """Torques with limits, the per-interval bounds of the NLP's Taylor polynomials
     (boxes, the paper's Eq. 5) and the rigorous certificate's enclosures (hatched)."""
-    from repro.continuous import TaylorBernstein
-    from repro.motion.verify import torque_function
+    from repro.bounds import TaylorBernstein
+    from repro.verification.verify import torque_function
 
     robot = r.problem.robot
     s = r.verification.samples
@@ -227,7 +227,7 @@ def run_case(ctx, scenario_name: str) -> dict[str, Any]:
     df = pd.DataFrame([row])
     note = (failed_note(r) + f"One solve of `{sc.name}` ({sc.description}); violations "
             "are the maxima over dense 1 kHz Pinocchio sampling (0 = satisfied), the "
-            "certificate is repro.continuous.certify on the torque limits, drift is the "
+            "certificate is repro.bounds.certify on the torque limits, drift is the "
             "largest distance of an active contact point from its target [m]; "
             "dynamic_ratio = peak ‖(dL_G/dt, m a_G)‖ / (m g). Trajectory: "
             "trajectory.json / trajectory.npz (re-verify with `repro verify`).")

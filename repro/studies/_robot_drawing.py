@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from repro.errors import InputError
-from repro.plotting import plt, savefig
+from repro.results.plotting import plt, savefig
 from repro.studies.models import _segments
 
 SOLES = ("r_sole", "l_sole")

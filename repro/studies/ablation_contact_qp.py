@@ -28,7 +28,6 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from repro import sweeps
 from repro.contact import (
     ContactQP,
     ContactSOCP,
@@ -39,10 +38,12 @@ from repro.contact import (
     stance_arrays,
 )
 from repro.errors import InfeasibleContactError, SolverError
-from repro.plotting import plt, savefig
+from repro.results import sweeps
+from repro.results.plotting import plt, savefig
 from repro.studies import RunContext
 from repro.studies import _ablations_common as _ac
 from repro.studies._ablations_common import contact_test_set, figure_path, table_path
+from repro.units import GRAVITY
 
 NAME = "ablation-contact-qp"
 RESULTS_DIR = _ac.RESULTS_DIR
@@ -108,7 +109,7 @@ def _motion_wrenches(quick: bool):
     _, qs, vs, as_, hands = cc.flexing_motion(robot, post, 25 if quick else 100)
     d2 = [np.asarray(split(robot, q, v, a)[1]) for q, v, a, h in
           zip(qs, vs, as_, hands, strict=True) if h]
-    return cc.robot_stance(robot, post.lean, True, MU_MOTION), d2, robot.total_mass * 9.81
+    return cc.robot_stance(robot, post.lean, True, MU_MOTION), d2, robot.total_mass * GRAVITY
 
 
 def measure(p: dict, seed: int) -> dict:

@@ -23,7 +23,6 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from repro import sweeps
 from repro.contact import (
     ContactSOCP,
     closed_form,
@@ -35,7 +34,8 @@ from repro.contact import (
 )
 from repro.contact.planar import solve_qp_2d
 from repro.errors import InfeasibleContactError, SolverError
-from repro.plotting import plt, savefig
+from repro.results import sweeps
+from repro.results.plotting import plt, savefig
 from repro.studies import RunContext
 from repro.studies import _ablations_common as _ac
 from repro.studies._ablations_common import (

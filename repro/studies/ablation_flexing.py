@@ -41,8 +41,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.ticker import NullFormatter
 
-from repro import sweeps
-from repro.plotting import plt, savefig
+from repro.results import sweeps
+from repro.results.plotting import plt, savefig
 from repro.studies import RunContext
 from repro.studies import _ablations_common as _ac
 from repro.studies._ablations_common import figure_path, table_path

@@ -13,7 +13,7 @@ them):
    ``grid_N``), and the ratios of evaluation
    counts and wall time at matched accuracy; the same match for the total
    error max(under, over) (the Bernstein methods over-estimate, the grid never);
-3. when ``repro.continuous.TaylorModel`` / ``certify`` exist: the wall time
+3. when ``repro.bounds.TaylorModel`` / ``certify`` exist: the wall time
    of one Taylor-model enclosure of one interval relative to one
    Taylor–Bernstein evaluation of that interval, and of certifying a whole
    trajectory's torques (limits 5 % of the range above the true peak) relative
@@ -30,10 +30,10 @@ import time
 import numpy as np
 import pandas as pd
 
-import repro.continuous as rc
+import repro.bounds as rc
+from repro.results.tables import write_table
 from repro.studies import RunContext
 from repro.studies._bounds_common import arm_function, median_time, true_extrema
-from repro.tables import write_table
 
 NAME = "bench-bounds"
 DESCRIPTION = ("Benchmark: grid density and cost needed to match the worst-case error of "
@@ -84,7 +84,7 @@ def _measure(ev, fns, truths, repeats: int) -> dict:
 def _taylor_model_parts(fns, cfg, repeats) -> list[dict]:
     """Cost of Taylor-model enclosures and certificates relative to Taylor-Bernstein."""
     try:
-        from repro.continuous.taylor_model import TaylorModel, certify
+        from repro.bounds.taylor_model import TaylorModel, certify
     except ImportError:
         return []
     rows = []

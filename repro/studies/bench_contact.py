@@ -57,10 +57,11 @@ from repro.contact import (
 )
 from repro.contact.planar import Contact2D, solve_qp_2d, wrench_of_forces_2d
 from repro.errors import InfeasibleContactError, SolverError
-from repro.progress import progress
-from repro.runinfo import cpu_name, package_versions
+from repro.results.progress import progress
+from repro.results.runinfo import cpu_name, package_versions
+from repro.results.tables import to_markdown, write_table
 from repro.studies import _contact_common as cc
-from repro.tables import to_markdown, write_table
+from repro.units import GRAVITY
 
 NAME = "bench-contact"
 DESCRIPTION = "closed form (Eqs. 9-15) vs QP (pyramids, qpsolvers backends) vs SOCP: test set"
@@ -139,7 +140,7 @@ def build_test_set(quick: bool, rng, n_dyn: int | None = None) -> tuple[list[Pro
         robot = models.load(rname)
         post = cc.flexing_postures(robot)
         info[f"{rname}_postures"] = post.source
-        mg = robot.total_mass * 9.81
+        mg = robot.total_mass * GRAVITY
         foot_c = robot.contact_points(robot.q0, "l_sole").mean(0)
         com0 = robot.com(robot.q0)
         stances = {
@@ -165,7 +166,7 @@ def build_test_set(quick: bool, rng, n_dyn: int | None = None) -> tuple[list[Pro
                                                 group, cs, np.asarray(w, float), mg))
     # 2D stances (hrp2_2d): feet (two sole points), feet + hand on the table, seat + feet
     r2 = models.load("hrp2_2d")
-    mg2 = r2.total_mass * 9.81
+    mg2 = r2.total_mass * GRAVITY
     sole = r2.contact_points(r2.q0, "sole")
     seat = r2.contact_points(r2.q0, "seat")
     tab = cc.TABLE["hrp2"]
@@ -384,7 +385,7 @@ def coverage(quick: bool, show: bool) -> pd.DataFrame:
             cell = (xs[1] - xs[0]) * (ys[1] - ys[0])
             zc = robot.com(q)[2]
             K = closed_form_map(cs)
-            socp = ContactSOCP(cs, weight=robot.total_mass * 9.81)
+            socp = ContactSOCP(cs, weight=robot.total_mass * GRAVITY)
             grid = np.array([[x, y] for x in xs for y in ys])
             D = np.array([cc.weight_wrench(robot.total_mass, [x, y, zc]) for x, y in grid])
             F = apply_map(K, D)
@@ -500,7 +501,7 @@ def rates(quick: bool, rng) -> tuple[pd.DataFrame, dict]:
     for s in available_qp_solvers():
         if s in SLOW:
             continue
-        qp = ContactQP(cs, solver=s, facets=4, inner=True, weight=robot.total_mass * 9.81)
+        qp = ContactQP(cs, solver=s, facets=4, inner=True, weight=robot.total_mass * GRAVITY)
         ts, tc, ok = [], [], 0
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -526,7 +527,7 @@ def rates(quick: bool, rng) -> tuple[pd.DataFrame, dict]:
 
 def continuous(quick: bool, rng) -> pd.DataFrame:
     """Soundness / tightness of the Eq. 8 certificates on random force polynomials."""
-    from repro.bernstein import power_to_bernstein
+    from repro.bounds.bernstein import power_to_bernstein
     n = 600 if quick else 3000
     dt, fmin = 0.1, 1.0
     rows = []

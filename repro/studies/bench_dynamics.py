@@ -36,8 +36,8 @@ import numpy as np
 import pandas as pd
 import pinocchio as pin
 
-from repro.plotting import plt, savefig
-from repro.tables import write_table
+from repro.results.plotting import plt, savefig
+from repro.results.tables import write_table
 
 NAME = "bench-dynamics"
 DESCRIPTION = "benchmark: generic/jet RNEA vs Pinocchio, derivative paths (time, build, memory)"
@@ -80,7 +80,7 @@ def _phases(robot, spline, P, n_intervals: int):
 def _trajectory(robot_name: str, n_ctrl: int, duration: float, n_intervals: int, amp: float,
                 seed: int):
     from repro import models
-    from repro.bspline import BSpline
+    from repro.curves.bspline import BSpline
 
     robot = models.load(robot_name)
     spline = BSpline(3, n_ctrl, duration)

@@ -19,7 +19,7 @@ the following limit formulations, each solved as a QP through
 * ``sampled-N``: limits at N uniformly spaced times (the usual baseline).
 
 For every variant the true maximum violation of the position and velocity
-limits is measured with :meth:`repro.bspline.BSpline.exact_bounds` (critical
+limits is measured with :meth:`repro.curves.bspline.BSpline.exact_bounds` (critical
 points of the piecewise polynomial, no sampling).  The sampled objectives are
 lower bounds and the hull objectives upper bounds of the optimum under the
 exact continuous constraints, so the table brackets the price of the hull.
@@ -41,11 +41,11 @@ import qpsolvers
 import scipy.sparse as sp
 from qpsolvers.exceptions import QPError
 
-from repro.bspline import BSpline
+from repro.curves.bspline import BSpline
 from repro.errors import InputError, NotFoundError
-from repro.plotting import plt, savefig
-from repro.progress import progress
-from repro.tables import write_table
+from repro.results.plotting import plt, savefig
+from repro.results.progress import progress
+from repro.results.tables import write_table
 
 NAME = "bspline-hull"
 DESCRIPTION = "component 1: convex-hull (and refined-hull) joint limits vs limits at sampled times"

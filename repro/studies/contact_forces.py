@@ -43,10 +43,11 @@ from repro.contact import (
     unilaterality_violation,
 )
 from repro.errors import InfeasibleContactError, SolverError
-from repro.plotting import plt, savefig
-from repro.progress import progress
+from repro.results.plotting import plt, savefig
+from repro.results.progress import progress
+from repro.results.tables import write_table
 from repro.studies import _contact_common as cc
-from repro.tables import write_table
+from repro.units import GRAVITY
 
 NAME = "contact-forces"
 DESCRIPTION = "closed-form contact forces (Eqs. 9-15) vs QP/SOCP along a flexing-like motion"
@@ -67,7 +68,7 @@ def _motion(ctx, robot):
 def motion_forces(ctx, robot, beta_hands: float = 1.0, alpha: float = 1.0):
     """Forces along the motion for closed form, QP (inner 4-facet) and SOCP."""
     post, t, q, hands, d2, d2s = _motion(ctx, robot)
-    mg = robot.total_mass * 9.81
+    mg = robot.total_mass * GRAVITY
     rows, forces = [], {m: [] for m in ("closed_form", "qp_inner4", "socp")}
     for i in progress(range(len(t)), "motion", enabled=ctx.show_progress):
         cs = cc.robot_stance(robot, q[i], bool(hands[i]), MU, beta_hands, alpha)
@@ -204,7 +205,7 @@ def weights(ctx, robot, post) -> pd.DataFrame:
     """β (hands) and α sweep at the leaning posture, static wrench."""
     q = post.lean
     d2 = cc.static_wrench(robot, q)
-    mg = robot.total_mass * 9.81
+    mg = robot.total_mass * GRAVITY
     rows = []
     betas = np.logspace(-2, 2, 9 if ctx.quick else 33)
     for alpha in (0.5, 1.0, 4.0):

@@ -30,9 +30,10 @@ import numpy as np
 import pandas as pd
 
 from repro.motion import pipeline, scenario
-from repro.plotting import plt, savefig
-from repro.progress import progress
-from repro.tables import write_table
+from repro.results.plotting import plt, savefig
+from repro.results.progress import progress
+from repro.results.tables import write_table
+from repro.units import GRAVITY
 
 NAME = "flexing"
 DESCRIPTION = ("§3 / Fig. 1: HRP-2 and Talos lean both hands on a table and come back "
@@ -122,7 +123,7 @@ def run_tier(ctx, confs, coarse: bool, prefix: str, tractable: bool) -> dict:
         "iterate and are not results. Violations: maxima over 1 kHz Pinocchio sampling "
         "with the closed-form forces (0 = satisfied; friction on the exact cone); drift "
         "[m]: largest distance of an active contact point from its target; certificate: "
-        "repro.continuous.certify of the torque limits; socp_infeasible_samples: samples "
+        "repro.bounds.certify of the torque limits; socp_infeasible_samples: samples "
         "where NO force in the exact cones balances the motion; min_distance_m: closest "
         "sphere pair (negative = penetration). Times on this 2-core machine (shared), "
         "IPOPT + MUMPS, summed over every IPOPT solve of the row (drift continuation "
@@ -178,8 +179,11 @@ def _resume(sc, d, row: dict):
     saved trajectory re-verified, the solve columns taken from the recorded row."""
     import time
 
-    from repro.motion import nlp, report, trajectory, verify
+    from repro import trajectory
+    from repro.motion import nlp
     from repro.motion.problem3d import build3d
+    from repro.verification import dynamic as report
+    from repro.verification import verify
 
     pb = build3d(sc)
     tr = trajectory.load(d / "trajectory.json")
@@ -299,7 +303,7 @@ def _force_figure(ctx, r: pipeline.MotionResult, tag: str, prefix: str, every: i
     the final motion's D2 (every ``every``-th sample)."""
     from repro.contact import ContactQP
     from repro.errors import InfeasibleContactError
-    from repro.motion import verify3d
+    from repro.verification import spatial as verify3d
 
     s, v = r.verification.samples, r.verification
     robot = r.problem.robot
@@ -315,7 +319,7 @@ def _force_figure(ctx, r: pipeline.MotionResult, tag: str, prefix: str, every: i
     for a, i in enumerate(sel):
         k = int(s.phase[i])
         if k not in qps:
-            qps[k] = ContactQP(st.contacts[k], solver="proxqp", weight=robot.total_mass * 9.81)
+            qps[k] = ContactQP(st.contacts[k], solver="proxqp", weight=robot.total_mass * GRAVITY)
         try:
             sol = qps[k].solve(s.d2[i])
         except InfeasibleContactError:

@@ -11,7 +11,7 @@ model:
   equalities, the planar cones and unilaterality on their Bernstein coefficients and
   the cost + w_F ∫Σ‖F‖² dt (:mod:`repro.motion.qp_forces`).
 
-Each solve is verified twice: by :mod:`repro.motion.verify` (the closed-form forces of
+Each solve is verified twice: by :mod:`repro.verification.verify` (the closed-form forces of
 the motion, 1 kHz Pinocchio, certificate, SOCP balance; for a ``qp_forces`` motion these
 are the closed-form forces applied to it, not the optimised ones) and, for
 ``qp_forces``, by :func:`repro.motion.qp_forces.verify_forces` (the optimiser's forces:
@@ -30,10 +30,10 @@ import numpy as np
 import pandas as pd
 
 from repro.motion import pipeline
-from repro.plotting import plt, savefig
-from repro.progress import progress
+from repro.results.plotting import plt, savefig
+from repro.results.progress import progress
+from repro.results.tables import write_table
 from repro.studies._motion_cases import case_scenario
-from repro.tables import write_table
 
 NAME = "forces-2d"
 DESCRIPTION = ("closed-form forces (Eq. 9) vs forces as decision variables on the 2D cases, "
@@ -97,7 +97,7 @@ def run(ctx) -> dict:
             "(the paper's Taylor order 4 method; full scenario settings). cost = ∫ΣΓ² dt of "
             "the optimiser's torques [N²·m²·s]; force_regularization = the added w_F ∫Σ‖F‖² "
             "dt (qp_forces only); cost_vs_closed_form = cost / the closed-form row's cost. "
-            "viol_* / certificate / socp_*: repro.motion.verify, i.e. the CLOSED-FORM forces "
+            "viol_* / certificate / socp_*: repro.verification.verify, i.e. the CLOSED-FORM forces "
             "of the motion (for a qp_forces row: the closed form applied to its motion, not "
             "the optimised forces). qp_*: the optimiser's forces, densely at 1 kHz: "
             "balance residual (the Taylor remainder of D2 the force polynomials leave) [N, "

@@ -18,9 +18,9 @@ import pandas as pd
 import pinocchio as pin
 
 from repro import models, postures
-from repro.plotting import plt, savefig
+from repro.results.plotting import plt, savefig
+from repro.results.tables import write_table
 from repro.studies import RunContext
-from repro.tables import write_table
 
 NAME = "models"
 DESCRIPTION = "robot models (hrp2, hrp2_2d, talos) in their key postures; parameter tables"

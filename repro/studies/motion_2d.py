@@ -23,10 +23,10 @@ import numpy as np
 import pandas as pd
 
 from repro.motion import pipeline
-from repro.plotting import plt, savefig
-from repro.progress import progress
+from repro.results.plotting import plt, savefig
+from repro.results.progress import progress
+from repro.results.tables import write_table
 from repro.studies._motion_cases import case_scenario
-from repro.tables import write_table
 
 NAME = "motion-2d"
 DESCRIPTION = "§3 comparison on the 2D cases: taylor / grid / chebyshev / taylor_model, verified"
@@ -71,7 +71,7 @@ def run(ctx) -> dict:
     df = pd.DataFrame(rows)
     note = ("One row per (scenario, constraint method, parameters). Violations are maxima "
             "over dense 1 kHz Pinocchio sampling with the closed-form forces (0 = "
-            "satisfied); certificate is repro.continuous.certify of the torque limits on "
+            "satisfied); certificate is repro.bounds.certify of the torque limits on "
             "the final motion; drift [m] the largest distance of an active contact point "
             "from its target; dynamic_ratio = peak ‖(dL_G/dt, m a_G)‖/(m g). Rows with "
             "success = False are FAILED solves (status given): not results. Solve times on "

@@ -20,7 +20,7 @@ Issue 11.  The same fixed-base problems (:mod:`repro.peers.problems`: planar
 Every solution is verified by the same code (:func:`repro.peers.verify.verify`):
 Pinocchio's RNEA on a 10 kHz grid (max torque violation in N·m and in % of the
 limit), position/velocity violations, boundary conditions, the achieved cost,
-and the certificate of :func:`repro.continuous.certify`.  Solve times of both
+and the certificate of :func:`repro.bounds.certify`.  Solve times of both
 tools are measured in the same run (same process, sequentially).
 """
 
@@ -37,9 +37,9 @@ from repro.peers import drake as dk
 from repro.peers import fixed_base as fb
 from repro.peers import problems as pp
 from repro.peers.verify import dense_torques, verify
-from repro.plotting import plt, savefig
-from repro.progress import progress
-from repro.tables import write_table
+from repro.results.plotting import plt, savefig
+from repro.results.progress import progress
+from repro.results.tables import write_table
 
 NAME = "peer-drake"
 DESCRIPTION = ("Drake KinematicTrajectoryOptimization (effort bounds at N samples) vs repro "
@@ -267,7 +267,7 @@ def run(ctx) -> dict:
     note = ("All solutions verified by the same code: scipy B-spline + Pinocchio rnea at "
             f"{cfg['rate']:g} Hz (violation of |τ| <= τ_max in N·m and % of the limit), "
             "position/velocity violations, boundary error, cost ∫Σq̈² dt [rad²/s³] by "
-            "Gauss-Legendre; certificate = repro.continuous.certify (Taylor models of order "
+            "Gauss-Legendre; certificate = repro.bounds.certify (Taylor models of order "
             f"{cfg['certify_order']}, depth {cfg['certify_max_depth']}) on the repro "
             "intervals. build_time = problem construction (CasADi graph + IPOPT for repro; "
             "URDF parse is shared and excluded for Drake), solve_time = solver call(s) "

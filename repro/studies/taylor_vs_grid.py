@@ -24,11 +24,12 @@ import math
 import numpy as np
 import pandas as pd
 
-import repro.continuous as rc
-from repro import bernstein
+import repro.bounds as rc
+from repro.bounds import bernstein
 from repro.errors import DomainError
-from repro.plotting import plt, savefig
-from repro.progress import progress
+from repro.results.plotting import plt, savefig
+from repro.results.progress import progress
+from repro.results.tables import to_markdown, write_table
 from repro.studies import RunContext
 from repro.studies._bounds_common import (
     TestFunction,
@@ -38,7 +39,6 @@ from repro.studies._bounds_common import (
     median_time,
     true_extrema,
 )
-from repro.tables import to_markdown, write_table
 
 NAME = "taylor-vs-grid"
 DESCRIPTION = ("Taylor-Bernstein bounds (paper Eqs. 2-5) vs grid sampling, Chebyshev-Bernstein "
@@ -56,7 +56,7 @@ def taylor_model_available() -> bool:
     cls = getattr(rc, "TaylorModel", None)
     if cls is None:
         try:
-            from repro.continuous.taylor_model import TaylorModel as cls
+            from repro.bounds.taylor_model import TaylorModel as cls
         except ImportError:
             return False
     rc.register("taylor_model", cls)

@@ -1,0 +1,24 @@
+"""``repro check``: the CI accuracy checks (quick runs vs committed references)."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "CI accuracy checks: quick runs vs committed references"
+
+
+def add_arguments(c: argparse.ArgumentParser) -> None:
+    c.add_argument("only", nargs="*", help="check names / experiments to run (default: all)")
+    c.add_argument("--write-reference", action="store_true",
+                   help="record the current values as the reference (make check-reference)")
+    c.add_argument("--reference", default=None, help="reference file (default: the committed one)")
+    c.add_argument("--out", default=None, help="keep the quick runs here (default: a temp dir)")
+    c.add_argument("--jobs", type=int, default=None, help="parallel quick runs (default: 2)")
+    c.add_argument("--list", action="store_true", help="list the checks and exit")
+
+
+def run(args: argparse.Namespace) -> int:
+    from repro.app import checks
+
+    return checks.main(args.only, args.reference, args.write_reference, args.out,
+                       args.jobs, args.list)

@@ -1,0 +1,290 @@
+"""constraints.forces = "qp_forces": force polynomials as decision variables.
+
+References: repro.contact (closed_form_2d, wrench_of_forces_2d) for the balance
+map, Pinocchio (repro.verification.verify.sample: D2, joint torques, closed-form forces)
+for the forces and torques at the interval starts, the generic-RNEA
+QPTorqueFunction against the Pinocchio-based dense verification, scipy quadrature
+for the Bernstein Gram matrix, the closed-form solve as a feasible point of the
+forces-as-variables problem.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.integrate import quad
+
+from repro import studies, trajectory
+from repro.errors import InputError
+from repro.motion import nlp, problem, qp_forces, scenario
+from repro.studies._motion_cases import case_scenario
+from repro.studies.forces_2d import QUICK_CONSTRAINTS
+from repro.verification import verify
+
+FLEX = scenario.scenario_dir() / "2d-flexing.toml"
+
+
+def _scenario(forces: str) -> scenario.Scenario:
+    """The forces-2d quick scenario (quick flexing, taylor on one interval per span)."""
+    return case_scenario("2d-flexing", True).with_overrides(
+        constraints={**QUICK_CONSTRAINTS, "forces": forces})
+
+
+@pytest.fixture(scope="module")
+def qp_problem():
+    return problem.build(_scenario("qp_forces"))
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """The forces-2d experiment, quick: closed form and qp_forces on the quick flexing."""
+    out = tmp_path_factory.mktemp("forces2d")
+    summary = studies.run("forces-2d", out=out, quick=True, show_progress=False)
+    d = out / "paper_results" / "forces_2d_quick"
+    return {"summary": summary, "dir": d, "out": out,
+            "df": pd.read_csv(d / "results.csv"),
+            "qp": d / "trajectories" / "2d-flexing_qp_forces",
+            "cf": d / "trajectories" / "2d-flexing_closed_form"}
+
+
+def test_balance_rows_and_start_point(qp_problem):
+    pb = qp_problem
+    tr = pb.nlp
+    n, N = pb.order, pb.n_intervals
+    # 3 (n + 1) balance equalities per interval, full rank, with the force variables free
+    assert tr.slices["balance"].stop - tr.slices["balance"].start == 3 * (n + 1) * N
+    assert pb.n_equalities == pb.equality_rank == 3 * (n + 1) * N
+    act = sum(int(pb.phases[k].active.sum()) for k in pb.interval_phase)
+    assert tr.n_force == 2 * (n + 1) * act
+    assert pb.dof == int((~pb.fixed).sum()) + tr.n_force
+    # taylor: the torque rows are the Bernstein coefficients of the degree-2n polynomial
+    # (exact product Taylor_n(J)ᵀ·F); taylor_model keeps the order-n truncation
+    assert tr.torque_layout == (N, 2 * n + 1, pb.robot.n_actuated)
+    # W of each phase: the wrench of the local forces at the targets (repro.contact), W K = -I
+    from repro.contact import Contact2D, closed_form_2d, wrench_of_forces_2d
+
+    rng = np.random.default_rng(1)
+    for ph in pb.phases:
+        assert np.allclose(ph.W @ ph.K, -np.eye(3), atol=1e-12)
+        cs = []
+        for k in ph.contacts:
+            cd = pb.contacts[k]
+            n2 = cd.normal[[0, 2]]
+            R = np.column_stack([[n2[1], -n2[0]], n2])
+            cs += [Contact2D(cd.targets[j, [0, 2]], R, 0.3, cd.beta, cd.alpha)
+                   for j in range(len(cd.point_index))]
+        idx = [i for k in ph.contacts for i in pb.contacts[k].point_index]
+        F = rng.normal(0.0, 100.0, (len(idx), 2))
+        Fp = np.zeros((len(pb.points), 2))
+        Fp[idx] = F
+        assert np.allclose(ph.W @ Fp.reshape(-1), wrench_of_forces_2d(cs, F), atol=1e-9)
+        d2 = np.array([40.0, 10.0, -560.0])
+        assert np.allclose((ph.K @ d2).reshape(-1, 2)[idx], closed_form_2d(cs, d2), atol=1e-9)
+    # the start point: the closed form of the initial motion, which balances exactly
+    x0 = tr.full_x(pb.x0)
+    g = np.asarray(tr.functions["g"](x0)).ravel()
+    assert np.abs(g[tr.slices["balance"]]).max() < 1e-12
+    fb = tr.force_bernstein(x0)  # Bernstein coefficient 0 = value at the interval start
+    traj = trajectory.from_solution(pb, pb.x0)
+    s = verify.sample(traj)
+    for i in range(N):
+        m = int(np.argmin(np.abs(s.t - pb.edges[i]) + 10.0 * (s.phase != pb.interval_phase[i])))
+        assert np.allclose(fb[i, 0], s.forces[m], atol=1e-6 * 560)
+
+
+def test_bernstein_gram_is_the_integral():
+    h, n = 0.3, 4
+    G = nlp.bernstein_gram(n, h)
+    from math import comb
+
+    def b(i, t):
+        s = t / h
+        return comb(n, i) * s ** i * (1 - s) ** (n - i)
+
+    ref = np.array([[quad(lambda t, i=i, j=j: b(i, t) * b(j, t), 0, h)[0] for j in range(n + 1)]
+                    for i in range(n + 1)])
+    assert np.allclose(G, ref, rtol=1e-12, atol=1e-15)
+
+
+def test_forces_2d_quick_table(study):
+    df = study["df"]
+    assert list(df.forces) == ["closed_form", "qp_forces"]
+    assert df.success.all(), list(df.status)
+    assert (df.scenario == "2d-flexing").all() and (df.constraint_method == "taylor").all()
+    cf, qp = df.iloc[0], df.iloc[1]
+    assert np.isclose(qp.cost_vs_closed_form, qp.cost / cf.cost) and cf.cost_vs_closed_form == 1
+    assert qp.n_variables == cf.n_variables  # control points (forces: extra NLP variables)
+    assert qp.n_constraints > cf.n_constraints  # + the balance equalities
+    assert qp.force_regularization > 0 and np.isnan(cf.force_regularization)
+    assert cf.qp_certificate == "not applicable" and np.isnan(cf.qp_viol_torque_Nm)
+    assert qp.qp_viol_friction_N == 0 and qp.qp_viol_unilaterality_N == 0
+    for f in ("comparison", "flexing_forces"):
+        assert (study["out"] / "figures" / f"forces_2d_{f}_quick.png").stat().st_size > 1e4
+    assert study["summary"]["2d-flexing"]["qp_forces"]["success"]
+    print(df[["forces", "cost", "solve_time_s", "iterations", "viol_torque_Nm",
+              "qp_viol_torque_Nm", "qp_balance_residual_N"]].to_string())
+
+
+def test_qp_solution_satisfies_its_rows(study, qp_problem):
+    """The saved motion and forces, put back into the NLP: balance equalities and the cones
+    hold; and the closed-form optimum (feasible here) leads IPOPT lower."""
+    tr = qp_problem.nlp
+    traj = trajectory.load(study["qp"])
+    fp = qp_forces.load(study["qp"])
+    x = tr.x_from(traj.control_points, fp.coefficients)
+    g = np.asarray(tr.functions["g"](x)).ravel()
+    assert np.abs(g[tr.slices["balance"]]).max() < 1e-8
+    assert g[tr.slices["friction"]].min() > -1e-8
+    assert (g[tr.slices["unilaterality"]] - tr.lbg[tr.slices["unilaterality"]]).min() > -1e-8
+    row = study["df"].iloc[1]
+    assert np.isclose(float(tr.functions["cost"](x)), row.cost, rtol=1e-5)  # CSV: 6 digits
+    # the closed-form solve's motion and forces are a feasible point of this problem
+    P_cf = trajectory.load(study["cf"]).control_points
+    x_cf = tr.full_x(P_cf)
+    g_cf = np.asarray(tr.functions["g"](x_cf)).ravel()
+    assert np.abs(g_cf[tr.slices["balance"]]).max() < 1e-10
+    warm = nlp.Solver(qp_problem).solve(P_cf)
+    assert warm.success
+    reg_cf = float(tr.functions["force_regularization"](x_cf))
+    # this problem's cost of that point: ∫ΣΓ² of the exact product Taylor_n(J)ᵀ·F instead
+    # of the closed-form NLP's truncated one — close, not equal
+    cf_cost = float(tr.functions["cost"](x_cf))
+    assert abs(cf_cost / study["df"].iloc[0].cost - 1) < 0.05
+    assert warm.cost + warm.extras["force_regularization"] <= cf_cost + reg_cf
+    print(f"closed form {cf_cost:.1f} (+ reg {reg_cf:.1f}); qp from it {warm.cost:.1f} "
+          f"(+ reg {warm.extras['force_regularization']:.1f})")
+
+
+def test_qp_forces_verification_is_consistent(study, qp_problem):
+    """Balance residual: zero at every interval start (the Taylor polynomial is exact
+    there), growing like τ^(n+1) inside (the Taylor remainder of D2); the generic
+    QPTorqueFunction equals Pinocchio's rnea with the re-balanced forces."""
+    pb = qp_problem
+    traj = trajectory.load(study["qp"])
+    fp = qp_forces.load(study["qp"])
+    row = study["df"].iloc[1]
+    side = json.loads((study["qp"] / "trajectory.json").read_text())["contact_model"]
+    assert side["forces"] == "qp_forces" and side["forces_file"] == "forces.json"
+    s = verify.sample(traj)
+    maps = qp_forces._phase_maps(traj, fp)
+    i = np.clip(np.clip(np.searchsorted(fp.edges, s.t, side="right") - 1, 0,
+                        fp.n_intervals - 1), maps.first[s.phase], maps.last[s.phase])
+    F = fp(s.t, i)
+    r = s.d2 + np.einsum("mjk,mk->mj", maps.W[s.phase], F.reshape(len(s.t), -1))
+    tau = s.t - fp.edges[i]
+    at_start = tau < 1e-12
+    assert at_start.sum() >= pb.n_intervals and np.abs(r[at_start]).max() < 1e-6
+    # local order: log-log slope of the worst residual against τ on (0.05 h, 0.5 h)
+    h = pb.h
+    bins = np.linspace(0.05, 0.5, 10) * h
+    worst = np.array([np.abs(r[np.abs(tau - b) < 1.5e-3]).max() for b in bins])
+    slope = np.polyfit(np.log(bins), np.log(worst), 1)[0]
+    assert pb.order + 0.5 <= slope <= pb.order + 1.8, slope
+    assert np.isclose(row.qp_balance_residual_N, np.abs(r[:, 1:]).max(), rtol=1e-5)
+    # Γ with F* = F + K (D2 + W F): generic RNEA on floats vs Pinocchio's rnea with the
+    # forces as external forces (a third path, beside verify_forces' Jacobians)
+    tf = qp_forces.QPTorqueFunction(traj, fp)
+    idx = np.arange(7, len(s.t), 151)
+    idx = idx[np.min(np.abs(s.t[idx, None] - fp.edges[None, :]), axis=1) > 1e-6]
+    g_pin = _dense_torques(traj, fp, s)
+    assert np.abs(tf(s.t[idx]) - g_pin[idx]).max() < 1e-8 * np.abs(g_pin).max()
+    v = qp_forces.verify_forces(traj, fp, certificate=False)
+    assert np.isclose(v.max_violation["torque"],
+                      max(0.0, float(np.max(np.abs(g_pin) - pb.robot.torque_limit))),
+                      rtol=1e-9, atol=1e-9)
+    assert np.isclose(v.max_violation["torque"], row.qp_viol_torque_Nm, rtol=1e-5, atol=1e-9)
+    # at the interval starts (r = 0, F* = F) the NLP's torque rows (Bernstein coefficient
+    # 0 = the value at the start) equal that torque
+    tr = pb.nlp
+    g = np.asarray(tr.functions["g"](tr.x_from(traj.control_points, fp.coefficients))).ravel()
+    N, k, na = tr.torque_layout
+    gam0 = g[tr.torque_slice].reshape(N, k, na)[:, 0] * tr.torque_limit
+    assert np.abs(gam0 - tf(pb.edges[:-1])).max() < 1e-8 * np.abs(gam0).max()
+
+
+def _dense_torques(traj, fp, s):
+    """Γ with F* at the samples s, through verify_forces' Pinocchio path (re-run)."""
+    import pinocchio as pin
+
+    from repro import models
+
+    robot = models.load(traj.robot)
+    maps = qp_forces._phase_maps(traj, fp)
+    i = np.clip(np.clip(np.searchsorted(fp.edges, s.t, side="right") - 1, 0,
+                        fp.n_intervals - 1), maps.first[s.phase], maps.last[s.phase])
+    F = fp(s.t, i)
+    r = s.d2 + np.einsum("mjk,mk->mj", maps.W[s.phase], F.reshape(len(s.t), -1))
+    Fs = F + np.einsum("mkj,mj->mk", maps.K[s.phase], r).reshape(F.shape)
+    model, data = robot.model, robot.model.createData()
+    out = np.empty((len(s.t), robot.n_actuated))
+    fids = [model.getFrameId(p["frame"]) for p in fp.points]
+    for m in range(len(s.t)):
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        pin.framesForwardKinematics(model, data, s.q[m])
+        for p in np.flatnonzero(maps.active[s.phase[m]]):
+            M = data.oMf[fids[p]]
+            pos = M.act(np.asarray(fp.points[p]["local"]))
+            fw = maps.A[s.phase[m], p] @ Fs[m, p]
+            f3 = np.array([fw[0], 0.0, fw[1]])
+            jid = model.frames[fids[p]].parentJoint
+            oMi = data.oMi[jid]
+            # the world force at the world point, expressed in the joint frame
+            fj = oMi.actInv(pin.Force(f3, np.cross(pos, f3)))
+            fext[jid] += fj
+        tau = pin.rnea(model, data, s.q[m], s.v[m], s.a[m], fext)
+        out[m] = tau[robot.n_base:]
+    return out
+
+
+def test_qp_forces_refused_with_grid_and_file_checks(tmp_path):
+    with pytest.raises(InputError, match=r"^constraints\.forces"):
+        problem.build(scenario.load(FLEX, quick=True).with_overrides(
+            constraints={"method": "grid", "forces": "qp_forces"}))
+    with pytest.raises(InputError, match="not found"):
+        qp_forces.load(tmp_path)
+    (tmp_path / "forces.json").write_text(json.dumps({"format": "other"}))
+    with pytest.raises(InputError, match="repro-forces"):
+        qp_forces.load(tmp_path)
+
+
+def test_repro_verify_reads_the_forces_file(study, capsys):
+    """`repro verify` on a qp_forces directory verifies the optimiser's forces too (the
+    forces file the trajectory names), to the numbers of the study's own verification."""
+    from repro.app.cli import main as cli_main
+
+    row = study["df"].iloc[1]
+    assert row.forces == "qp_forces"
+    capsys.readouterr()
+    assert cli_main(["verify", str(study["qp"]), "--no-certificate"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    q = out["qp_forces"]
+    assert np.isclose(q["max_violation_torque"], row.qp_viol_torque_Nm, rtol=1e-6, atol=1e-9)
+    assert np.isclose(q["balance_force_N"], row.qp_balance_residual_N, rtol=1e-6)
+    assert np.isclose(q["balance_moment_Nm"], row.qp_balance_residual_Nm, rtol=1e-6)
+    # a closed-form motion has no forces file: no qp_forces entry
+    assert cli_main(["verify", str(study["cf"]), "--no-certificate"]) == 0
+    assert "qp_forces" not in json.loads(capsys.readouterr().out)
+
+
+def test_spline_at_time_equals_the_bspline_and_its_jets(study):
+    """SplineAtTime (the torque functions' q, q̇, q̈): equal to BSpline.evaluate at float
+    times (the knots included), and on a time jet t0 + τ its coefficients are q and
+    q̇ = dq/dt."""
+    from repro.scalars.taylor import Jet
+
+    traj = trajectory.load(study["cf"])
+    st = verify.SplineAtTime(traj)
+    sp = traj.spline()
+    rng = np.random.default_rng(21)
+    t = np.concatenate([rng.uniform(0, traj.duration, 40), sp.breakpoints[1:-1]])
+    q, v, a, centre = st(t)
+    for r, x in enumerate((q, v, a)):
+        ref = sp.evaluate(traj.control_points, t, derivative=r)
+        assert np.allclose(x, ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
+    assert np.all(centre >= t)
+    tj = Jet(np.stack([t[:5], np.ones(5)]))          # t0 + τ
+    qj, vj, _, _ = st(tj)
+    assert np.allclose(qj.coefficients[0], q[:5]) and np.allclose(qj.coefficients[1], v[:5])
