@@ -16,6 +16,7 @@ COMMANDS: dict[str, str] = {
     "run": "run",
     "check": "check",
     "verify": "verify",
+    "animate": "animate",
 }
 
 
