@@ -14,9 +14,7 @@ Modules, in dependency order:
 
 Optional dependencies (group ``viz``): ``meshcat`` for the page, ``fast-simplification``
 for decimating meshes.
+
+Entry points: :func:`repro.viz.animate.animate` (a file to its page and GIF) and
+:func:`repro.viz.motion.build_scene` (the inspectable scene).
 """
-
-from repro.viz.animate import AnimationResult, animate
-from repro.viz.motion import build_scene
-
-__all__ = ["AnimationResult", "animate", "build_scene"]

@@ -195,10 +195,9 @@ def commands(scene: Scene, fps: float | None = None, play: bool = True,
                                                [bool(v) for v in nd.visible])
         if tracks:
             clips[base] = AnimationClip(tracks, fps=fps, name="default")
-    eye, target = camera if camera is not None else _default_view(scene)
-    d = np.asarray(eye, dtype=float) - np.asarray(target, dtype=float)
-    cmds.append(SetTransform(translation(target), path("Cameras", "default")).lower())
-    cmds.append(SetProperty("position", [float(d[0]), float(d[2]), float(-d[1])],
+    eye, _ = camera if camera is not None else _default_view(scene)
+    e = np.asarray(eye, dtype=float)  # three.js world is (x, z, -y) of ours; the orbit
+    cmds.append(SetProperty("position", [float(e[0]), float(e[2]), float(-e[1])],  # target
                             path("Cameras", "default", "rotated", "<object>")).lower())
     if clips:
         cmds.append(SetAnimation(Animation(clips, default_framerate=fps), play=play,
@@ -209,7 +208,7 @@ def commands(scene: Scene, fps: float | None = None, play: bool = True,
 def _default_view(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     from repro.viz.raster import default_camera
 
-    cam = default_camera(scene, fov=75.0, margin=0.75)  # meshcat's camera: 75 deg
+    cam = default_camera(scene, fov=75.0, margin=1.3)  # meshcat's camera: 75 deg
     return np.asarray(cam.eye), np.asarray(cam.target)
 
 
@@ -291,6 +290,9 @@ Drag to orbit, scroll to zoom.</div></div>
     off += len;
     n += 1;
   }}
+  const target = {target};  // orbit centre [m] (ours: z up; three.js: y up)
+  viewer.controls.target.set(target[0], target[2], -target[1]);
+  viewer.controls.update();
   const t = new URLSearchParams(window.location.search).get("t");
   if (t !== null && viewer.animator) {{
     viewer.animator.pause();
@@ -311,10 +313,12 @@ Drag to orbit, scroll to zoom.</div></div>
 def page(scene: Scene, fps: float | None = None, play: bool = True,
          camera: tuple[np.ndarray, np.ndarray] | None = None) -> str:
     """The HTML text of the page (module docstring)."""
-    cmds = commands(scene, fps, play, camera)
+    cam = camera if camera is not None else _default_view(scene)
+    cmds = commands(scene, fps, play, cam)
+    target = "[" + ", ".join(f"{float(x):.6f}" for x in cam[1]) + "]"
     legend = "".join(f"<li>{_html.escape(x)}</li>" for x in scene.legend)
     return _PAGE.format(title=_html.escape(scene.title), legend=legend, notices=_notices(),
-                        js=_b64gz(_viewer_js()), data=_b64gz(_pack(cmds)))
+                        js=_b64gz(_viewer_js()), data=_b64gz(_pack(cmds)), target=target)
 
 
 def write_html(scene: Scene, path: str | Path, fps: float | None = None, play: bool = True,

@@ -52,9 +52,11 @@ def force_nodes(mf: MotionFrames, force_scale: float = FORCE_SCALE) -> list[Node
         vis = c.active & (mag > 1e-6)
         L = mag * force_scale
         R = np.array([z_to(f) for f in F])
-        shaft = np.maximum(L - HEAD_LENGTH, 1e-4)
+        shaft = np.maximum(L - HEAD_LENGTH, 1e-6)  # a short force: the head alone, shrunk
+        hs = np.clip(L / HEAD_LENGTH, 1e-6, 1.0)
         poses = np.array([placement(R[k], p[k]) for k in range(mf.n)])
-        head = np.array([placement(R[k], p[k] + R[k][:, 2] * shaft[k]) for k in range(mf.n)])
+        head = np.array([placement(R[k], p[k] + R[k][:, 2] * (L[k] - hs[k] * HEAD_LENGTH))
+                         for k in range(mf.n)])
         sc = np.ones((mf.n, 3))
         sc[:, 2] = shaft
         nodes.append(Node(f"forces/{c.key}/shaft",
@@ -62,7 +64,8 @@ def force_nodes(mf: MotionFrames, force_scale: float = FORCE_SCALE) -> list[Node
                             np.eye(4))], poses, sc, vis, group="forces"))
         nodes.append(Node(f"forces/{c.key}/head",
                           [(Cylinder(FORCE_COLOR, 1.0, HEAD_RADIUS, 0.0, HEAD_LENGTH),
-                            np.eye(4))], head, None, vis.copy(), group="forces"))
+                            np.eye(4))], head, np.repeat(hs[:, None], 3, axis=1), vis.copy(),
+                          group="forces"))
     return nodes
 
 
