@@ -17,7 +17,8 @@ RUN = MPLBACKEND=Agg $(PY)
 .DEFAULT_GOAL := help
 .PHONY: help venv all test test-fast lint clean check check-reference report ablations ablations-hrp2 paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
-        bench-dynamics 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d
+        bench-dynamics 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d \
+        animations
 
 help: ## list every target with what it does
 	@grep -E '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -35,7 +36,7 @@ venv: $(STAMP) ## create .venv with the package and its dev tools
 # The main job: every figure and results table at default settings, then the
 # generated report.  About 25 min on 2 cores (see README); ablations are in `make paper`.
 EXPERIMENTS := bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
-               bench-dynamics 2d motion-2d flexing peer-drake
+               bench-dynamics 2d motion-2d flexing peer-drake animations
 all: $(EXPERIMENTS) ## regenerate every figure and results table (default settings) and the report
 	$(MAKE) report
 
@@ -192,3 +193,12 @@ peers: $(PEERS_STAMP) ## install the optional peers group (drake) into .venv
 peer-drake: paper_results/peer_drake/run.json ## issue 11: Drake sampled effort bounds vs repro continuous bounds
 paper_results/peer_drake/run.json: experiments/peer_drake.py $(PKG) $(PEERS_STAMP)
 	$(RUN) experiments/peer_drake.py
+
+# Issue 19: one self-contained HTML page (meshcat viewer, time slider) and one GIF per
+# committed motion (every paper_results/**/trajectory.json) in figures/animations/, listed
+# with their sizes in figures/animations/index.md.  Last in `make all` (it animates what
+# the experiments before it wrote); JOBS worker processes.
+TRAJECTORIES = $(shell find paper_results -name trajectory.json 2>/dev/null)
+animations: figures/animations/index.md ## HTML page + GIF of every committed motion (figures/animations/)
+figures/animations/index.md: experiments/animations.py $(TRAJECTORIES) $(PKG) $(STAMP)
+	$(RUN) experiments/animations.py --jobs $(JOBS)

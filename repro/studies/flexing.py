@@ -217,28 +217,12 @@ def _label(r: pipeline.MotionResult, tag: str) -> str:
             f"certificate {v['certificate']}")
 
 
-def _phase_text(r, t: float) -> str:
-    for ph in r.problem.phases:
-        if ph.start - 1e-9 <= t <= ph.end + 1e-9:
-            return "+".join(k.replace("_", " ") for k in ph.contacts)
-    return ""
-
-
 def _figures(ctx, r: pipeline.MotionResult, tag: str, prefix: str) -> None:
-    from repro.studies._robot_drawing import HANDS, Table, snapshots_figure
+    from repro.studies._flexing_figure import fig1
 
     robot = r.problem.robot
     tr = r.trajectory
-    sp = tr.spline()
-    ts = np.array([0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0]) * tr.duration / 3.0
-    Q = sp.evaluate(tr.control_points, ts)
-    hands = np.array([c["targets"][0] for ph in tr.phases for c in ph["contacts"]
-                      if c["frame"] in HANDS])
-    table = Table.around_hands(hands) if hands.size else None
-    snapshots_figure(robot, ts, Q, ctx.figure(f"{prefix}_snapshots.png"), table=table,
-                     phase_labels=[_phase_text(r, t) for t in ts],
-                     title=f"{r.scenario.name}: lean both hands on a table and come back "
-                           f"(paper Fig. 1)", label=_label(r, tag))
+    fig1(tr, ctx.figure(f"{prefix}_snapshots.png"), label=_label(r, tag))
     s = r.verification.samples
     names = list(robot.joint_names)
     joints = [j for j in MAIN_JOINTS.get(robot.name, ()) if j in names] or names[:6]
