@@ -28,13 +28,14 @@ from repro.models.hrp2_tables import (
     HRP2_MASS,
     JOINTS_CSV,
     LINKS_CSV,
+    public,
+    public_source,
 )
 from repro.models.robot import ContactFrame, RobotModel
 
-MU = 0.3  # friction coefficient (andreadelprete/pinocchio_inv_dyn example_hrp2_config.py)
+MU = public("contact.mu")  # friction coefficient (pinocchio_inv_dyn example_hrp2_config.py)
 
-SRC_HALF_SITTING = ("public: andreadelprete/pinocchio_inv_dyn, python/pinocchio_inv_dyn/"
-                    "examples/example_hrp2_config.py")
+SRC_HALF_SITTING = public_source("half_sitting.base_z")
 
 # Parent of each joint (by name; "root" = the floating base) and the geometry row
 # giving its placement in the parent joint frame ('l' rows mirror 'r' rows in y).
@@ -47,11 +48,12 @@ _LEG_OFFSET = {"hy": "waist_to_rhy", "hr": "rhy_to_rhr", "hp": "rhr_to_rhp",
 _ARM_OFFSET = {"sp": "tp_to_rsp", "sr": "rsp_to_rsr", "sy": "rsr_to_rsy", "e": "rsy_to_re",
                "wy": "re_to_rwy", "wp": "rwy_to_rwp", "h": "rwp_to_rh"}
 
+# Half-sitting posture of the right side [rad] (public; the left arm roll is mirrored).
 HALF_SITTING = {
-    "hy": 0.0, "hr": 0.0, "hp": -0.4538, "k": 0.8727, "ap": -0.4189, "ar": 0.0,
-    "sp": 0.2618, "sr": -0.1745, "sy": 0.0, "e": -0.5236, "wy": 0.0, "wp": 0.0, "h": 0.1745,
+    **{j: public(f"half_sitting.leg_{j}") for j in ("hy", "hr", "hp", "k", "ap", "ar")},
+    **{j: public(f"half_sitting.right_arm_{j}") for j in ("sp", "sr", "sy", "e", "wy", "wp", "h")},
 }
-HALF_SITTING_Z = 0.648702  # [m] base height (public, same source)
+HALF_SITTING_Z = public("half_sitting.base_z")  # [m] base height (public, same source)
 
 _AXIS = {"X": pin.JointModelRX, "Y": pin.JointModelRY, "Z": pin.JointModelRZ}
 

@@ -52,7 +52,7 @@ from repro.units import GRAVITY
 NAME = "contact-forces"
 DESCRIPTION = "closed-form contact forces (Eqs. 9-15) vs QP/SOCP along a flexing-like motion"
 DEFAULT_SEED = 8
-MU = 0.3            # HRP-2's published friction coefficient (hrp2_public_data.md)
+MU = 0.3            # HRP-2's published friction coefficient (repro/models/data/hrp2_public.csv)
 
 
 def _motion(ctx, robot):

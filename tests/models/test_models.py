@@ -3,9 +3,6 @@ cross-check of the composite base, the 2D reduction against the 3D model."""
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pinocchio as pin
@@ -16,48 +13,13 @@ from repro.errors import InputError, NotFoundError
 from repro.models import base as mbase
 from repro.models import hrp2_tables
 
-REFERENCE = Path("/work/shared/reference/hrp2_public_data.md")
-
-# HRP-2 joint order and position limits [rad], copied from the public table
-# (stack-of-tasks/sot-torque-control, python/dynamic_graph/sot/torque_control/
-# tests/robot_data_test.py, as quoted in shared/reference/hrp2_public_data.md).
-PUBLIC_LIMITS = """
-rhy -0.785398 0.523599
-rhr -0.610865 0.349066
-rhp -2.18166 0.733038
-rk -0.0349066 2.61799
-rap -1.309 0.733038
-rar -0.349066 0.610865
-lhy -0.523599 0.785398
-lhr -0.349066 0.610865
-lhp -2.18166 0.733038
-lk -0.0349066 2.61799
-lap -1.309 0.733038
-lar -0.610865 0.349066
-ty -0.785398 0.785398
-tp -0.0872665 1.0472
-hy -0.785398 0.78539
-hp -0.523599 0.785398
-rsp -3.14159 1.0472
-rsr -1.65806 0.174533
-rsy -1.6057 1.6057
-re -2.3911 0.0349066
-rwy -1.6057 1.6057
-rwp -1.6057 1.6057
-rh -1.0 1.0
-lsp -3.14159 1.0472
-lsr -0.174533 1.65806
-lsy -1.6057 1.6057
-le -2.3911 0.0349066
-lwy -1.6057 1.6057
-lwp -1.6057 1.6057
-lh -1.0 1.0
-"""
+#: The public HRP-2 facts (quantity, value, unit, source), in the repository: the model
+#: must carry every limit and dimension of it (repro/models/data/HRP2_SOURCES.md).
+PUBLIC = pd.read_csv(hrp2_tables.PUBLIC_CSV).set_index("quantity")
 
 
-def _public_table() -> list[tuple[str, float, float]]:
-    rows = [ln.split() for ln in PUBLIC_LIMITS.strip().splitlines()]
-    return [(n, float(lo), float(up)) for n, lo, up in rows]
+def _pub(quantity: str) -> float:
+    return float(PUBLIC.at[quantity, "value"])
 
 
 @pytest.fixture(scope="module", params=["hrp2", "hrp2_2d", "talos"])
@@ -104,35 +66,98 @@ def test_unknown_frame_and_contact(robot):
 
 def test_hrp2_mass_and_height():
     r = models.load("hrp2")
-    assert abs(r.total_mass - 58.0) <= 0.005 * 58.0
+    assert abs(r.total_mass - _pub("robot.total_mass")) <= 0.005 * 58.0
     q = r.make_q(np.zeros(r.n_actuated), base=np.zeros(6))
     top = r.frame_placement(q, "head_top").translation[2]
     sole = r.frame_placement(q, "r_sole").translation[2]
-    assert abs((top - sole) - 1.54) < 0.01
+    assert abs((top - sole) - _pub("robot.height")) < 0.01
     # the public half-sitting base height puts the soles on the floor (z = 0)
     for s in ("r_sole", "l_sole"):
         assert abs(r.frame_placement(r.q0, s).translation[2]) < 1e-4
 
 
+def test_public_table_is_sourced_and_complete():
+    assert list(PUBLIC.columns) == ["value", "unit", "source"]
+    assert PUBLIC.index.is_unique
+    assert PUBLIC["source"].str.len().gt(10).all()          # every fact names its source
+    assert PUBLIC["unit"].notna().all()
+    names = hrp2_tables.public_facts().index
+    joints = [q.split(".")[1] for q in names if q.startswith("joint.") and q.endswith(".lower")]
+    assert len(joints) == _pub("robot.actuated_joints") == 30
+    for j in joints:
+        assert _pub(f"joint.{j}.lower") < _pub(f"joint.{j}.upper")
+        assert f"joint.{j}.gear_ratio" in names
+
+
 def test_hrp2_limit_table_matches_public_data():
+    """Every public joint limit and gear ratio is what the built model (and its table) carries."""
     r = models.load("hrp2")
-    table = _public_table()
-    assert r.joint_names == [n for n, _, _ in table]
-    assert np.array_equal(r.lower, [lo for _, lo, _ in table])
-    assert np.array_equal(r.upper, [up for _, _, up in table])
+    joints = [q.split(".")[1] for q in PUBLIC.index if q.startswith("joint.")
+              and q.endswith(".lower")]
+    assert r.joint_names == joints
+    lower = np.array([_pub(f"joint.{j}.lower") for j in joints])
+    upper = np.array([_pub(f"joint.{j}.upper") for j in joints])
+    assert np.array_equal(r.lower, lower)
+    assert np.array_equal(r.upper, upper)
     # Pinocchio's model carries the same limits
-    assert np.array_equal(r.model.lowerPositionLimit[6:], r.lower)
+    assert np.array_equal(r.model.lowerPositionLimit[6:], lower)
+    assert np.array_equal(r.model.upperPositionLimit[6:], upper)
     assert np.array_equal(r.model.effortLimit[6:], r.torque_limit)
-    if REFERENCE.exists():  # the shared reference file, parsed
-        rows = re.findall(r"^\| (\d+) \| (\w+) \| (-?[\d.]+) \| (-?[\d.]+) \|$",
-                          REFERENCE.read_text(), flags=re.M)
-        assert [(n, float(lo), float(up)) for _, n, lo, up in rows] == table
     csv = pd.read_csv(hrp2_tables.JOINTS_CSV)
     assert list(csv.columns[:7]) == ["joint", "axis", "lower", "upper", "velocity_limit",
                                      "torque_limit", "gear_ratio"]
+    assert np.array_equal(csv["gear_ratio"], [_pub(f"joint.{j}.gear_ratio") for j in joints])
     assert csv["source"].str.contains("position: public").all()
     assert csv["source"].str.contains("torque: estimate").all()
     assert (csv["torque_limit"] > 0).all() and (csv["velocity_limit"] > 0).all()
+
+
+def test_hrp2_dimensions_match_public_data():
+    """Every public dimension, measured on the built Pinocchio model (not read from a table)."""
+    r = models.load("hrp2")
+    m, d = r.model, r.model.createData()
+    q = r.make_q(np.zeros(r.n_actuated), base=np.zeros(6))
+    pin.framesForwardKinematics(m, d, q)
+
+    def at(frame):
+        return d.oMf[m.getFrameId(frame)].translation
+
+    for s, sign in (("r", -1.0), ("l", 1.0)):
+        waist = at("waist")
+        assert at(f"{s}hy")[1] - waist[1] == pytest.approx(sign * _pub("leg.waist_to_hip_y"))
+        assert at(f"{s}hr")[1] - at(f"{s}hy")[1] == pytest.approx(sign * _pub("leg.hip_offset_y"))
+        assert np.linalg.norm(at(f"{s}k") - at(f"{s}hp")) == pytest.approx(
+            _pub("leg.femur_length"))
+        assert np.linalg.norm(at(f"{s}ap") - at(f"{s}k")) == pytest.approx(
+            _pub("leg.tibia_length"))
+        assert at(f"{s}ar")[2] - at(f"{s}_sole")[2] == pytest.approx(_pub("foot.ankle_height"))
+        assert np.linalg.norm(at(f"{s}e") - at(f"{s}sy")) == pytest.approx(
+            _pub("arm.upper_arm_length"))
+        assert np.linalg.norm(at(f"{s}wy") - at(f"{s}e")) == pytest.approx(
+            _pub("arm.forearm_length"))
+        pts = r.contact(f"{s}_sole").points
+        assert np.ptp(pts[:, 0]) == pytest.approx(_pub("foot.sole_length"))
+        assert np.ptp(pts[:, 1]) == pytest.approx(_pub("foot.sole_width"))
+        assert -pts[:, 0].min() == pytest.approx(_pub("foot.ankle_x_in_foot_box"))
+        outer = -pts[:, 1].min() if s == "r" else pts[:, 1].max()
+        assert outer == pytest.approx(_pub("foot.ankle_y_in_foot_box"))
+    assert r.total_mass == pytest.approx(_pub("robot.total_mass"), rel=0.005)
+    assert at("head_top")[2] - at("r_sole")[2] == pytest.approx(_pub("robot.height"), abs=0.01)
+
+
+def test_hrp2_half_sitting_and_contact_match_public_data():
+    r = models.load("hrp2")
+    assert r.mu == _pub("contact.mu")
+    assert r.q0[2] == _pub("half_sitting.base_z")
+    q = dict(zip(r.joint_names, r.q0[r.n_base:], strict=True))
+    for s in ("r", "l"):
+        for j in ("hy", "hr", "hp", "k", "ap", "ar"):
+            assert q[s + j] == _pub(f"half_sitting.leg_{j}"), s + j
+        for j in ("sp", "sr", "sy", "e", "wy", "wp", "h"):
+            v = _pub(f"half_sitting.right_arm_{j}")
+            assert q[s + j] == (-v if (s == "l" and j == "sr") else v), s + j
+    for j in ("ty", "tp", "hy", "hp"):
+        assert q[j] == _pub("half_sitting.chest_and_head")
 
 
 def test_hrp2_tables_regenerate_identically(tmp_path):
