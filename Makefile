@@ -11,11 +11,16 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+PEERS_STAMP := $(VENV)/.peers-installed
 PKG := pyproject.toml $(shell find repro -name '*.py' -not -path '*/__pycache__/*')
 RUN = MPLBACKEND=Agg $(PY)
+# The lock file (`make lock`): pip-freeze pins of the whole environment that produced the
+# committed results (Drake included).  When it exists, every install is constrained by it.
+LOCK := requirements.lock
+CONSTRAINTS = $(if $(wildcard $(LOCK)),-c $(LOCK))
 
 .DEFAULT_GOAL := help
-.PHONY: help venv all test test-fast lint clean check check-reference report ablations ablations-hrp2 paper \
+.PHONY: help venv lock all test test-fast lint clean check check-reference report ablations ablations-hrp2 paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
         bench-dynamics 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d \
         animations
@@ -24,14 +29,24 @@ help: ## list every target with what it does
 	@grep -E '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
 	  awk 'BEGIN {FS = ":.*## "}; {printf "  %-16s %s\n", $$1, $$2}'
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(wildcard $(LOCK))
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "Python >= 3.11 is required")'
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev]'
+	$(PY) -m pip install -q $(CONSTRAINTS) -e '.[dev]'
 	touch $@
 
-venv: $(STAMP) ## create .venv with the package and its dev tools
+venv: $(STAMP) ## create .venv with the package and its dev tools (pinned by requirements.lock)
+
+# Re-record the lock file from the current .venv (with the peers group, so Drake is pinned
+# too).  Run after a deliberate upgrade, then regenerate the results (run.json records the
+# lock file's hash and any installed version that differs from it).
+lock: $(PEERS_STAMP) ## write requirements.lock: pip freeze of .venv (dev + peers groups)
+	{ echo "# Lock file of the environment that produced the committed results (make lock)."; \
+	  echo "# pip freeze of .venv with the dev and peers groups; Python $$($(PY) -c 'import platform; print(platform.python_version())'), $$(uname -sm)."; \
+	  echo "# Used as constraints (pip install -c $(LOCK)) by make venv and make peers."; \
+	  $(PY) -m pip freeze --exclude-editable | grep -v -E '^(-e |repro==)' | LC_ALL=C sort -f; } > $(LOCK).tmp
+	if cmp -s $(LOCK).tmp $(LOCK); then rm $(LOCK).tmp; else mv $(LOCK).tmp $(LOCK); fi
 
 # The main job: every figure and results table at default settings, then the
 # generated report.  About 25 min on 2 cores (see README); ablations are in `make paper`.
@@ -184,9 +199,8 @@ paper_results/flexing_full/run.json: experiments/flexing_full.py experiments/sce
 # Needs the optional group peers (drake).  Figures figures/peer_drake_*.png,
 # tables paper_results/peer_drake/.
 .PHONY: peer-drake peers
-PEERS_STAMP := $(VENV)/.peers-installed
 $(PEERS_STAMP): $(STAMP)
-	$(PY) -m pip install -q -e '.[peers]'
+	$(PY) -m pip install -q $(CONSTRAINTS) -e '.[peers]'
 	touch $@
 peers: $(PEERS_STAMP) ## install the optional peers group (drake) into .venv
 

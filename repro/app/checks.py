@@ -32,6 +32,15 @@ Comparisons (``value`` now, ``reference`` from the file, ``tolerance``):
   ``tolerance = (rel, abs)`` (a violation of a nonconvex solve may move, but must
   not grow past the reference by more than that).
 
+Before the quick runs, ``make check`` compares every committed result with the
+tree (:func:`staleness`): a ``run.json`` whose code, scenario or data
+fingerprint (:mod:`repro.results.fingerprint`) differs from the files now in the
+repository — or that records no fingerprint — is *stale*, and the check fails
+naming the result and the files that changed (``repro check --stale-only`` runs
+this part alone, in about a second; ``repro check NAME ...``, a selection of
+checks, runs only those).  Regenerate the result (its make target) to
+clear it.
+
 A check whose reference is missing fails (``make check-reference`` records it),
 except checks marked ``reference_optional`` (those of components still landing),
 which are reported as skipped until their reference exists.  References are
@@ -923,12 +932,45 @@ def config_drift(reference: dict[str, Any], outputs: dict[str, Output]) -> list[
     return notes
 
 
+def staleness(root: Path | None = None) -> dict[str, list[str]]:
+    """Committed results whose fingerprints differ from the tree at ``root`` (the repository).
+
+    Returns ``{paper_results/<dir>/run.json: [why, ...]}`` (empty when every result is
+    fresh); see :func:`repro.results.fingerprint.stale_results`.
+    """
+    from repro.results.fingerprint import ROOT, stale_results
+
+    return stale_results(ROOT if root is None else Path(root))
+
+
+def report_staleness(stale: dict[str, list[str]], printer: Callable[[str], None]) -> None:
+    """Print one FAIL line per stale committed result (what changed)."""
+    for rel, why in stale.items():
+        printer(f"FAIL: stale result {rel}: " + "; ".join(why)
+                + " — regenerate it (its make target)")
+
+
 def main(patterns: list[str] | None = None, reference_path: Path | str | None = None,
          write: bool = False, out: Path | str | None = None, jobs: int | None = None,
-         list_only: bool = False, printer: Callable[[str], None] = print) -> int:
-    """The ``repro check`` command; returns the exit code (0 all pass, 1 a check failed)."""
+         list_only: bool = False, printer: Callable[[str], None] = print,
+         stale_only: bool = False, root: Path | str | None = None) -> int:
+    """The ``repro check`` command; returns the exit code (0 all pass, 1 a check failed).
+
+    Args:
+        stale_only: only compare the committed results' fingerprints with the tree.
+        root: repository root whose committed results are checked for staleness
+            (default: this one).
+    """
     from repro.results.tables import to_markdown
 
+    # the staleness of the committed results is part of the full check (no selection)
+    stale = staleness(None if root is None else Path(root)) \
+        if (stale_only or not patterns) and not list_only else {}
+    if stale_only:
+        report_staleness(stale, printer)
+        printer(f"{len(stale)} stale committed result(s)" if stale else
+                "every committed result matches the tree (code, scenarios, data)")
+        return 1 if stale else 0
     checks = select(patterns)
     if list_only:
         printer(to_markdown(pd.DataFrame([{
@@ -975,7 +1017,8 @@ def main(patterns: list[str] | None = None, reference_path: Path | str | None = 
         return 0
     for r in failed:
         printer(f"FAIL: {r.message}")
+    report_staleness(stale, printer)
     n_skip = sum(r.skipped for r in results)
     printer(f"{len(results) - len(failed) - n_skip} passed, {len(failed)} failed, "
-            f"{n_skip} skipped in {wall:.0f} s")
-    return 1 if failed or errors else 0
+            f"{n_skip} skipped in {wall:.0f} s; {len(stale)} stale committed result(s)")
+    return 1 if failed or errors or stale else 0

@@ -3,11 +3,15 @@
 
 from __future__ import annotations
 
-import argparse
-import sys
+from repro.results.threads import pin_threads
 
-from repro.app import commands
-from repro.errors import ReproError
+pin_threads()   # before numpy / scipy / casadi are loaded: fixed BLAS and OpenMP threads
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+
+from repro.app import commands  # noqa: E402
+from repro.errors import ReproError  # noqa: E402
 
 
 def _parser() -> argparse.ArgumentParser:

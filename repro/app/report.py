@@ -13,6 +13,11 @@ from ``paper_results/contact_forces/errata.md``), the extensions and what they
 change, the ablations (``paper_results/ablations/``) and the provenance of
 every run (``run.json``: date, commit, CPU, wall time, package versions).
 
+A claim whose evidence was read from a result that no longer matches the code
+(its ``run.json`` fingerprints differ from the tree:
+:func:`repro.results.fingerprint.stale`) keeps its verdict but is marked
+**stale**, in the table and under the claim, with the files that changed.
+
 Claims are data (:data:`CLAIMS`): later issues add one by appending a
 :class:`Claim` whose ``evidence`` function reads their results.
 """
@@ -844,26 +849,84 @@ def _provenance(r: Results) -> list[str]:
     return lines
 
 
+def _record_of(r: Results, used: str) -> Path | None:
+    """The run record behind a results file ``<slug>/<name>`` (``<stem>.run.json`` or run.json)."""
+    slug, name = used.rsplit("/", 1)
+    for cand in (r.pr / slug / f"{Path(name).stem}.run.json", r.pr / slug / "run.json"):
+        if cand.exists():
+            return cand
+    return None
+
+
+def stale_evidence(r: Results, used: set[str], cache: dict[Path, list[str]] | None = None
+                   ) -> dict[str, list[str]]:
+    """``{record: why}`` for the stale run records behind the results files ``used``."""
+    from repro.results.fingerprint import stale
+
+    cache = {} if cache is None else cache
+    out = {}
+    for u in sorted(used):
+        if u.startswith("checks/"):
+            continue
+        rec = _record_of(r, u)
+        if rec is None:
+            continue
+        if rec not in cache:
+            try:
+                cache[rec] = stale(json.loads(rec.read_text()).get("fingerprints"), r.root)
+            except json.JSONDecodeError as exc:
+                cache[rec] = [f"unreadable: {exc}"]
+        if cache[rec]:
+            out[rec.relative_to(r.root).as_posix()] = cache[rec]
+    return out
+
+
+def _short_why(why: list[str], n: int = 3) -> str:
+    """The first reasons of a staleness, long file lists cut to ``n`` names."""
+    parts = []
+    for w in why:
+        head, sep, files = w.partition(": ")
+        if not sep:
+            parts.append(w)
+            continue
+        names = files.split(", ")
+        parts.append(f"{head}: " + ", ".join(names[:n]) + (f" (+{len(names) - n} more)"
+                                                             if len(names) > n else ""))
+    return "; ".join(parts)
+
+
 def build(root: Path | str) -> tuple[str, dict[str, Any]]:
-    """The report text and a summary {claim key: verdict, 'figures': [...], 'missing': {...}}."""
+    """The report text and a summary {claim key: verdict, 'figures': [...], 'missing': {...},
+    'stale': {claim key: {run record: why}}}."""
     r = Results(root)
     body: list[str] = []
     table = []
-    summary: dict[str, Any] = {"verdicts": {}, "figures": [], "missing": {}}
+    summary: dict[str, Any] = {"verdicts": {}, "figures": [], "missing": {}, "stale": {}}
+    cache: dict[Path, list[str]] = {}
     for c in CLAIMS:
+        used_before, r.used = r.used, set()
         try:
             ev = c.evidence(r)
         except Missing as exc:
             ev = Evidence("not yet run", [f"- Not yet run: {exc} does not exist yet "
                                           f"({c.reproduced_in})."])
             summary["missing"][c.key] = str(exc)
+        claim_used, r.used = r.used, used_before | r.used
         if ev.verdict not in VERDICTS:
             raise ValueError(f"{c.key}: verdict {ev.verdict!r} not in {VERDICTS}")
         summary["verdicts"][c.key] = ev.verdict
+        stale = stale_evidence(r, claim_used, cache)
+        mark = " (**stale**)" if stale else ""
         table.append({"claim": c.key, "where": c.where, "statement": c.statement,
-                      "reproduced in": c.reproduced_in, "verdict": f"**{ev.verdict}**"})
+                      "reproduced in": c.reproduced_in, "verdict": f"**{ev.verdict}**{mark}"})
         body += [f"### {c.key} ({c.where}): {c.statement}", "",
-                 f"Verdict: **{ev.verdict}** — evidence from {c.reproduced_in}.", ""]
+                 f"Verdict: **{ev.verdict}**{mark} — evidence from {c.reproduced_in}.", ""]
+        if stale:
+            summary["stale"][c.key] = stale
+            body += ["> **Stale**: the results behind this verdict no longer match the code "
+                     "(fingerprints in their run.json differ from the tree); regenerate them "
+                     "before relying on the numbers below. "
+                     + " ".join(f"`{k}`: {_short_why(v)}." for k, v in stale.items()), ""]
         body += ev.lines
         body.append("")
         for cav in ev.caveats:
@@ -878,7 +941,9 @@ def build(root: Path | str) -> tuple[str, dict[str, Any]]:
                 body += [f"*(figure {name} not generated yet)*", ""]
     lines = _header(r)
     lines += ["## Claims and verdicts", "", to_markdown(pd.DataFrame(table)), "",
-              "Verdicts: " + ", ".join(f"*{v}*" for v in VERDICTS) + ".", "",
+              "Verdicts: " + ", ".join(f"*{v}*" for v in VERDICTS) + ".  *stale*: the "
+              "verdict rests on results whose code, scenario or data fingerprint differs "
+              "from the tree (`make check` fails on them).", "",
               "## Evidence per claim", ""] + body
     lines += ["## Errata of the paper (printed versus corrected)", "",
               "From `paper_results/contact_forces/errata.md` (each item shown numerically by "

@@ -222,3 +222,39 @@ def stale(recorded: dict[str, Any] | None, root: Path = ROOT) -> list[str]:
             ([f"removed {', '.join(removed)}"] if removed else [])
         out.append(f"{kind}: " + "; ".join(parts))
     return out
+
+
+def run_records(root: Path = ROOT, slug: str | None = None) -> list[Path]:
+    """The committed run records under ``<root>/paper_results`` (``run.json``, ``*.run.json``).
+
+    Quick-run folders (``*_quick``) are skipped; ``slug`` limits the search to one folder.
+    """
+    pr = Path(root) / "paper_results"
+    dirs = [pr / slug] if slug else sorted(p for p in pr.glob("*") if p.is_dir())
+    out = []
+    for d in dirs:
+        if d.name.endswith("_quick") or not d.is_dir():
+            continue
+        out += sorted(d.glob("run.json")) + sorted(d.glob("*.run.json"))
+    return out
+
+
+def stale_results(root: Path = ROOT, slug: str | None = None) -> dict[str, list[str]]:
+    """``{run record path relative to root: why it is stale}`` for every stale committed result.
+
+    A result is stale when one of its fingerprints differs from the tree at ``root``
+    (:func:`stale`), or when it records none; a record that is not valid JSON is
+    stale too.  Fresh results are not listed.
+    """
+    out = {}
+    for p in run_records(root, slug):
+        rel = p.relative_to(root).as_posix()
+        try:
+            rec = json.loads(p.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            out[rel] = [f"unreadable: {exc}"]
+            continue
+        why = stale(rec.get("fingerprints"), Path(root))
+        if why:
+            out[rel] = why
+    return out

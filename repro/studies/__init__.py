@@ -18,8 +18,10 @@ from types import ModuleType
 from typing import Any
 
 from repro.errors import NotFoundError
+from repro.results import fingerprint
 from repro.results.progress import interactive
 from repro.results.runinfo import write_run_json
+from repro.results.threads import pin_threads
 
 
 @dataclass
@@ -86,6 +88,11 @@ def slug(name: str) -> str:
     return name.replace("-", "_")
 
 
+def script_path(name: str) -> Path:
+    """The thin script of experiment ``name`` (``experiments/<slug>.py``; may not exist)."""
+    return fingerprint.ROOT / "experiments" / f"{slug(name)}.py"
+
+
 def run_json_path(name: str, out: Path | str = ".", quick: bool = False) -> Path:
     """Where experiment ``name`` writes its ``run.json``.
 
@@ -106,9 +113,13 @@ def run(name: str, out: Path | str = ".", quick: bool = False, seed: int | None 
     Tables go to ``out/paper_results/<slug>/`` (``<slug>_quick`` for quick runs,
     so a quick run never overwrites the committed full results; or the module's
     ``RESULTS_DIR``), figures to ``out/figures/``, and ``run.json`` next to the tables
-    (:func:`run_json_path`).
+    (:func:`run_json_path`), with the fingerprints of the code, scenarios and data
+    the run started from (:mod:`repro.results.fingerprint`) and the thread counts,
+    fixed here (:func:`repro.results.threads.pin_threads`).
     """
     mod = get(name)
+    pin_threads()
+    prints = fingerprint.record(mod.__name__, script_path(name))
     out = Path(out)
     seed = getattr(mod, "DEFAULT_SEED", 0) if seed is None else int(seed)
     record = run_json_path(name, out, quick)
@@ -121,5 +132,5 @@ def run(name: str, out: Path | str = ".", quick: bool = False, seed: int | None 
     started = time.time()
     summary = mod.run(ctx) or {}
     write_run_json(results_dir, name, {"quick": quick, **ctx.config}, seed, started, summary,
-                   filename=record.name)
+                   filename=record.name, fingerprints=prints)
     return summary

@@ -15,10 +15,12 @@ def add_arguments(c: argparse.ArgumentParser) -> None:
     c.add_argument("--out", default=None, help="keep the quick runs here (default: a temp dir)")
     c.add_argument("--jobs", type=int, default=None, help="parallel quick runs (default: 2)")
     c.add_argument("--list", action="store_true", help="list the checks and exit")
+    c.add_argument("--stale-only", action="store_true",
+                   help="only compare the committed results' fingerprints with the tree")
 
 
 def run(args: argparse.Namespace) -> int:
     from repro.app import checks
 
     return checks.main(args.only, args.reference, args.write_reference, args.out,
-                       args.jobs, args.list)
+                       args.jobs, args.list, stale_only=args.stale_only)
