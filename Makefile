@@ -107,7 +107,7 @@ lint: $(STAMP) ## ruff on the package, tests and experiments
 clean: ## remove .venv, caches and quick-run outputs (committed results stay)
 	rm -rf $(VENV) .pytest_cache .ruff_cache build *.egg-info
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
-	rm -rf paper_results/*_quick figures/*_quick.png
+	rm -rf paper_results/*_quick figures/*_quick.png figures/*_quick.pdf
 
 # Component 1 (paper §1, first paragraph): B-spline convex-hull limits versus
 # sampled limits.  Figures figures/bspline_hull_*.png, table paper_results/bspline_hull/.

@@ -10,6 +10,7 @@ experiment is adding a module, nothing else to edit.
 from __future__ import annotations
 
 import importlib
+import logging
 import pkgutil
 import time
 from dataclasses import dataclass, field
@@ -22,6 +23,8 @@ from repro.results import fingerprint
 from repro.results.progress import interactive
 from repro.results.runinfo import write_run_json
 from repro.results.threads import pin_threads
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -130,7 +133,10 @@ def run(name: str, out: Path | str = ".", quick: bool = False, seed: int | None 
     results_dir.mkdir(parents=True, exist_ok=True)
     ctx.figures_dir.mkdir(parents=True, exist_ok=True)
     started = time.time()
+    log.info("running %s%s (seed %d): tables to %s, figures to %s", name,
+             " (quick)" if quick else "", seed, results_dir, ctx.figures_dir)
     summary = mod.run(ctx) or {}
-    write_run_json(results_dir, name, {"quick": quick, **ctx.config}, seed, started, summary,
-                   filename=record.name, fingerprints=prints)
+    path = write_run_json(results_dir, name, {"quick": quick, **ctx.config}, seed, started,
+                          summary, filename=record.name, fingerprints=prints)
+    log.info("%s done in %.1f s: %s", name, time.time() - started, path)
     return summary
