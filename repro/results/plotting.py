@@ -104,6 +104,56 @@ def method_legend(ax, methods: Iterable[str], loc: str = "best", **kw):
     return ax.legend(handles=handles, loc=loc, **kw)
 
 
+def short_number(v: float, digits: int = 2) -> str:
+    """``v`` with ``digits`` significant digits, without an exponent between 1e-3 and 1e5."""
+    if v == 0:
+        return "0"
+    a = abs(v)
+    if a >= 10 ** digits and a < 1e5:
+        return f"{v:.0f}"
+    if 1e-3 <= a < 1e5:
+        return f"{v:.{digits}g}"
+    return f"{v:.{max(digits - 1, 0)}e}"
+
+
+def value_barh(ax, y, values, colors, fmt: str = "auto", failed=None, height: float = 0.6,
+               offset: float = 0.0, label: str | None = None, log: bool = False,
+               linthresh: float = 1e-3):
+    """Horizontal bars with each value written beside its bar; the axis keeps room for them.
+
+    A zero reads "0" (on a linear axis, or a ``symlog`` one with ``log=True``, whose
+    linear range below ``linthresh`` shows zero), so a panel whose values are all zero is
+    still readable; the x range reaches past the largest bar (no bar is cut).  ``failed``
+    (booleans) hatches the bars of failed cases.  ``fmt="auto"``: :func:`short_number`.
+
+    Returns:
+        The bar container.
+    """
+    import numpy as np
+
+    vals = np.nan_to_num(np.asarray(values, dtype=float), nan=0.0)
+    y = np.asarray(y, dtype=float) + offset
+    hatch = None if failed is None else ["//" if f else None for f in failed]
+    bars = ax.barh(y, vals, height=height, color=colors, label=label, hatch=hatch)
+    top = max(float(np.max(vals)) if vals.size else 0.0, 0.0)
+    if log:
+        ax.set_xscale("symlog", linthresh=linthresh)
+        right = max(top, linthresh) * 30.0
+        e0, e1 = int(np.floor(np.log10(linthresh))), int(np.ceil(np.log10(right)))
+        step = max(1, (e1 - e0 + 3) // 4)                # at most ~4 decade ticks
+        ax.set_xticks([0.0] + [10.0 ** e for e in range(e0, e1 + 1, step)])
+    else:
+        right = 1.3 * top if top > 0 else 1.0
+    right = max(right, getattr(ax, "_value_barh_right", 0.0))   # grouped calls share the axis
+    ax._value_barh_right = right
+    ax.set_xlim(0, right)
+    for yi, v in zip(y, vals, strict=True):
+        x = v * 1.15 if log else v + 0.02 * right
+        txt = short_number(v) if fmt == "auto" else ("0" if v == 0 else format(v, fmt))
+        ax.text(max(x, 0.0), yi, txt, va="center", fontsize=6.5)
+    return bars
+
+
 def figsize(rows: int = 1, cols: int = 1, width: float = WIDTH, aspect: float = 0.62,
             max_height: float = 9.0) -> tuple[float, float]:
     """Figure size [inch] of a ``rows`` × ``cols`` grid of panels ``width`` wide in all.

@@ -30,7 +30,15 @@ import numpy as np
 import pandas as pd
 
 from repro.motion import pipeline, scenario
-from repro.results.plotting import plt, savefig
+from repro.results.plotting import (
+    FAILED_COLOR,
+    LIMIT_COLOR,
+    WIDTH,
+    method_color,
+    plt,
+    savefig,
+    value_barh,
+)
 from repro.results.progress import progress
 from repro.results.tables import write_table
 from repro.units import GRAVITY
@@ -322,18 +330,20 @@ def _force_figure(ctx, r: pipeline.MotionResult, tag: str, prefix: str, every: i
         fn, ft = tot(s.forces)
         fn = np.where(act, fn, np.nan)
         ft = np.where(act, ft, np.nan)
-        ax.plot(s.t, fn, lw=1.4, color="tab:blue", label="F_n closed form")
-        ax.plot(s.t, ft, lw=1.2, color="tab:orange", label="|F_t| closed form")
-        ax.plot(s.t, mu * fn, "--", lw=1, color="tab:blue", label=f"μF_n (μ={mu})")
+        cf = method_color("closed_form")
+        ax.plot(s.t, fn, lw=1.4, color=cf, label="F_n closed form")
+        ax.plot(s.t, ft, lw=1.2, color="#ff7f0e", label="|F_t| closed form")
+        ax.plot(s.t, mu * fn, "--", lw=1, color=cf, label=f"μF_n (μ={mu})")
         qn, qt = tot(fq)
-        ax.plot(s.t[sel], np.where(act[sel], qn, np.nan), "s", ms=2.5, color="tab:green",
-                label="F_n QP")
+        ax.plot(s.t[sel], np.where(act[sel], qn, np.nan), "s", ms=2.5,
+                color=method_color("qp"), label="F_n QP")
         if v.socp_samples is not None and len(v.socp_samples):
             ss = np.asarray(v.socp_samples)
             sn, _ = tot(v.socp_forces)
             ax.plot(s.t[ss][::every], np.where(act[ss], sn, np.nan)[::every], ".", ms=2.5,
-                    color="tab:purple", label="F_n SOCP")
-        ax.set_title(f"{key} (sum over its {len(ids)} points)", fontsize=8)
+                    color=method_color("socp"), label="F_n SOCP")
+        ax.set_title(f"{key}: resultant of its {len(ids)} contact points" if len(ids) > 1
+                     else f"{key}: one contact point", fontsize=8)
         ax.set_xlabel("t [s]")
     axes[0, 0].set_ylabel("force [N]")
     axes[0, 0].legend(fontsize=6, loc="best")
@@ -344,27 +354,53 @@ def _force_figure(ctx, r: pipeline.MotionResult, tag: str, prefix: str, every: i
 
 
 def _comparison_figure(ctx, df: pd.DataFrame, prefix: str) -> None:
-    fig, axes = plt.subplots(1, 4, figsize=(13, 3.8))
+    """One row per configuration (horizontal bars, value written on each bar): solve time,
+    IPOPT iterations, cost, and the verified violations (torque, friction, drift) on a
+    linear axis where 0 reads "0".  Colours: the method (repro.results.plotting); a failed
+    solve is grey and hatched and says so."""
     lab = [f"{r} {m}" + (" (file res.)" if res == "file" else "")
            for r, m, res in zip(df["robot"], df["constraint_method"], df["resolution"],
                                 strict=True)]
-    x = np.arange(len(df))
-    for ax, (col, t) in zip(axes, (("solve_time_s", "solve time [s]"),
-                                   ("viol_torque_Nm", "verified torque violation [N·m]"),
-                                   ("drift_m", "verified drift [m]"),
-                                   ("cost", "cost ∫ΣΓ² [N²m²s]")), strict=True):
-        vals = df[col].to_numpy(dtype=float)
-        ax.bar(x, vals, color=["tab:blue" if s else "tab:red" for s in df["success"]])
-        for i, s in enumerate(df["success"]):
-            if not s:
-                ax.text(i, vals[i], "FAILED", rotation=90, fontsize=7, color="r",
-                        ha="center", va="bottom")
-        ax.set_xticks(x)
-        ax.set_xticklabels(lab, rotation=60, fontsize=7, ha="right")
-        ax.set_title(t, fontsize=9)
-        if col in ("viol_torque_Nm",):
-            ax.set_yscale("symlog", linthresh=1e-3)
-    fig.suptitle(f"{prefix}: configurations compared (red = failed solve)", fontsize=9)
+    n = len(df)
+    y = np.arange(n)
+    ok = df["success"].astype(bool).to_numpy()
+    colors = [method_color(m) if s else FAILED_COLOR
+              for m, s in zip(df["constraint_method"], ok, strict=True)]
+    fig, axes = plt.subplots(1, 4, figsize=(WIDTH, 1.9 + 0.42 * n), sharey=True)
+
+    def bars(ax, vals, fmt, title, colors=colors, offset=0.0, height=0.6, label=None):
+        value_barh(ax, y, vals, colors, fmt, failed=~ok, height=height, offset=offset,
+                   label=label)
+        if title:
+            ax.set_title(title)
+
+    bars(axes[0], df["solve_time_s"], ".0f", "solve time\n[s]")
+    bars(axes[1], df["iterations"], ".0f", "IPOPT\niterations")
+    bars(axes[2], df["cost"], ".0f", "cost ∫ΣΓ² dt\n[N²m²s]")
+    ax = axes[3]
+    fam = [("viol_torque_Nm", "torque [N·m]", 1.0, "#1f77b4"),
+           ("viol_friction_N", "friction [N]", 1.0, "#ff7f0e"),
+           ("drift_m", "drift [mm]", 1e3, "#2ca02c")]
+    fam = [f for f in fam if f[0] in df]
+    h = 0.8 / max(len(fam), 1)
+    allv = []
+    for k, (col, name, scale, c) in enumerate(fam):
+        v = df[col].to_numpy(dtype=float) * scale
+        allv.append(np.nan_to_num(v))
+        bars(ax, v, ".3g", "", colors=[c] * n, offset=(k - (len(fam) - 1) / 2) * h,
+             height=h, label=name)
+    top = max(float(np.max(allv)) if allv else 0.0, 1e-12)
+    ax.set_xlim(0, 1.45 * top)                  # room for the longest value label
+    ax.set_title("verified violations\n(0: within the limits)")
+    ax.legend(loc="lower right", handlelength=1.0, fontsize=6)
+    axes[0].set_yticks(y)
+    axes[0].set_yticklabels(lab)
+    axes[0].set_ylim(n - 0.5 + 1.4, -0.5)        # inverted; room for the legend at the bottom
+    for i, s in enumerate(ok):
+        if not s:
+            axes[0].text(0, i, " FAILED", va="center", color=LIMIT_COLOR, fontsize=7)
+    # the bar colours are the methods' (named on the y axis; same colours in every figure)
+    fig.suptitle(f"{prefix}: configurations compared (grey, hatched: failed solve)")
     fig.tight_layout()
     savefig(fig, ctx.figure(f"{prefix}_comparison.png"))
 

@@ -23,7 +23,15 @@ import numpy as np
 import pandas as pd
 
 from repro.motion import pipeline
-from repro.results.plotting import plt, savefig
+from repro.results.plotting import (
+    LIMIT_COLOR,
+    WIDTH,
+    method_color,
+    method_legend,
+    plt,
+    savefig,
+    value_barh,
+)
 from repro.results.progress import progress
 from repro.results.tables import write_table
 from repro.studies._motion_cases import case_scenario
@@ -108,29 +116,33 @@ def _label(case: str, method: str, params: str) -> str:
 
 
 def _figure(df: pd.DataFrame, ctx) -> None:
+    """One row per (case, method, parameters), horizontal bars with their values: verified
+    torque and friction violations (symlog: 0 reads "0", nothing is cut) and solve time.
+    Colours: the method (legend inside the first panel; the same colours in every figure);
+    hatched: a failed solve."""
     cases = list(dict.fromkeys(df["scenario"]))
-    fig, axes = plt.subplots(1, 3, figsize=(12, 4.6))
-    for ax, (col, lab) in zip(axes, (("viol_torque_Nm", "verified torque violation [N·m]"),
-                                     ("viol_friction_N", "verified friction violation [N]"),
-                                     ("solve_time_s", "solve time [s]")), strict=True):
-        x = np.arange(len(df))
-        colors = {"taylor": "tab:blue", "grid": "tab:red", "chebyshev": "tab:purple",
-                  "taylor_model": "tab:green"}
-        vals = df[col].to_numpy(dtype=float)
-        ax.bar(x, vals, color=[colors[m] for m in df["constraint_method"]],
-               hatch=None, edgecolor=["k" if s else "r" for s in df["success"]])
-        for i, s in enumerate(df["success"]):
-            if not s:
-                ax.text(i, vals[i], "FAILED", rotation=90, fontsize=6, color="r",
-                        ha="center", va="bottom")
-        ax.set_xticks(x)
-        ax.set_xticklabels([_label(c, m, p) for c, m, p in
-                            zip(df["scenario"], df["constraint_method"], df["parameters"],
-                                strict=True)], fontsize=6.5, rotation=90)
-        ax.set_title(lab, fontsize=8)
-        if col != "solve_time_s":
-            ax.set_yscale("symlog", linthresh=1e-3)
-    fig.suptitle("motion-2d: " + ", ".join(cases) + " (blue taylor, red grid, purple "
-                 "chebyshev, green taylor_model)", fontsize=8)
+    n = len(df)
+    y = np.arange(n)
+    ok = df["success"].astype(bool).to_numpy()
+    colors = [method_color(m) for m in df["constraint_method"]]
+    fig, axes = plt.subplots(1, 3, figsize=(WIDTH, 1.6 + 0.22 * n), sharey=True)
+    for ax, (col, lab, log, fmt) in zip(axes, (
+            ("viol_torque_Nm", "torque violation [N·m]\n(verified, 1 kHz)", True, "auto"),
+            ("viol_friction_N", "friction violation [N]\n(verified, 1 kHz)", True, "auto"),
+            ("solve_time_s", "solve time [s]", False, ".1f")), strict=True):
+        value_barh(ax, y, df[col], colors, fmt, failed=~ok, log=log)
+        ax.set_title(lab)
+    axes[0].set_yticks(y)
+    axes[0].set_yticklabels([_label(c, m, p) for c, m, p in
+                             zip(df["scenario"], df["constraint_method"], df["parameters"],
+                                 strict=True)], fontsize=6.5)
+    axes[0].set_ylim(n - 0.5 + 1.6, -0.5)      # inverted; the bottom rows hold the legend
+    for i, s in enumerate(ok):
+        if not s:
+            axes[-1].text(axes[-1].get_xlim()[1], i, "FAILED ", va="center", ha="right",
+                          color=LIMIT_COLOR, fontsize=6.5)
+    method_legend(axes[-1], df["constraint_method"], loc="lower right", ncols=2,
+                  handlelength=1.0, columnspacing=0.8)
+    fig.suptitle("motion-2d: " + ", ".join(cases) + " — every solution verified at 1 kHz")
     fig.tight_layout()
     savefig(fig, ctx.figure("motion_2d_comparison.png"))
