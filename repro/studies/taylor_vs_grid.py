@@ -27,7 +27,7 @@ import pandas as pd
 import repro.bounds as rc
 from repro.bounds import bernstein
 from repro.errors import DomainError
-from repro.results.plotting import plt, savefig
+from repro.results.plotting import figsize, plt, savefig
 from repro.results.progress import progress
 from repro.results.tables import to_markdown, write_table
 from repro.studies import RunContext
@@ -486,27 +486,67 @@ def figure_missrate(df: pd.DataFrame, ctx: RunContext) -> None:
     savefig(fig, ctx.figure("taylor_vs_grid_missrate.png"))
 
 
+_QUANTITY_TITLES = {
+    "taylor_truncation": "Taylor truncation error (Eq. 2)",
+    "chebyshev_interpolation": "Chebyshev interpolation error",
+    "taylor_model_remainder": "Taylor-model remainder width",
+    "bernstein_excess": "Bernstein bound excess over\nthe polynomial's max (Eq. 5)",
+    "taylor_bernstein_excess": "Taylor-Bernstein bound excess\nover the function's max",
+    "taylor_model_excess": "Taylor-model bound excess\nover the function's max",
+}
+_FUNCTION_MARKERS = {"sines": "o", "runge": "s", "arm2": "^"}
+
+
 def figure_convergence(df: pd.DataFrame, slopes: pd.DataFrame, ctx: RunContext) -> None:
-    """Errors versus interval length (log-log) with the measured slopes."""
-    funcs = list(dict.fromkeys(df["function"]))
+    """Measured convergence order (log-log slope of error versus interval length h) against
+    the expected one, one panel per quantity, all test functions and orders n in each.
+
+    A slope that cannot be measured because fewer than three h give an error above the
+    floor (1e-9 × the function's scale; the quantity is exact, e.g. the Bernstein bound
+    of a degree-1 polynomial, or the error reaches rounding level at the larger h) is
+    drawn as a hollow marker near the bottom axis and explained under
+    the figure, never as "nan".  The error curves themselves are in
+    ``convergence.csv`` / ``results.csv``."""
     quants = list(dict.fromkeys(df["quantity"]))
-    fig, axes = plt.subplots(len(funcs), len(quants), figsize=(2.9 * len(quants), 2.5 * len(funcs)),
-                             squeeze=False)
-    for r, fname in enumerate(funcs):
-        for c, q in enumerate(quants):
-            ax = axes[r, c]
-            sub = df[(df["function"] == fname) & (df["quantity"] == q)]
-            for n, grp in sub.groupby("order"):
-                sl = slopes[(slopes["function"] == fname) & (slopes["quantity"] == q)
-                            & (slopes["order"] == n)]["measured_slope"].iloc[0]
-                e = np.maximum(np.abs(grp["error"].to_numpy()), 1e-17)
-                ax.loglog(grp["h_s"], e, "o-", ms=3, label=f"n={n}: {sl:.2f}")
-            ax.set_title(f"{fname}: {q}", fontsize=7)
-            ax.set_xlabel("interval length h [s]", fontsize=7)
-            if c == 0:
-                ax.set_ylabel(f"error [{'N·m' if fname.startswith('arm') else '1'}]", fontsize=7)
-            ax.legend(fontsize=6, title="slope", title_fontsize=6)
-    fig.tight_layout()
+    funcs = list(dict.fromkeys(df["function"]))
+    cols = 3
+    rows = -(-len(quants) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=figsize(rows, cols, aspect=0.75),
+                             squeeze=False, sharex=True)
+    orders = sorted(int(n) for n in slopes["order"].unique())
+    top = float(np.nanmax(np.r_[slopes["measured_slope"].to_numpy(dtype=float),
+                                slopes["expected_slope"].to_numpy(dtype=float)])) + 1.0
+    for k, q in enumerate(quants):
+        ax = axes[k // cols, k % cols]
+        sq = slopes[slopes["quantity"] == q]
+        exp = sq.groupby("order")["expected_slope"].first()
+        ax.plot(exp.index, exp.to_numpy(), "--", color="k", lw=1, label="expected")
+        for i, fname in enumerate(funcs):
+            sf = sq[sq["function"] == fname].sort_values("order")
+            m = _FUNCTION_MARKERS.get(fname, "D")
+            x = sf["order"].to_numpy(dtype=float) + (i - 1) * 0.12
+            v = sf["measured_slope"].to_numpy(dtype=float)
+            ok = np.isfinite(v)
+            ax.plot(x[ok], v[ok], m, ms=4, color=f"C{i}", label=fname)
+            if (~ok).any():
+                ax.plot(x[~ok], np.full((~ok).sum(), 0.4), m, ms=4, mfc="none",
+                        color=f"C{i}")
+        ax.set_title(_QUANTITY_TITLES.get(q, q))
+        ax.set_ylim(0, top)
+        ax.set_xticks(orders)
+        if k % cols == 0:
+            ax.set_ylabel("convergence order (slope)")
+        if k // cols == rows - 1:
+            ax.set_xlabel("Taylor / interpolation order n")
+    for k in range(len(quants), rows * cols):
+        axes[k // cols, k % cols].set_visible(False)
+    axes[0, 0].legend(loc="upper left")
+    fig.suptitle("taylor-vs-grid: error ~ h^slope, measured on three test functions")
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    if slopes["measured_slope"].isna().any():
+        fig.text(0.01, 0.005, "hollow markers at the bottom: no slope to measure — fewer than "
+                 "three interval lengths give an error above 1e-9 × the function's scale (the "
+                 "quantity is exact up to rounding there)", fontsize=6.5, va="bottom")
     savefig(fig, ctx.figure("taylor_vs_grid_convergence.png"))
 
 
