@@ -505,8 +505,8 @@ def figure_convergence(df: pd.DataFrame, slopes: pd.DataFrame, ctx: RunContext) 
     floor (1e-9 × the function's scale; the quantity is exact, e.g. the Bernstein bound
     of a degree-1 polynomial, or the error reaches rounding level at the larger h) is
     drawn as a hollow marker near the bottom axis and explained under
-    the figure, never as "nan".  The error curves themselves are in
-    ``convergence.csv`` / ``results.csv``."""
+    the figure, never as "nan".  The slopes are ``convergence.csv``; the errors at every
+    h they are fitted to, ``convergence_points.csv``."""
     quants = list(dict.fromkeys(df["quantity"]))
     funcs = list(dict.fromkeys(df["function"]))
     cols = 3
