@@ -14,7 +14,7 @@ import pinocchio as pin
 
 from repro import models
 from repro.motion import pipeline, scenario
-from repro.results.plotting import plt, savefig
+from repro.results.plotting import WIDTH, plt, savefig
 from repro.results.tables import write_table
 from repro.verification.verify import _stances
 
@@ -66,24 +66,53 @@ def _draw_surfaces(ax, traj) -> None:
             ax.plot([a[0], b[0]], [a[1], b[1]], color="saddlebrown", lw=3, alpha=0.7)
 
 
+def _surfaces(tr) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The (a, b) end points in the x-z plane of every non-floor contact surface [m], once each."""
+    out, seen = [], set()
+    for c in [c for p_ in tr.phases for c in p_["contacts"]]:
+        if c["frame"] == "sole":
+            continue
+        tg = np.asarray(c["targets"], dtype=float)
+        nrm = np.asarray(c["normal"], dtype=float)
+        key = (c["frame"], tuple(np.round(tg.ravel(), 6)), tuple(np.round(nrm, 6)))
+        if key in seen:
+            continue
+        seen.add(key)
+        p = tg.mean(0)[[0, 2]]
+        tt = np.array([nrm[2], -nrm[0]])
+        half = 0.08 if len(tg) == 1 else 0.5 * np.ptp(tg[:, 0]) + 0.06
+        out.append((p - half * tt, p + half * tt))
+    return out
+
+
 def figure_snapshots(r: pipeline.MotionResult, path: Path, n: int = 7) -> None:
-    """Stick figures of the motion at n instants (side view, x-z plane)."""
+    """Stick figures of the motion at n instants (side view, x-z plane), each with its own
+    copy of the contact surfaces (tables, walls, armrests).
+
+    The shift between snapshots is the x extent of the robot *and* the surfaces over the
+    whole motion plus a margin, so each snapshot's surfaces stay beside its own robot
+    (a fixed 0.55 m put each table next to the following robot); dotted lines separate
+    the snapshots."""
     robot = r.problem.robot
     tr = r.trajectory
     sp = tr.spline()
     ts = np.linspace(0.0, tr.duration, n)
     Q = sp.evaluate(tr.control_points, ts)
-    fig, ax = plt.subplots(figsize=(8.5, 3.6))
+    pts = [_joint_points(robot, q) for q in Q]
+    surfaces = _surfaces(tr)
+    xs = [p_[0] for P in pts for p_ in P.values()] + \
+        [e[0] for ab in surfaces for e in ab]
+    lo, hi = float(min(xs)), float(max(xs))
+    shift = (hi - lo) + 0.2
+    fig, ax = plt.subplots(figsize=(WIDTH, 1.2 + 2.6 * min(1.0, 5.5 / (n * shift))))
     cmap = plt.get_cmap("viridis")
-    shift = 0.55
-    for i, (t, q) in enumerate(zip(ts, Q, strict=True)):
-        P = _joint_points(robot, q)
+    for i, (t, P) in enumerate(zip(ts, pts, strict=True)):
         off = np.array([i * shift, 0.0])
         col = cmap(i / max(n - 1, 1))
 
         def seg(a, b, col=col, off=off, P=P):
             ax.plot([P[a][0] + off[0], P[b][0] + off[0]], [P[a][1], P[b][1]], "-o", color=col,
-                    ms=2.5, lw=2)
+                    ms=2.0, lw=1.8)
         for a, b in (("root_joint", "hip"), ("hip", "knee"), ("knee", "ankle"),
                      ("ankle", "heel"), ("heel", "toe"), ("ankle", "toe"),
                      ("root_joint", "chest"), ("chest", "shoulder"), ("shoulder", "elbow"),
@@ -92,26 +121,23 @@ def figure_snapshots(r: pipeline.MotionResult, path: Path, n: int = 7) -> None:
                 seg(a, b)
         ph = r.problem.phase_at([t])[0]
         names = "+".join(r.problem.phases[ph].contacts)
-        ax.text(off[0], -0.12, f"t={t:.2f} s\n{names}", fontsize=6.5, ha="center", va="top")
-        # surfaces, shifted with the figure
-        for c in [c for p_ in tr.phases for c in p_["contacts"]]:
-            if c["frame"] == "sole":
-                continue
-            tg = np.asarray(c["targets"])
-            nrm = np.asarray(c["normal"])
-            p = tg.mean(0)[[0, 2]] + off
-            tt = np.array([nrm[2], -nrm[0]])
-            half = 0.08 if len(tg) == 1 else 0.5 * np.ptp(tg[:, 0]) + 0.06
-            a_, b_ = p - half * tt, p + half * tt
-            ax.plot([a_[0], b_[0]], [a_[1], b_[1]], color="saddlebrown", lw=2.5, alpha=0.5)
+        ax.text(off[0] + 0.5 * (lo + hi), -0.12, f"t={t:.2f} s\n{names}", fontsize=6.5,
+                ha="center", va="top")
+        for a_, b_ in surfaces:          # this snapshot's copy of the surfaces
+            ax.plot([a_[0] + off[0], b_[0] + off[0]], [a_[1], b_[1]], color="saddlebrown",
+                    lw=2.5, alpha=0.6)
+        if i:
+            ax.axvline(off[0] + lo - 0.1, color="0.6", ls=":", lw=0.8)
     ax.axhline(0.0, color="k", lw=1)
     ax.set_aspect("equal")
-    ax.set_ylim(-0.3, 1.55)
-    ax.set_xlabel(f"x [m] (snapshots shifted by {shift:.2f} m)")
+    ax.set_ylim(-0.3, 1.6)
+    ax.set_xlim(lo - 0.1, lo - 0.1 + n * shift)
+    ax.set_xlabel(f"x [m] (snapshot i drawn shifted by i × {shift:.2f} m)")
     ax.set_ylabel("z [m]")
+    ax.grid(False)
     status = "" if r.success else f" — FAILED: {r.solution.status}"
-    ax.set_title(f"{r.scenario.name}: snapshots (method {r.scenario.constraints['method']})"
-                 f"{status}")
+    ax.set_title(f"{r.scenario.name}: snapshots (method {r.scenario.constraints['method']}; "
+                 f"brown: contact surfaces){status}")
     savefig(fig, path)
 
 
