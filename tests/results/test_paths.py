@@ -15,7 +15,8 @@ The rule, applied to every text file git tracks:
 
 Generated results written before the rule existed are listed in :data:`PENDING`
 until they are regenerated; the test fails as soon as one of them is clean, so
-the list can only shrink.
+the list can only shrink.  This file itself spells the rule out and is not
+scanned (``test_rule_catches_what_it_should`` tests the rule instead).
 """
 
 from __future__ import annotations
@@ -97,8 +98,11 @@ def test_rule_catches_what_it_should(tmp_path):
 
 def test_no_tracked_file_names_a_path_outside_the_repository():
     found = {}
+    here = Path(__file__).resolve()
     for p in tracked_text_files():
         rel = p.relative_to(ROOT).as_posix()
+        if p.resolve() == here:
+            continue
         v = violations(p)
         if v and rel not in PENDING:
             found[rel] = v[:3]

@@ -16,7 +16,7 @@ def test_run_json_lists_every_installed_distribution(tmp_path):
     assert set(rec["versions"]) == names
     assert rec["versions"]["numpy"] == metadata.version("numpy")
     assert rec["versions"]["example-robot-data"] == metadata.version("example-robot-data")
-    assert rec["threads"]["OPENBLAS_NUM_THREADS"] is not None
+    assert "OPENBLAS_NUM_THREADS" in rec["threads"] and "runtimes" in rec["threads"]
     assert {"file", "sha256", "matches", "differences"} <= set(rec["lock"])
 
 
@@ -46,11 +46,12 @@ def test_committed_lock_file_pins_the_model_data_and_drake():
 
 def test_paths_inside_the_repository_are_recorded_relative(tmp_path):
     inside = runinfo.ROOT / "experiments" / "scenarios" / "2d-flexing.toml"
-    cfg = {"scenario_file": str(inside), "p": inside, "other": "/elsewhere/x.toml"}
+    outside = str(tmp_path / "x.toml")               # not in the repository: kept as is
+    cfg = {"scenario_file": str(inside), "p": inside, "other": outside}
     rec = json.loads(runinfo.write_run_json(tmp_path, "x", cfg, 0, time.time()).read_text())
     assert rec["config"]["scenario_file"] == "experiments/scenarios/2d-flexing.toml"
     assert rec["config"]["p"] == "experiments/scenarios/2d-flexing.toml"
-    assert rec["config"]["other"] == "/elsewhere/x.toml"
+    assert rec["config"]["other"] == outside
 
 
 def test_thread_pinning_limits_the_loaded_blas(monkeypatch):
