@@ -966,6 +966,14 @@ def main(patterns: list[str] | None = None, reference_path: Path | str | None = 
     # the staleness of the committed results is part of the full check (no selection)
     stale = staleness(None if root is None else Path(root)) \
         if (stale_only or not patterns) and not list_only else {}
+    if not list_only:
+        from repro.results.runinfo import lock_info
+        lock = lock_info()
+        if lock["matches"] is False:
+            printer(f"note: the installed environment differs from {lock['file']} "
+                    f"({len(lock['differences'])} packages: "
+                    + "; ".join(lock["differences"][:5]) + ") — `make venv` installs the locked "
+                    "versions; results made here record the differences")
     if stale_only:
         report_staleness(stale, printer)
         printer(f"{len(stale)} stale committed result(s)" if stale else
