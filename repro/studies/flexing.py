@@ -34,6 +34,7 @@ from repro.results.plotting import (
     FAILED_COLOR,
     LIMIT_COLOR,
     WIDTH,
+    figsize,
     method_color,
     plt,
     savefig,
@@ -317,8 +318,12 @@ def _force_figure(ctx, r: pipeline.MotionResult, tag: str, prefix: str, every: i
         except InfeasibleContactError:
             continue
         fq[a, st.order[k]] = sol.forces
-    fig, axes = plt.subplots(1, len(keys), figsize=(3.3 * len(keys), 3.3), squeeze=False)
-    for ax, key in zip(axes[0], keys, strict=True):
+    ncol = min(2, len(keys))
+    nrow = -(-len(keys) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=figsize(nrow, ncol), squeeze=False)
+    for ax in axes.ravel()[len(keys):]:
+        ax.set_visible(False)
+    for ax, key in zip(axes.ravel(), keys, strict=False):
         ids = groups[key]
         act = s.active[:, ids[0]]
 
@@ -345,8 +350,10 @@ def _force_figure(ctx, r: pipeline.MotionResult, tag: str, prefix: str, every: i
         ax.set_title(f"{key}: resultant of its {len(ids)} contact points" if len(ids) > 1
                      else f"{key}: one contact point", fontsize=8)
         ax.set_xlabel("t [s]")
-    axes[0, 0].set_ylabel("force [N]")
-    axes[0, 0].legend(fontsize=6, loc="best")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("force [N]")
+    # two columns fit in the gap between F_n and μF_n (the sole forces leave it free)
+    axes[0, 0].legend(fontsize=6, loc="center", ncols=2, handlelength=1.5, columnspacing=1.0)
     fig.suptitle(f"{r.scenario.name}: contact forces recomputed on the final motion "
                  f"(closed form Eq. 9, QP, SOCP)\n{_label(r, tag)}", fontsize=8)
     fig.tight_layout()
