@@ -33,7 +33,7 @@ can name the files that changed:
     which no static analysis sees.
 ``data``
     the data tables of the robot models, every file of ``repro/models/data/``
-    when the closure includes :mod:`repro.models`.
+    but its documentation (``*.md``) when the closure includes :mod:`repro.models`.
 
 Installed third-party packages are recorded separately (every distribution's
 version and the lock file's hash: :mod:`repro.results.runinfo`).
@@ -172,8 +172,8 @@ def fingerprints(module: str, script: Path | None = None, root: Path = ROOT
     scen = sorted((root / "experiments" / "scenarios").glob("*.toml")) \
         if "repro.motion.scenario" in mods else []
     out["scenarios"] = Fingerprint("scenarios", file_hashes(scen, root))
-    data = sorted(p for p in (root / "repro" / "models" / "data").glob("*") if p.is_file()) \
-        if "repro.models" in mods else []
+    data = sorted(p for p in (root / "repro" / "models" / "data").glob("*")
+                  if p.is_file() and p.suffix != ".md") if "repro.models" in mods else []
     out["data"] = Fingerprint("data", file_hashes(data, root))
     return out
 

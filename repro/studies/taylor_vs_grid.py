@@ -27,7 +27,7 @@ import pandas as pd
 import repro.bounds as rc
 from repro.bounds import bernstein
 from repro.errors import DomainError
-from repro.results.plotting import figsize, plt, savefig
+from repro.results.plotting import figsize, method_color, plt, savefig
 from repro.results.progress import progress
 from repro.results.tables import to_markdown, write_table
 from repro.studies import RunContext
@@ -360,8 +360,7 @@ def convergence(functions: list[TestFunction], cfg: dict) -> tuple[pd.DataFrame,
 
 # ----------------------------------------------------------------- figures
 
-_COLORS = {"grid": "tab:gray", "taylor": "tab:blue", "chebyshev": "tab:green",
-           "taylor_model": "tab:red"}
+_COLORS = {m: method_color(m) for m in ("grid", "taylor", "chebyshev", "taylor_model")}
 
 
 def figure_interval(fn: TestFunction, ctx: RunContext, order: int = 3, grid_n: int = 21) -> dict:
