@@ -232,7 +232,7 @@ def run_sweep(sweep: Sweep, jobs: int | None = None, dask: Any = None,
             client.close()
     df = _order(pd.DataFrame(rows), sweep) if rows else pd.DataFrame(columns=list(META))
     if write_markdown and len(df):
-        from repro.results.tables import to_markdown
+        from repro.results.tables import MAX_COLUMNS, SUMMARY, to_markdown
         md = [f"# {sweep.title or sweep.name}", ""]
         if sweep.note:
             md += [sweep.note.strip(), ""]
@@ -246,7 +246,18 @@ def run_sweep(sweep: Sweep, jobs: int | None = None, dask: Any = None,
         if const:
             md += ["Same for every case: " + ", ".join(f"{k} = {df[k].iloc[0]}" for k in const)
                    + ".", ""]
-        md.append(to_markdown(df.drop(columns=["case_key", *const])))
+        view = df.drop(columns=["case_key", *const])
+        if len(view.columns) > MAX_COLUMNS:        # a short view; every column is in the CSV
+            keep = [k for k in params if k in view] + ["status"] + [
+                c for c in ("ipopt_status", *SUMMARY) if c in view and c not in params]
+            keep = list(dict.fromkeys(keep))
+            rest = [c for c in view.columns if c not in keep]
+            md += [to_markdown(view[keep]),
+                   f"Short view: {len(keep)} of {len(view.columns)} columns.  Every column is "
+                   f"in [`{sweep.results.name}`]({sweep.results.name}) (also: "
+                   + ", ".join(f"`{c}`" for c in rest) + ").", ""]
+        else:
+            md.append(to_markdown(view))
         sweep.results.with_suffix(".md").write_text("\n".join(md))
     return df
 

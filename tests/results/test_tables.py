@@ -41,3 +41,21 @@ def test_study_chooses_its_columns_and_narrow_tables_stay_whole(tmp_path):
     assert "| scenario | cost |" in md2 and "Short view" not in md2
     with pytest.raises(InputError, match="none is a column"):
         tables.write_table(df, tmp_path / "x.csv", summary_columns=["nope"])
+
+
+def _wide_case(params, seed):
+    return {"ipopt_status": "Solve_Succeeded", "iterations": 10 * params["order"],
+            "cost": 1.5 * params["order"], **{f"extra_{i}": i for i in range(15)}}
+
+
+def test_wide_sweep_markdown_keeps_parameters_status_and_outcome(tmp_path):
+    from repro.results import sweeps
+
+    sw = sweeps.Sweep("w", sweeps.grid(order=[2, 4], expansion=["start"]), _wide_case,
+                      tmp_path / "w.csv")
+    df = sweeps.run_sweep(sw)
+    assert len(df.columns) > tables.MAX_COLUMNS
+    md = (tmp_path / "w.md").read_text()
+    assert "| order | status | ipopt_status | iterations | cost |" in md
+    assert "Same for every case: expansion = start." in md
+    assert "Every column is in [`w.csv`](w.csv)" in md and "`extra_14`" in md
