@@ -10,6 +10,7 @@ experiment is adding a module, nothing else to edit.
 from __future__ import annotations
 
 import importlib
+import logging
 import pkgutil
 import time
 from dataclasses import dataclass, field
@@ -18,8 +19,12 @@ from types import ModuleType
 from typing import Any
 
 from repro.errors import NotFoundError
+from repro.results import fingerprint
 from repro.results.progress import interactive
 from repro.results.runinfo import write_run_json
+from repro.results.threads import pin_threads
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -86,6 +91,11 @@ def slug(name: str) -> str:
     return name.replace("-", "_")
 
 
+def script_path(name: str) -> Path:
+    """The thin script of experiment ``name`` (``experiments/<slug>.py``; may not exist)."""
+    return fingerprint.ROOT / "experiments" / f"{slug(name)}.py"
+
+
 def run_json_path(name: str, out: Path | str = ".", quick: bool = False) -> Path:
     """Where experiment ``name`` writes its ``run.json``.
 
@@ -106,9 +116,13 @@ def run(name: str, out: Path | str = ".", quick: bool = False, seed: int | None 
     Tables go to ``out/paper_results/<slug>/`` (``<slug>_quick`` for quick runs,
     so a quick run never overwrites the committed full results; or the module's
     ``RESULTS_DIR``), figures to ``out/figures/``, and ``run.json`` next to the tables
-    (:func:`run_json_path`).
+    (:func:`run_json_path`), with the fingerprints of the code, scenarios and data
+    the run started from (:mod:`repro.results.fingerprint`) and the thread counts,
+    fixed here (:func:`repro.results.threads.pin_threads`).
     """
     mod = get(name)
+    pin_threads()
+    prints = fingerprint.record(mod.__name__, script_path(name))
     out = Path(out)
     seed = getattr(mod, "DEFAULT_SEED", 0) if seed is None else int(seed)
     record = run_json_path(name, out, quick)
@@ -119,7 +133,10 @@ def run(name: str, out: Path | str = ".", quick: bool = False, seed: int | None 
     results_dir.mkdir(parents=True, exist_ok=True)
     ctx.figures_dir.mkdir(parents=True, exist_ok=True)
     started = time.time()
+    log.info("running %s%s (seed %d): tables to %s, figures to %s", name,
+             " (quick)" if quick else "", seed, results_dir, ctx.figures_dir)
     summary = mod.run(ctx) or {}
-    write_run_json(results_dir, name, {"quick": quick, **ctx.config}, seed, started, summary,
-                   filename=record.name)
+    path = write_run_json(results_dir, name, {"quick": quick, **ctx.config}, seed, started,
+                          summary, filename=record.name, fingerprints=prints)
+    log.info("%s done in %.1f s: %s", name, time.time() - started, path)
     return summary
