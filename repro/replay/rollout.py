@@ -1,0 +1,242 @@
+"""Run an executor on the simulator along a plan, and log what happened.
+
+At control step k (time t_k = k dt) the executor gets the state measured
+``delay`` steps earlier (the initial state before that) and returns joint torques;
+the simulator clips them to the torque limits (``ctrlrange``) and advances one step
+(``mujoco.mj_step``, 1 ms).  The run starts at the plan's q(0), q̇(0) and stops at the
+plan's end or at a fall (:class:`RolloutSettings`).
+
+Logged per step (after the step): the state in the suite's coordinates, the root
+body's pose, the whole-robot centre of mass, commanded and applied torques, the
+world position of every robot contact point (MuJoCo sites), and the contacts: for
+each robot contact frame the summed world force of the world on it, the largest
+per-contact ratio |F_t| / F_n, and every other robot geom touching the world
+(collision spheres) with its force.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from repro.errors import InputError
+from repro.models import base as _base
+from repro.replay import sim as _sim
+
+#: A contact carrying less normal force than this is not counted as touching [N].
+FORCE_THRESHOLD = 1.0
+
+
+@dataclass(frozen=True)
+class RolloutSettings:
+    """Settings of one run.
+
+    Attributes:
+        delay_steps: control delay in steps (the executor sees the state measured that
+            many steps earlier).
+        fall_drop: a fall is the root body more than this below its planned height [m]
+        fall_tilt: ... or its orientation more than this from the planned one [rad].
+        stop_on_fall: end the run at a fall.
+    """
+
+    delay_steps: int = 0
+    fall_drop: float = 0.2
+    fall_tilt: float = np.pi / 4
+    stop_on_fall: bool = True
+
+    def __post_init__(self):
+        if isinstance(self.delay_steps, bool) or not isinstance(self.delay_steps, int) or \
+                self.delay_steps < 0:
+            raise InputError(f"delay_steps: expected an integer >= 0, got {self.delay_steps!r}")
+        if not (self.fall_drop > 0 and 0 < self.fall_tilt < np.pi):
+            raise InputError("fall_drop, fall_tilt: expected > 0 and a tilt in (0, π)")
+
+
+@dataclass
+class Rollout:
+    """What a run logged (``n`` steps; arrays over steps 1..n, time ``t``).
+
+    Attributes:
+        t: (n,) [s]; q, v: (n, nq) state (suite coordinates).
+        base_pos: (n, 3) [m], base_rot: (n, 3, 3) root body pose.
+        com: (n, 3) whole-robot centre of mass [m].
+        tau_cmd, tau: (n, n_act) commanded and applied (clipped) torques [N·m].
+        saturated: (n, n_act) whether the command was clipped.
+        points: contact frame -> (n, k, 3) world positions of its points [m].
+        force: contact frame -> (n, 3) world force of the world on it [N].
+        ratio: contact frame -> (n,) largest |F_t|/F_n over its MuJoCo contacts with
+            F_n >= FORCE_THRESHOLD (NaN when none).
+        slide_speed: contact frame -> (n,) largest tangential speed of the robot's
+            material point at its loaded MuJoCo contacts [m/s] (sliding; 0 when none).
+        other: (n,) largest normal force on a robot geom that is no contact frame's
+            (a body sphere touching the world) [N]; other_labels: the geoms seen.
+        fell: whether the run fell; fall_time: when [s] (NaN otherwise).
+        steps: steps simulated; wall_time: [s]; qp_failures: steps where the QP
+            executor fell back (see :mod:`repro.replay.wbqp`).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    base_pos: np.ndarray
+    base_rot: np.ndarray
+    com: np.ndarray
+    tau_cmd: np.ndarray
+    tau: np.ndarray
+    saturated: np.ndarray
+    points: dict[str, np.ndarray]
+    force: dict[str, np.ndarray]
+    ratio: dict[str, np.ndarray]
+    slide_speed: dict[str, np.ndarray]
+    other: np.ndarray
+    other_labels: dict[str, float] = field(default_factory=dict)
+    fell: bool = False
+    fall_time: float = float("nan")
+    steps: int = 0
+    wall_time: float = 0.0
+    qp_failures: int = 0
+
+
+def planned_base(plan, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Planned root body position [m] and rotation at step k."""
+    q = plan.q[k]
+    if plan.robot.base == "planar":
+        return np.array([q[0], 0.0, q[1]]), _base.base_rotation(0.0, 0.0, q[2])
+    return q[:3].copy(), _base.base_rotation(*q[3:6])
+
+
+def rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    """Angle of the rotation Raᵀ Rb [rad]."""
+    c = 0.5 * (np.trace(Ra.T @ Rb) - 1.0)
+    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def _contacts(sm: _sim.SimModel, data: mujoco.MjData, owner: dict[int, str],
+              jacp: np.ndarray):
+    """Per contact frame: summed world force on the robot, max ratio, max sliding speed;
+    other geoms touching the world."""
+    force = {n: np.zeros(3) for n in sm.contact_geoms}
+    ratio = {n: np.nan for n in sm.contact_geoms}
+    slide = {n: 0.0 for n in sm.contact_geoms}
+    other: dict[str, float] = {}
+    f6 = np.zeros(6)
+    env = set(sm.env_geoms.values())
+    for i in range(data.ncon):
+        c = data.contact[i]
+        g1, g2 = int(c.geom1), int(c.geom2)
+        if (g1 in env) == (g2 in env):
+            continue
+        mujoco.mj_contactForce(sm.model, data, i, f6)
+        # f6: force of geom1 on geom2 in the contact frame (rows of c.frame: normal
+        # from geom1 to geom2, then the tangents)
+        fw = c.frame.reshape(3, 3).T @ f6[:3]
+        rg = g2 if g1 in env else g1
+        fr = fw if rg == g2 else -fw
+        fn = float(f6[0])
+        name = owner.get(rg)
+        if name is None:
+            lab = sm.geom_label.get(rg, str(rg))
+            other[lab] = max(other.get(lab, 0.0), fn)
+            continue
+        force[name] += fr
+        if fn >= FORCE_THRESHOLD:
+            r = float(np.hypot(f6[1], f6[2]) / fn)
+            ratio[name] = r if np.isnan(ratio[name]) else max(ratio[name], r)
+            # sliding: velocity of the robot's material point at the contact, in the
+            # contact's tangent plane (rolling and pivoting do not count)
+            mujoco.mj_jac(sm.model, data, jacp, None, c.pos, int(sm.model.geom_bodyid[rg]))
+            vel = jacp @ data.qvel
+            nrm = c.frame[:3]
+            slide[name] = max(slide[name], float(np.linalg.norm(vel - (vel @ nrm) * nrm)))
+    return force, ratio, slide, other
+
+
+def rollout(plan, sm: _sim.SimModel, executor, settings: RolloutSettings | None = None
+            ) -> Rollout:
+    """Run ``executor`` on ``sm`` along ``plan`` (module docstring).
+
+    Raises:
+        InputError: the simulator step differs from the plan's sample spacing, or the
+            models differ.
+    """
+    settings = settings or RolloutSettings()
+    if abs(sm.model.opt.timestep - plan.dt) > 1e-12:
+        raise InputError(f"sm: simulator step {sm.model.opt.timestep} s differs from the "
+                         f"plan's sample spacing {plan.dt} s")
+    if sm.robot.name != plan.robot.name:
+        raise InputError(f"sm: simulator of {sm.robot.name!r}, plan of {plan.robot.name!r}")
+    m = sm.model
+    data = mujoco.MjData(m)
+    qpos, qvel = _sim.to_mujoco(sm, plan.q[0], plan.v[0])
+    data.qpos[:] = qpos
+    data.qvel[:] = qvel
+    mujoco.mj_forward(m, data)
+    r = sm.robot
+    n = plan.n - 1
+    nq, na = r.nq, r.n_actuated
+    owner = {g: name for name, gs in sm.contact_geoms.items() for g in gs}
+    Q, V = np.empty((n, nq)), np.empty((n, nq))
+    BP, BR, C = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3))
+    TC, TA = np.empty((n, na)), np.empty((n, na))
+    pts = {c: np.empty((n, len(s), 3)) for c, s in sm.contact_sites.items()}
+    frc = {c: np.empty((n, 3)) for c in sm.contact_geoms}
+    rat = {c: np.empty(n) for c in sm.contact_geoms}
+    sld = {c: np.empty(n) for c in sm.contact_geoms}
+    jacp = np.zeros((3, m.nv))
+    oth = np.zeros(n)
+    labels: dict[str, float] = {}
+    q, v = _sim.from_mujoco(sm, data.qpos, data.qvel)
+    buf = deque([(q, v)] * (settings.delay_steps + 1), maxlen=settings.delay_steps + 1)
+    fell, t_fall, k_done = False, float("nan"), 0
+    t0 = time.perf_counter()
+    kd = np.zeros(na) if getattr(executor, "damping", None) is None else \
+        np.asarray(executor.damping, dtype=float)
+    m.actuator_biasprm[sm.actuator, 2] = -kd
+    for k in range(n):
+        qm, vm = buf[0]
+        ctrl = np.asarray(executor(k, qm, vm), dtype=float)
+        data.ctrl[sm.actuator] = ctrl
+        cmd = ctrl - kd * data.qvel[sm.dof_adr]  # the drive's force before its limit
+        mujoco.mj_step(m, data)
+        tau = data.actuator_force[sm.actuator].copy()
+        q, v = _sim.from_mujoco(sm, data.qpos, data.qvel)
+        buf.append((q, v))
+        Q[k], V[k], TC[k], TA[k] = q, v, cmd, tau
+        BP[k], BR[k] = _sim.base_pose(sm, data)
+        C[k] = data.subtree_com[sm.root_body]
+        for c, s in sm.contact_sites.items():
+            pts[c][k] = data.site_xpos[s]
+        f, ra, sl, ot = _contacts(sm, data, owner, jacp)
+        for c in frc:
+            frc[c][k], rat[c][k], sld[c][k] = f[c], ra[c], sl[c]
+        if ot:
+            oth[k] = max(ot.values())
+            for lab, val in ot.items():
+                labels[lab] = max(labels.get(lab, 0.0), val)
+        k_done = k + 1
+        pp, pR = planned_base(plan, k + 1)
+        if BP[k, 2] < pp[2] - settings.fall_drop or \
+                rotation_angle(pR, BR[k]) > settings.fall_tilt:
+            if not fell:
+                fell, t_fall = True, float(plan.t[k + 1])
+            if settings.stop_on_fall:
+                break
+    wall = time.perf_counter() - t0
+    s = slice(0, k_done)
+    return Rollout(
+        t=plan.t[1:k_done + 1].copy(), q=Q[s], v=V[s], base_pos=BP[s], base_rot=BR[s],
+        com=C[s], tau_cmd=TC[s], tau=TA[s],
+        saturated=np.abs(TC[s]) > np.asarray(r.torque_limit) * (1 + 1e-9),
+        points={c: a[s] for c, a in pts.items()}, force={c: a[s] for c, a in frc.items()},
+        ratio={c: a[s] for c, a in rat.items()}, slide_speed={c: a[s] for c, a in sld.items()},
+        other=oth[s], other_labels=labels,
+        fell=fell, fall_time=t_fall, steps=k_done, wall_time=wall,
+        qp_failures=int(getattr(executor, "failures", 0)))
+
+
+__all__ = ["FORCE_THRESHOLD", "Rollout", "RolloutSettings", "planned_base", "rollout",
+           "rotation_angle"]
