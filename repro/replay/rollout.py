@@ -38,12 +38,16 @@ class RolloutSettings:
     Attributes:
         delay_steps: control delay in steps (the executor sees the state measured that
             many steps earlier).
+        surfaces: ``"solid"`` (the slabs always collide) or ``"phase-gated"`` (a slab
+            collides only while one of its contacts is planned active: an ideal
+            approach, to separate the contact phases from approach collisions).
         fall_drop: a fall is the root body more than this below its planned height [m]
         fall_tilt: ... or its orientation more than this from the planned one [rad].
         stop_on_fall: end the run at a fall.
     """
 
     delay_steps: int = 0
+    surfaces: str = "solid"
     fall_drop: float = 0.2
     fall_tilt: float = np.pi / 4
     stop_on_fall: bool = True
@@ -52,6 +56,9 @@ class RolloutSettings:
         if isinstance(self.delay_steps, bool) or not isinstance(self.delay_steps, int) or \
                 self.delay_steps < 0:
             raise InputError(f"delay_steps: expected an integer >= 0, got {self.delay_steps!r}")
+        if self.surfaces not in ("solid", "phase-gated"):
+            raise InputError(f"surfaces: expected 'solid' or 'phase-gated', got "
+                             f"{self.surfaces!r}")
         if not (self.fall_drop > 0 and 0 < self.fall_tilt < np.pi):
             raise InputError("fall_drop, fall_tilt: expected > 0 and a tilt in (0, π)")
 
@@ -196,7 +203,15 @@ def rollout(plan, sm: _sim.SimModel, executor, settings: RolloutSettings | None 
     kd = np.zeros(na) if getattr(executor, "damping", None) is None else \
         np.asarray(executor.damping, dtype=float)
     m.actuator_biasprm[sm.actuator, 2] = -kd
+    gates = []  # (geom, contact columns of the plan) of the gated slabs
+    if settings.surfaces == "phase-gated":
+        for slab in sm.environment.slabs:
+            cols = [plan.keys.index(c) for c in slab.contacts]
+            gates.append((sm.env_geoms[slab.name], cols))
+    saved = {g: int(m.geom_contype[g]) for g, _ in gates}
     for k in range(n):
+        for g, cols in gates:
+            m.geom_contype[g] = saved[g] if plan.active[k + 1, cols].any() else 0
         qm, vm = buf[0]
         ctrl = np.asarray(executor(k, qm, vm), dtype=float)
         data.ctrl[sm.actuator] = ctrl
@@ -226,6 +241,8 @@ def rollout(plan, sm: _sim.SimModel, executor, settings: RolloutSettings | None 
             if settings.stop_on_fall:
                 break
     wall = time.perf_counter() - t0
+    for g, c in saved.items():
+        m.geom_contype[g] = c
     s = slice(0, k_done)
     return Rollout(
         t=plan.t[1:k_done + 1].copy(), q=Q[s], v=V[s], base_pos=BP[s], base_rot=BR[s],

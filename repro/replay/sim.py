@@ -81,7 +81,7 @@ class SimSettings:
     mu: float = 0.3
     impratio: float = 10.0
     noslip_iterations: int = 0
-    solref: tuple[float, float] = (0.02, 1.0)
+    solref: tuple[float, float] = (0.005, 1.0)
     solimp: tuple[float, ...] = (0.9, 0.95, 0.001, 0.5, 2.0)
     integrator: str = "implicitfast"
     mass_scale: float = 1.0
