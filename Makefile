@@ -15,6 +15,7 @@ PKG := pyproject.toml $(shell find repro -name '*.py' -not -path '*/__pycache__/
 RUN = MPLBACKEND=Agg $(PY)
 
 .DEFAULT_GOAL := help
+# (replay targets: see the end of the file)
 .PHONY: help venv all test test-fast lint clean check check-reference report ablations ablations-hrp2 paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
         bench-dynamics 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d \
@@ -36,7 +37,7 @@ venv: $(STAMP) ## create .venv with the package and its dev tools
 # The main job: every figure and results table at default settings, then the
 # generated report.  About 25 min on 2 cores (see README); ablations are in `make paper`.
 EXPERIMENTS := bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
-               bench-dynamics 2d motion-2d flexing peer-drake animations
+               bench-dynamics 2d motion-2d flexing peer-drake replay-nominal animations
 all: $(EXPERIMENTS) ## regenerate every figure and results table (default settings) and the report
 	$(MAKE) report
 
@@ -75,6 +76,7 @@ ablations-hrp2: $(STAMP) ## HRP-2 flexing ablation grids (3D solves; resumable; 
 # ablations, then the report.
 paper: ## everything at full resolution + ablations + report (long)
 	$(MAKE) all
+	$(MAKE) replay
 	$(MAKE) flexing-full
 	$(MAKE) forces-2d
 	$(MAKE) ablations
@@ -202,3 +204,23 @@ TRAJECTORIES = $(shell find paper_results -name trajectory.json 2>/dev/null)
 animations: figures/animations/index.md ## HTML page + GIF of every committed motion (figures/animations/)
 figures/animations/index.md: experiments/animations.py $(TRAJECTORIES) $(PKG) $(STAMP)
 	$(RUN) experiments/animations.py --jobs $(JOBS)
+
+# Issue 19 items 3-4: the committed motions (flexing hrp2/talos, the 2D comparison) executed
+# in MuJoCo by feed-forward, feed-forward + joint PD and a whole-body QP; slip, falls,
+# forces against the plan; sweeps of mu, mass +-5 %, control delay.  Needs the optional
+# group sim (mujoco, also in dev).  paper_results/replay/, figures/replay_*.
+# replay-nominal (in make all): the same without the sweeps, paper_results/replay_nominal/.
+.PHONY: replay replay-nominal sim
+SIM_STAMP := $(VENV)/.sim-installed
+$(SIM_STAMP): $(STAMP)
+	$(PY) -m pip install -q -e '.[sim]'
+	touch $@
+sim: $(SIM_STAMP) ## install the optional sim group (mujoco) into .venv
+
+replay: paper_results/replay/run.json ## issue 19: committed motions in MuJoCo, every executor + sweeps
+paper_results/replay/run.json: experiments/replay.py $(PKG) $(SIM_STAMP)
+	$(RUN) experiments/replay.py
+
+replay-nominal: paper_results/replay_nominal/run.json ## issue 19 (reduced, in make all): MuJoCo replay, nominal physics
+paper_results/replay_nominal/run.json: experiments/replay_nominal.py $(PKG) $(SIM_STAMP)
+	$(RUN) experiments/replay_nominal.py

@@ -208,10 +208,11 @@ def rollout(plan, sm: _sim.SimModel, executor, settings: RolloutSettings | None 
         for slab in sm.environment.slabs:
             cols = [plan.keys.index(c) for c in slab.contacts]
             gates.append((sm.env_geoms[slab.name], cols))
-    saved = {g: int(m.geom_contype[g]) for g, _ in gates}
+    saved = {g: (int(m.geom_contype[g]), int(m.geom_conaffinity[g])) for g, _ in gates}
     for k in range(n):
         for g, cols in gates:
-            m.geom_contype[g] = saved[g] if plan.active[k + 1, cols].any() else 0
+            on = plan.active[k + 1, cols].any()
+            m.geom_contype[g], m.geom_conaffinity[g] = saved[g] if on else (0, 0)
         qm, vm = buf[0]
         ctrl = np.asarray(executor(k, qm, vm), dtype=float)
         data.ctrl[sm.actuator] = ctrl
@@ -242,7 +243,7 @@ def rollout(plan, sm: _sim.SimModel, executor, settings: RolloutSettings | None 
                 break
     wall = time.perf_counter() - t0
     for g, c in saved.items():
-        m.geom_contype[g] = c
+        m.geom_contype[g], m.geom_conaffinity[g] = c
     s = slice(0, k_done)
     return Rollout(
         t=plan.t[1:k_done + 1].copy(), q=Q[s], v=V[s], base_pos=BP[s], base_rot=BR[s],

@@ -21,7 +21,7 @@ import numpy as np
 
 PACKAGES = (
     "repro", "numpy", "scipy", "pin", "proxsuite", "osqp", "qpsolvers", "cvxpy", "casadi",
-    "clarabel", "daqp", "quadprog", "matplotlib", "pandas", "example-robot-data",
+    "clarabel", "daqp", "quadprog", "matplotlib", "pandas", "example-robot-data", "mujoco",
 )
 
 
