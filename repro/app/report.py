@@ -787,6 +787,79 @@ def ablation_sections(r: Results) -> list[str]:
     return out or ["Not yet run (`make ablations`)."]
 
 
+# --------------------------------------------------------------------------- physical validation
+# (issue 19 items 3-4; its own block: repro.studies.replay writes the files it reads)
+
+def physical_validation(r: Results) -> list[str]:
+    """The "physical validation" section: the committed motions replayed in MuJoCo
+    (``paper_results/replay/`` from ``make replay``, else ``replay_nominal/`` from
+    ``make all``); the verdict is what the numbers give."""
+    from repro.studies.replay import item4_sentence
+
+    slug = next((s for s in ("replay", "replay_nominal")
+                 if (r.pr / s / "results.csv").exists()), None)
+    if slug is None:
+        return ["Not yet run (`make replay`, or `make replay-nominal` in `make all`)."]
+    df = r.csv(slug, "results.csv", "executor", "surfaces", "condition", "completed",
+               "base_pos_max_m", "motion", "source")
+    chk = r.csv(slug, "check.csv", "robot", "mass_matrix_rel_err", "gravity_rel_err",
+                "bias_rel_err", "passed")
+    item4 = r.extra(slug, "item4")
+    out = [f"From `paper_results/{slug}/` (`results.md` there has the tables; the motions "
+           "replayed and their SHA-256 are listed in its `results.csv`).  MuJoCo, 1 ms "
+           "step, elliptic Coulomb cones with the plan's μ, torque limits as actuator "
+           "limits; executors: feed-forward (ff), feed-forward + joint PD (ff_pd), "
+           "whole-body tracking QP (wbqp).", ""]
+    worst = float(chk[["mass_matrix_rel_err", "gravity_rel_err", "bias_rel_err"]]
+                  .to_numpy().max())
+    out.append(f"- Simulator model against Pinocchio (mass matrix, gravity, bias forces at "
+               f"random states): largest relative error {g(worst)} over "
+               f"{', '.join(chk.robot)}; {'all passed' if chk.passed.all() else 'FAILED'} "
+               "(tolerance 1e-9).")
+    nom = df[df.condition == "nominal"]
+    for surf in ("phase-gated", "solid"):
+        d = nom[nom.surfaces == surf]
+        if d.empty:
+            continue
+        parts = []
+        for e in ("ff", "ff_pd", "wbqp"):
+            de = d[d.executor == e]
+            if len(de):
+                parts.append(f"{e} {int(de.completed.astype(bool).sum())}/{len(de)}")
+        out.append(f"- Nominal runs completed without a fall, surfaces {surf}: "
+                   + ", ".join(parts) + ".")
+    fl = nom[(nom.source != "motion_2d") & (nom.executor == "wbqp") &
+             (nom.surfaces == "phase-gated")]
+    for row in fl.itertuples():
+        hs = getattr(row, "hands_slip_m", float("nan"))
+        he = getattr(row, "hands_fn_err_cf_rms_N", float("nan"))
+        out.append(f"- {row.source}/{row.motion} (wbqp, phase-gated): "
+                   f"{'completes' if row.completed else 'FALLS'}, max base error "
+                   f"{g(1e3 * row.base_pos_max_m)} mm, hand sliding {g(1e3 * hs)} mm, hand "
+                   f"normal force {g(he)} N RMS from the closed form.")
+    out += ["", "**Item 4 (does the between-sample violation make the robot slip or fall "
+            "where the certified motion does not?)**, nominal, phase-gated surfaces:", ""]
+    for k, v in item4.items():
+        out.append(f"- {k}: {item4_sentence(v)}")
+    if not item4:
+        out.append("- no 2D comparison in these results.")
+    sol = nom[(nom.surfaces == "solid") & (nom.executor == "wbqp")]
+    if len(sol):
+        hit = sol[sol.get("unplanned_contact_time_s", 0) > 0]
+        out += ["", f"With solid surfaces (a table or wall present during the approach), "
+                f"{len(hit)} of {len(sol)} QP runs touch the world where the plan has no "
+                "contact (the plans have no obstacle rows; issue 18 item 3)."]
+    for name, cap in ((f"{slug}_2d_methods.png", "max base error per 2D method and "
+                       "executor (hatched: fell)"),
+                      (f"{slug}_tracking.png", "flexing motions: base error and normal "
+                       "forces against the plan"),
+                      (f"{slug}_sweeps.png", "fraction of falls under the sweeps")):
+        rel = r.figure(name)
+        if rel:
+            out += ["", f"![{cap}]({rel})"]
+    return out
+
+
 # --------------------------------------------------------------------------- build
 
 def _header(r: Results) -> list[str]:
@@ -892,6 +965,11 @@ def build(root: Path | str) -> tuple[str, dict[str, Any]]:
               "## Extensions beyond the paper and what they change", ""] + extensions(r)
     lines += ["", "## Ablations", "", "Coverage of the ablations asked for (rows found in the "
               "tables):", ""] + ablation_coverage(r) + ablation_sections(r) + [""]
+    lines += ["## Physical validation (simulator replay, issue 19)", ""]
+    try:
+        lines += physical_validation(r) + [""]
+    except Missing as exc:
+        lines += [f"Not yet run ({exc}).", ""]
     lines += ["## Provenance of the results", ""] + _provenance(r) + [""]
     text = "\n".join(lines)
     summary["figures"] += re.findall(r"!\[[^\]]*\]\(([^)]+)\)", "\n".join(ablation_sections(r)))

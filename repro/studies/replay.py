@@ -61,11 +61,18 @@ EXECUTORS = {"ff": ex.FeedForward, "ff_pd": ex.FeedForwardPD, "wbqp": WholeBodyQ
 FULL = {"sources": SOURCES, "executors": ["ff", "ff_pd", "wbqp"],
         "surfaces": ["phase-gated", "solid"],
         "sweeps": {"mu": [0.2, 0.45], "mass_scale": [0.95, 1.05], "delay_ms": [5, 10]},
-        "sweep_executors": ["ff_pd", "wbqp"], "check_states": 10, "max_motions": None}
+        "sweep_executors": ["ff_pd", "wbqp"],
+        # motions swept (fnmatch on "<source>/<directory>"): the flexing motions of the
+        # paper's method and the 2D item-4 set (grid 13 / 49 samples, certified methods)
+        "sweep_motions": ["flexing/hrp2_taylor", "flexing_full/talos_taylor",
+                          "motion_2d/*grid_samples13", "motion_2d/*grid_samples49",
+                          "motion_2d/*chebyshev*", "motion_2d/*taylor_model*"],
+        "check_states": 10, "max_motions": None}
 NOMINAL = {**FULL, "sweeps": {}}
 QUICK = {**FULL, "sources": {"motion_2d": SOURCES["motion_2d"]},
          "executors": ["ff_pd", "wbqp"], "surfaces": ["phase-gated"],
-         "sweeps": {"delay_ms": [5]}, "sweep_executors": ["wbqp"], "check_states": 3,
+         "sweeps": {"delay_ms": [5]}, "sweep_executors": ["wbqp"],
+         "sweep_motions": ["*"], "check_states": 3,
          "max_motions": 2, "quick_duration": 0.6}
 #: The certified methods and the grid, for the item-4 comparison.
 CERTIFIED = ("taylor_model", "chebyshev")
@@ -89,6 +96,12 @@ def motion_files(sources: dict[str, str], root: Path = ROOT) -> list[tuple[str, 
 
 def _label(path: Path) -> str:
     return path.parent.name
+
+
+def _swept(src: str, path: Path, patterns: list[str]) -> bool:
+    from fnmatch import fnmatch
+
+    return any(fnmatch(f"{src}/{_label(path)}", p) for p in patterns)
 
 
 def _plan_row(src: str, path: Path, plan) -> dict:
@@ -203,7 +216,8 @@ def run_config(ctx, config: dict) -> dict:
     rows, crows = [], []
     jobs = []
     for src, path, p in plans:
-        for cond in _conditions(config["sweeps"]):
+        swept = _swept(src, path, config.get("sweep_motions", ["*"]))
+        for cond in _conditions(config["sweeps"] if swept else {}):
             execs = config["executors"] if cond["condition"] == "nominal" else \
                 config["sweep_executors"]
             surfs = config["surfaces"] if cond["condition"] == "nominal" else ["phase-gated"]
@@ -238,6 +252,7 @@ def run_config(ctx, config: dict) -> dict:
                 "replay: per planned contact of every run", _CONTACT_NOTE)
     summary = _summary(df, cdf)
     (ctx.results_dir / "results.md").write_text(_results_md(df, cdf, summary, files))
+    (ctx.results_dir / "paper_claims.md").write_text(PAPER_CLAIMS)
     _figures(ctx, df, traces)
     return summary
 
@@ -254,6 +269,34 @@ def _truncate(plan, duration: float):
                    fn_socp=plan.fn_socp[sl],
                    force_points={k: f[sl] for k, f in plan.force_points.items()})
 
+
+PAPER_CLAIMS = """# replay: what the paper states
+
+Lengagne, Mathieu, Kheddar, Yoshida (RSJ 2010).  The paper plans motions; it
+executes none (no simulation, no experiment on the robot is reported).  What the
+replay tests physically is the reason the paper gives for continuous constraints:
+
+- §1, Eq. 1: the motion must satisfy "∀i, ∀t ∈ [Δi] g_i(P, t) ≤ 0", "the set of
+  continuous inequality constraint[s that] ensure the physical limits of the robot
+  such as joint position velocity and torque limits".
+- §2, Eq. 8: "To keep the balance of the robot the second line of Eq. 7 must be
+  satisfied and each linear contact forces must ensure the unilaterality and
+  no-sliding constraints: ∀i, ∀t ∈ [Δt] F_i^n(t) > 0, |F_i^t(t)|² ≤ μ_i F_i^n(t)²"
+  (μ squared in our errata: `paper_results/contact_forces/errata.md`).
+- Conclusion: "We can generate dynamic multi-contact motion, since we can deal with
+  continuous equality and inequality constraints and compute the contact forces,
+  based on a dynamic full-body model of the robot.  The next steps will be to
+  implement for the collision avoidance in the optimization and to take into account
+  the flexibilities of the actual robot."
+
+Beyond the paper (issue 19 item 4): a motion whose friction and unilaterality hold
+only at sample times (the grid method) may violate them between samples; the
+replay asks whether that makes a simulated robot slip or fall where a motion whose
+limits are certified for every t (taylor_model, chebyshev) does not.  The answer in
+`results.md` is generated from the runs.  Not tested: the paper's own HRP-2 (its
+model is not public; the suite's reconstruction is), joint flexibilities (the
+conclusion's next step), sensing noise.
+"""
 
 _NOTE = """One row per run: a committed motion (its file and SHA-256 prefix, the plan's own
 between-sample friction / unilaterality violations [N] and contact drift [m] from the
