@@ -10,16 +10,21 @@ clips them to the torque limits.
 * :class:`WholeBodyQP` (c): :mod:`repro.replay.wbqp`, a whole-body tracking QP with the
   planned contacts.
 
-Gains (:func:`pd_gains`).  Each joint is made a critically damped (ζ = 1)
-second-order system of natural frequency ω = 2π f (f = :data:`PD_FREQUENCY` Hz)
-about the inertia it moves while the permanent contacts (those active in every
-phase: the feet) hold: the composite moment of inertia, about the joint axis at the
-plan's initial configuration, of the bodies on the side of the joint away from the
-feet (for a leg joint, the rest of the robot; for a trunk, arm or head joint, the
-subtree it carries).  So K_p = I ω², K_d = 2 ζ I ω.  f = 5 Hz is an order of
-magnitude above the motions' content (a 2.4-3.6 s motion), keeps the loop well below
-the 1 kHz control rate (ω·dt = 0.03) and gives a phase lag of ω·10 ms = 0.31 rad at
-the largest delay of the sweep.
+Gains (:func:`pd_gains`).  K_p = τ_max / θ_sat with θ_sat = :data:`PD_SATURATION_ERROR`
+(0.1 rad, about 6°): each drive uses its full torque to correct an error of θ_sat, so
+its stiffness scales with its strength (the light wrist and gripper joints get stiff
+enough to reject the plan's small torque errors, the legs are not driven into
+saturation by millimetre errors).  K_d = 2 ζ sqrt(K_p I) (ζ = 1): critical damping of
+the inertia I the joint moves while the permanent contacts (those active in every
+phase: the feet) hold -- the composite moment of inertia, about the joint axis at the
+plan's first configuration, of the bodies on the side of the joint away from the feet
+(for a leg joint, the rest of the robot; for a trunk, arm or head joint, the subtree it
+carries; :func:`stance_inertia`).  The damping is applied by the simulated drive on the
+current joint velocity (``damping``: MuJoCo's actuator velocity bias, integrated
+implicitly), like a drive's inner velocity loop; a control delay delays the rest of the
+command (feed-forward, position term, K_d q̇_d).  (A stiffness from I ω² alone, tried
+first, left the light distal joints so soft that the plans' small torque residuals
+moved them by 0.3 rad, and explicit damping made the foot-floor contact chatter.)
 """
 
 from __future__ import annotations
