@@ -122,43 +122,53 @@ def rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
     return float(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
-def _contacts(sm: _sim.SimModel, data: mujoco.MjData, owner: dict[int, str],
-              jacp: np.ndarray):
-    """Per contact frame: summed world force on the robot, max ratio, max sliding speed;
-    other geoms touching the world."""
-    force = {n: np.zeros(3) for n in sm.contact_geoms}
-    ratio = {n: np.nan for n in sm.contact_geoms}
-    slide = {n: 0.0 for n in sm.contact_geoms}
+def _contacts(sm: _sim.SimModel, data: mujoco.MjData, owner: np.ndarray,
+              is_env: np.ndarray, names: list[str]):
+    """Per contact frame: summed world force of the world on it, max |F_t|/F_n, max
+    sliding speed; other robot geoms touching the world (label -> max normal force).
+
+    Vectorised over MuJoCo's contacts: with elliptic cones the contact's constraint
+    rows hold its force (normal, t1, t2) in the contact frame (``efc_force``, what
+    ``mj_contactForce`` returns) and the relative velocity of geom2 with respect to
+    geom1 in that frame (``efc_vel``: rows 1-2 are the sliding velocity of the
+    material points at the contact; rolling and pivoting do not count).
+    """
+    force = {n: np.zeros(3) for n in names}
+    ratio = {n: np.nan for n in names}
+    slide = {n: 0.0 for n in names}
     other: dict[str, float] = {}
-    f6 = np.zeros(6)
-    env = set(sm.env_geoms.values())
-    for i in range(data.ncon):
-        c = data.contact[i]
-        g1, g2 = int(c.geom1), int(c.geom2)
-        if (g1 in env) == (g2 in env):
+    nc = data.ncon
+    if nc == 0:
+        return force, ratio, slide, other
+    con = data.contact
+    g1, g2 = np.asarray(con.geom1[:nc]), np.asarray(con.geom2[:nc])
+    e1, e2 = is_env[g1], is_env[g2]
+    keep = e1 != e2
+    if not keep.any():
+        return force, ratio, slide, other
+    adr = np.asarray(con.efc_address[:nc])[keep]
+    ok = adr >= 0
+    adr = adr[ok]
+    rg = np.where(e1[keep], g2[keep], g1[keep])[ok]
+    sign = np.where(e1[keep], 1.0, -1.0)[ok]          # force on geom2 is + frame^T f
+    fr = np.asarray(con.frame[:nc]).reshape(-1, 3, 3)[keep][ok]
+    f = np.stack([data.efc_force[adr], data.efc_force[adr + 1], data.efc_force[adr + 2]], 1)
+    vt = np.hypot(data.efc_vel[adr + 1], data.efc_vel[adr + 2])
+    fw = np.einsum("cji,cj->ci", fr, f) * sign[:, None]
+    fn = f[:, 0]
+    own = owner[rg]
+    for i in range(len(rg)):
+        o = own[i]
+        if o < 0:
+            lab = sm.geom_label.get(int(rg[i]), str(int(rg[i])))
+            other[lab] = max(other.get(lab, 0.0), float(fn[i]))
             continue
-        mujoco.mj_contactForce(sm.model, data, i, f6)
-        # f6: force of geom1 on geom2 in the contact frame (rows of c.frame: normal
-        # from geom1 to geom2, then the tangents)
-        fw = c.frame.reshape(3, 3).T @ f6[:3]
-        rg = g2 if g1 in env else g1
-        fr = fw if rg == g2 else -fw
-        fn = float(f6[0])
-        name = owner.get(rg)
-        if name is None:
-            lab = sm.geom_label.get(rg, str(rg))
-            other[lab] = max(other.get(lab, 0.0), fn)
-            continue
-        force[name] += fr
-        if fn >= FORCE_THRESHOLD:
-            r = float(np.hypot(f6[1], f6[2]) / fn)
+        name = names[o]
+        force[name] += fw[i]
+        if fn[i] >= FORCE_THRESHOLD:
+            r = float(np.hypot(f[i, 1], f[i, 2]) / fn[i])
             ratio[name] = r if np.isnan(ratio[name]) else max(ratio[name], r)
-            # sliding: velocity of the robot's material point at the contact, in the
-            # contact's tangent plane (rolling and pivoting do not count)
-            mujoco.mj_jac(sm.model, data, jacp, None, c.pos, int(sm.model.geom_bodyid[rg]))
-            vel = jacp @ data.qvel
-            nrm = c.frame[:3]
-            slide[name] = max(slide[name], float(np.linalg.norm(vel - (vel @ nrm) * nrm)))
+            slide[name] = max(slide[name], float(vt[i]))
     return force, ratio, slide, other
 
 
@@ -185,7 +195,12 @@ def rollout(plan, sm: _sim.SimModel, executor, settings: RolloutSettings | None 
     r = sm.robot
     n = plan.n - 1
     nq, na = r.nq, r.n_actuated
-    owner = {g: name for name, gs in sm.contact_geoms.items() for g in gs}
+    names = list(sm.contact_geoms)
+    owner = np.full(m.ngeom, -1)
+    for i, name in enumerate(names):
+        owner[sm.contact_geoms[name]] = i
+    is_env = np.zeros(m.ngeom, dtype=bool)
+    is_env[list(sm.env_geoms.values())] = True
     Q, V = np.empty((n, nq)), np.empty((n, nq))
     BP, BR, C = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3))
     TC, TA = np.empty((n, na)), np.empty((n, na))
@@ -193,7 +208,6 @@ def rollout(plan, sm: _sim.SimModel, executor, settings: RolloutSettings | None 
     frc = {c: np.empty((n, 3)) for c in sm.contact_geoms}
     rat = {c: np.empty(n) for c in sm.contact_geoms}
     sld = {c: np.empty(n) for c in sm.contact_geoms}
-    jacp = np.zeros((3, m.nv))
     oth = np.zeros(n)
     labels: dict[str, float] = {}
     q, v = _sim.from_mujoco(sm, data.qpos, data.qvel)
@@ -226,7 +240,7 @@ def rollout(plan, sm: _sim.SimModel, executor, settings: RolloutSettings | None 
         C[k] = data.subtree_com[sm.root_body]
         for c, s in sm.contact_sites.items():
             pts[c][k] = data.site_xpos[s]
-        f, ra, sl, ot = _contacts(sm, data, owner, jacp)
+        f, ra, sl, ot = _contacts(sm, data, owner, is_env, names)
         for c in frc:
             frc[c][k], rat[c][k], sld[c][k] = f[c], ra[c], sl[c]
         if ot:

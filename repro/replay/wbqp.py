@@ -66,6 +66,7 @@ class _Stance:
     C: np.ndarray                   # friction rows on f (n_in_f, n_f)
     ncomp: int                      # force components per point (3, or 2 planar)
     qp: object = None
+    H: np.ndarray | None = None
 
 
 @dataclass
@@ -180,9 +181,9 @@ class WholeBodyQP:
         n = nv + nf
         qdd_ref = p.a[k] + self.kp * (p.q[k] - q) + self.kd * (p.v[k] - v)
         f_plan = np.concatenate([p.force_points[key][k, j][comp] for key, j in st.plan_slices])
-        H = np.zeros((n, n))
-        H[:nv, :nv] = np.eye(nv)
-        H[nv:, nv:] = self.force_weight * np.eye(nf)
+        if st.H is None:
+            st.H = np.diag(np.concatenate([np.ones(nv), np.full(nf, self.force_weight)]))
+        H = st.H
         g = np.concatenate([-qdd_ref, -self.force_weight * f_plan])
         # equalities: base rows of the dynamics, contact accelerations
         A = np.zeros((nb + Jc.shape[0], n))
@@ -200,13 +201,13 @@ class WholeBodyQP:
         up = np.concatenate([self.tau_max - h[nb:], np.zeros(st.C.shape[0])])
         if st.qp is None:
             st.qp = proxsuite.proxqp.dense.QP(n, A.shape[0], C.shape[0])
-            st.qp.settings.eps_abs = 1e-8
+            st.qp.settings.eps_abs = 1e-7
             st.qp.settings.verbose = False
             st.qp.settings.initial_guess = \
                 proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             st.qp.init(H, g, A, b, C, lo, up)
         else:
-            st.qp.update(H, g, A, b, C, lo, up)
+            st.qp.update(None, g, A, b, C, lo, up, update_preconditioner=False)
         st.qp.solve()
         if st.qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
             self.failures += 1
