@@ -244,7 +244,7 @@ def run_config(ctx, config: dict) -> dict:
                           "surfaces": s, "condition": cond["condition"],
                           "group": groups[c["contact"]], **c})
         if cond["condition"] == "nominal" and s == "phase-gated":
-            traces[(base["motion"], e)] = (p, r)
+            traces[(f"{src}/{base['motion']}", e)] = (p, r)
     df = pd.DataFrame(rows)
     write_table(df, ctx.results_dir / "results.csv", "replay: every run (tidy)",
                 _NOTE)
@@ -416,7 +416,7 @@ def _results_md(df: pd.DataFrame, cdf: pd.DataFrame, summary: dict, files) -> st
     for k, v in summary["item4"].items():
         lines.append(f"- **{k}**: {item4_sentence(v)}")
     lines += ["", "## Nominal runs (short table; every column in `results.csv`)", ""]
-    cols = ["motion", "executor", "surfaces", "completed", "fall_time_s", "base_pos_max_m",
+    cols = ["source", "motion", "executor", "surfaces", "completed", "fall_time_s", "base_pos_max_m",
             "joint_max_rad", "com_drift_max_m", "feet_slip_m", "hands_slip_m",
             "hands_ratio_max", "feet_fn_err_cf_rms_N", "hands_fn_err_cf_rms_N",
             "saturation_time_s", "unplanned_contact_time_s"]
@@ -425,7 +425,7 @@ def _results_md(df: pd.DataFrame, cdf: pd.DataFrame, summary: dict, files) -> st
     sw = df[df.condition != "nominal"]
     if len(sw):
         lines += ["## Sweeps (phase-gated surfaces)", "",
-                  to_markdown(sw[[c for c in ["motion", "executor", "condition", "completed",
+                  to_markdown(sw[[c for c in ["source", "motion", "executor", "condition", "completed",
                                              "fall_time_s", "base_pos_max_m", "feet_slip_m",
                                              "hands_slip_m"] if c in sw.columns]]), ""]
     lines += ["## Motions replayed", ""]
@@ -445,7 +445,7 @@ def _save(fig, ctx, what: str) -> None:
 
 def _figures(ctx, df: pd.DataFrame, traces: dict) -> None:
     # (1) tracking of the flexing motions (and any other traced motion with hands)
-    sel = [k for k in traces if not k[0].startswith("2d")] or list(traces)[:2]
+    sel = [k for k in traces if not k[0].startswith("motion_2d/")] or list(traces)[:2]
     if sel:
         motions = sorted({m for m, _ in sel})
         fig, axes = plt.subplots(len(motions), 2, figsize=(10, 2.6 * len(motions)),
