@@ -416,8 +416,8 @@ def _results_md(df: pd.DataFrame, cdf: pd.DataFrame, summary: dict, files) -> st
     for k, v in summary["item4"].items():
         lines.append(f"- **{k}**: {item4_sentence(v)}")
     lines += ["", "## Nominal runs (short table; every column in `results.csv`)", ""]
-    cols = ["source", "motion", "executor", "surfaces", "completed", "fall_time_s", "base_pos_max_m",
-            "joint_max_rad", "com_drift_max_m", "feet_slip_m", "hands_slip_m",
+    cols = ["source", "motion", "executor", "surfaces", "completed", "fall_time_s",
+            "base_pos_max_m", "joint_max_rad", "com_drift_max_m", "feet_slip_m", "hands_slip_m",
             "hands_ratio_max", "feet_fn_err_cf_rms_N", "hands_fn_err_cf_rms_N",
             "saturation_time_s", "unplanned_contact_time_s"]
     nom = df[df.condition == "nominal"]
@@ -425,9 +425,10 @@ def _results_md(df: pd.DataFrame, cdf: pd.DataFrame, summary: dict, files) -> st
     sw = df[df.condition != "nominal"]
     if len(sw):
         lines += ["## Sweeps (phase-gated surfaces)", "",
-                  to_markdown(sw[[c for c in ["source", "motion", "executor", "condition", "completed",
-                                             "fall_time_s", "base_pos_max_m", "feet_slip_m",
-                                             "hands_slip_m"] if c in sw.columns]]), ""]
+                  to_markdown(sw[[c for c in ["source", "motion", "executor", "condition",
+                                             "completed", "fall_time_s", "base_pos_max_m",
+                                             "feet_slip_m", "hands_slip_m"]
+                                 if c in sw.columns]]), ""]
     lines += ["## Motions replayed", ""]
     for src, p in files:
         lines.append(f"- `{p.relative_to(ROOT)}` ({src})")
