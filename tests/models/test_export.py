@@ -121,3 +121,38 @@ def test_write_urdf_refuses_a_directory(tmp_path):
         export.write_urdf(models.load("hrp2_2d"), tmp_path)
     p = export.write_urdf(models.load("hrp2_2d"), tmp_path / "hrp2_2d.urdf")
     assert pin.buildModelFromUrdf(str(p), _base.root_joint("planar")).nv == 9
+
+
+@pytest.mark.parametrize("name", ["hrp2", "talos"])
+def test_drake_loads_the_export(name):
+    """A second parser (Drake's, optional group peers): same mass matrix and gravity."""
+    pytest.importorskip("pydrake")
+    from pydrake.math import RigidTransform, RotationMatrix
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    robot = models.load(name)
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModelsFromString(export.to_urdf(robot), "urdf")
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    rng = np.random.default_rng(5)
+    d = robot.model.createData()
+    for _ in range(3):
+        q = robot.q0.copy()
+        q[6:] = rng.uniform(robot.lower, robot.upper)
+        q[3:6] = rng.uniform(-0.6, 0.6, 3)
+        R = _base.base_rotation(*q[3:6])
+        plant.SetFreeBodyPose(ctx, plant.GetBodyByName(export.root_link(robot)),
+                              RigidTransform(RotationMatrix(R), q[:3]))
+        S = np.zeros((plant.num_velocities(), robot.nv))  # Drake v = [ω_W, v_W, joints]
+        S[0:3, 3:6] = R @ _base.angular_rate_matrix(*q[3:6])
+        S[3:6, 0:3] = np.eye(3)
+        for i, n in enumerate(robot.joint_names):
+            j = plant.GetJointByName(n)
+            j.set_angle(ctx, q[6 + i])
+            S[j.velocity_start(), 6 + i] = 1.0
+        M = S.T @ plant.CalcMassMatrix(ctx) @ S
+        assert _rel(M, _sym(pin.crba(robot.model, d, q))) < 1e-9
+        g = -S.T @ plant.CalcGravityGeneralizedForces(ctx)
+        assert _rel(g, pin.computeGeneralizedGravity(robot.model, d, q)) < 1e-9
