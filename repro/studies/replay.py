@@ -62,11 +62,10 @@ FULL = {"sources": SOURCES, "executors": ["ff", "ff_pd", "wbqp"],
         "surfaces": ["phase-gated", "solid"],
         "sweeps": {"mu": [0.2, 0.45], "mass_scale": [0.95, 1.05], "delay_ms": [5, 10]},
         "sweep_executors": ["ff_pd", "wbqp"],
-        # motions swept (fnmatch on "<source>/<directory>"): the flexing motions of the
-        # paper's method and the 2D item-4 set (grid 13 / 49 samples, certified methods)
-        "sweep_motions": ["flexing/hrp2_taylor", "flexing_full/talos_taylor",
-                          "motion_2d/*grid_samples13", "motion_2d/*grid_samples49",
-                          "motion_2d/*chebyshev*", "motion_2d/*taylor_model*"],
+        # motions swept (fnmatch on "<source>/<directory>"): the HRP-2 flexing motion of
+        # the paper's method and the 2D item-4 pair (grid 13 samples, taylor_model)
+        "sweep_motions": ["flexing/hrp2_taylor", "motion_2d/*grid_samples13",
+                          "motion_2d/*taylor_model*"],
         "check_states": 10, "max_motions": None}
 NOMINAL = {**FULL, "sweeps": {}}
 QUICK = {**FULL, "sources": {"motion_2d": SOURCES["motion_2d"]},
