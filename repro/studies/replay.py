@@ -346,6 +346,10 @@ def _verdict(df: pd.DataFrame) -> dict:
                 "grid_plan_unilaterality_violation_N": [
                     float(x) for x in grid.plan_unilaterality_violation_N],
                 "grid_plan_drift_m": [float(x) for x in grid.plan_drift_m],
+                "grid_feet_slip_m": [float(x) for x in grid.get(
+                    "feet_slip_m", pd.Series(np.nan, index=grid.index))],
+                "grid_hands_slip_m": [float(x) for x in grid.get(
+                    "hands_slip_m", pd.Series(np.nan, index=grid.index))],
                 "certified_motions": cert.motion.tolist(),
                 "certified_fell": cert.fell.astype(bool).tolist(),
                 "certified_base_pos_max_m": [float(x) for x in cert.base_pos_max_m],
@@ -379,18 +383,30 @@ def item4_sentence(v: dict) -> str:
     """The item-4 answer of one (scenario, executor) entry of the summary, in words."""
     g_fell = [m for m, f in zip(v["grid_motions"], v["grid_fell"], strict=True) if f]
     c_fell = [m for m, f in zip(v["certified_motions"], v["certified_fell"], strict=True) if f]
+    def slip(feet, hands) -> str:
+        vals = [f"{w} {x * 1e3:.1f} mm" for w, x in (("feet", feet), ("hands", hands))
+                if np.isfinite(x)]
+        return f", sliding {', '.join(vals)}" if vals else ""
+
+    ng = len(v["grid_motions"])
+    nc = len(v["certified_motions"])
     parts = []
-    for m, f, t, e, fr, un in zip(v["grid_motions"], v["grid_fell"], v["grid_fall_time_s"],
-                                  v["grid_base_pos_max_m"],
-                                  v["grid_plan_friction_violation_N"],
-                                  v["grid_plan_unilaterality_violation_N"], strict=True):
-        what = f"falls at {t:.2f} s" if f else f"completes (max base error {e * 1e3:.0f} mm)"
+    for i, m in enumerate(v["grid_motions"]):
+        f, t, e = v["grid_fell"][i], v["grid_fall_time_s"][i], v["grid_base_pos_max_m"][i]
+        fr = v["grid_plan_friction_violation_N"][i]
+        un = v["grid_plan_unilaterality_violation_N"][i]
+        sl = slip(v.get("grid_feet_slip_m", [np.nan] * ng)[i],
+                  v.get("grid_hands_slip_m", [np.nan] * ng)[i])
+        what = f"falls at {t:.2f} s" if f else f"completes (max base error {e * 1e3:.0f} mm"
+        what += sl + ("" if f else ")")
         parts.append(f"{m.split('_', 1)[1]} (plan: friction {fr:.3g} N, unilaterality "
                      f"{un:.3g} N over the limits between samples) {what}")
-    cert = ", ".join(f"{m.split('_', 1)[1]} {'falls' if f else 'completes'} "
-                     f"(max base error {e * 1e3:.1f} mm)"
-                     for m, f, e in zip(v["certified_motions"], v["certified_fell"],
-                                        v["certified_base_pos_max_m"], strict=True))
+    cert = ", ".join(
+        f"{m.split('_', 1)[1]} {'falls' if v['certified_fell'][i] else 'completes'} (max "
+        f"base error {v['certified_base_pos_max_m'][i] * 1e3:.1f} mm"
+        + slip(v.get("certified_feet_slip_m", [np.nan] * nc)[i],
+               v.get("certified_hands_slip_m", [np.nan] * nc)[i]) + ")"
+        for i, m in enumerate(v["certified_motions"]))
     if g_fell and not c_fell:
         head = "yes: a grid motion falls where every certified motion completes"
     elif not g_fell and not c_fell:
