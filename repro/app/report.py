@@ -845,10 +845,14 @@ def physical_validation(r: Results) -> list[str]:
         out.append("- no 2D comparison in these results.")
     sol = nom[(nom.surfaces == "solid") & (nom.executor == "wbqp")]
     if len(sol):
-        hit = sol[sol.get("unplanned_contact_time_s", 0) > 0]
+        t = sol.get("unplanned_contact_time_s", pd.Series(0.0, index=sol.index))
+        hit = sol[t >= 0.02]
+        fell = int(sol.fell.astype(bool).sum())
+        med = float(hit.unplanned_contact_time_s.median()) if len(hit) else 0.0
         out += ["", f"With solid surfaces (a table or wall present during the approach), "
-                f"{len(hit)} of {len(sol)} QP runs touch the world where the plan has no "
-                "contact (the plans have no obstacle rows; issue 18 item 3)."]
+                f"{len(hit)} of {len(sol)} QP runs touch the world for 20 ms or more where "
+                f"the plan has no contact (median {g(med)} s), "
+                f"and {fell} fall: the plans have no obstacle rows (issue 18 item 3)."]
     for name, cap in ((f"{slug}_2d_methods.png", "max base error per 2D method and "
                        "executor (hatched: fell)"),
                       (f"{slug}_tracking.png", "flexing motions: base error and normal "
