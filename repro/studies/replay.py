@@ -523,25 +523,33 @@ def _figures(ctx, df: pd.DataFrame, traces: dict) -> None:
             ax.legend(fontsize=6, loc="upper left")
         fig.tight_layout()
         _save(fig, ctx, "2d_methods")
-    # (3) sweeps
+    _sweeps_figure(ctx, df)
+
+
+def _sweeps_figure(ctx, df: pd.DataFrame) -> None:
+    """Fraction of falls per condition, over the swept motions only (nominal included)."""
     sw = df[df.condition != "nominal"]
-    if len(sw):
-        fig, ax = plt.subplots(figsize=(9, 3.6))
-        conds = ["nominal", *sorted(sw.condition.unique())]
-        allr = df[(df.surfaces == "phase-gated") & df.executor.isin(sw.executor.unique())]
-        for e, mk in (("wbqp", "o"), ("ff_pd", "s")):
-            for cert, col in ((True, "tab:green"), (False, "tab:red")):
-                g = allr[(allr.executor == e) & (allr.method.isin(CERTIFIED) == cert)]
-                frac = [float(g[g.condition == c].fell.astype(bool).mean())
-                        if len(g[g.condition == c]) else np.nan for c in conds]
-                ax.plot(conds, frac, mk + "-", color=col,
-                        label=f"{e}, {'certified' if cert else 'other methods'}")
-        ax.set_ylabel("fraction of runs that fell")
-        ax.set_ylim(-0.05, 1.05)
-        ax.legend(fontsize=7)
-        ax.set_title("replay sweeps (phase-gated surfaces)")
-        fig.tight_layout()
-        _save(fig, ctx, "sweeps")
+    if not len(sw):
+        return
+    swept = set(zip(sw.source, sw.motion, strict=True))
+    conds = ["nominal", *sorted(sw.condition.unique())]
+    allr = df[(df.surfaces == "phase-gated") & df.executor.isin(sw.executor.unique())]
+    allr = allr[[(a, b) in swept for a, b in zip(allr.source, allr.motion, strict=True)]]
+    fig, ax = plt.subplots(figsize=(9, 3.6))
+    for e, mk in (("wbqp", "o"), ("ff_pd", "s")):
+        for cert, col in ((True, "tab:green"), (False, "tab:red")):
+            g = allr[(allr.executor == e) & (allr.method.isin(CERTIFIED) == cert)]
+            names = ", ".join(sorted({m.split("_", 1)[-1][:12] for m in g.motion}))
+            frac = [float(g[g.condition == c].fell.astype(bool).mean())
+                    if len(g[g.condition == c]) else np.nan for c in conds]
+            ax.plot(conds, frac, mk + "-", color=col,
+                    label=f"{e}, {'certified' if cert else 'other'} ({names})")
+    ax.set_ylabel("fraction of the swept runs that fell")
+    ax.set_ylim(-0.05, 1.05)
+    ax.legend(fontsize=6)
+    ax.set_title("replay sweeps, one factor at a time (phase-gated surfaces)")
+    fig.tight_layout()
+    _save(fig, ctx, "sweeps")
 
 
 def run(ctx) -> dict:
