@@ -36,7 +36,7 @@ LOCK_FILE = ROOT / "requirements.lock"
 #: records every installed distribution (:func:`all_package_versions`).
 PACKAGES = (
     "repro", "numpy", "scipy", "pin", "proxsuite", "osqp", "qpsolvers", "cvxpy", "casadi",
-    "clarabel", "daqp", "quadprog", "matplotlib", "pandas", "example-robot-data",
+    "clarabel", "daqp", "quadprog", "matplotlib", "pandas", "example-robot-data", "mujoco",
 )
 
 
