@@ -1,1 +1,116 @@
-"""scalars."""
+"""Generic scalars: Taylor jets, interval arithmetic, exact polynomials (the bottom layer).
+
+Modules, in dependency order (each imports only those before it):
+
+* :mod:`repro.scalars.intervals`: interval arithmetic with outward rounding
+  (:class:`Interval`);
+* :mod:`repro.scalars.coefficients`: the coefficient backends of the jets
+  (numpy floats, CasADi SX/MX, mpmath, ``Interval``) and their contract;
+* :mod:`repro.scalars.polynomials`: exact power-basis products, integrals,
+  derivatives;
+* :mod:`repro.scalars.jet`: the :class:`Jet` type (truncated Taylor series);
+* :mod:`repro.scalars.arrays`, :mod:`repro.scalars.arithmetic`,
+  :mod:`repro.scalars.elementary`, :mod:`repro.scalars.linalg`: lifting and
+  stacking, ``+ - * /``, elementary functions, linear algebra of jets;
+* :mod:`repro.scalars.costs`: representative costs;
+* :mod:`repro.scalars.taylor`: the public API of the jets in one namespace
+  (``from repro.scalars import taylor as tl; tl.sin(tl.Jet.variable(t0, 4))``).
+
+This package exports the jet API (the names of :mod:`repro.scalars.taylor`),
+:class:`Interval` and the polynomial helpers; the interval functions
+(``repro.scalars.intervals.sin``, ...) stay in their module, since their
+names are those of the jet functions.  Importing any module of the package
+runs this file, which imports every part: the numpy-protocol tables of
+:class:`Jet` (:data:`repro.scalars.jet.JET_UFUNCS`) are then complete.
+"""
+
+from repro.scalars import arithmetic, arrays, elementary, linalg  # noqa: F401 (registration)
+from repro.scalars.intervals import Interval
+from repro.scalars.polynomials import (
+    poly_antiderivative,
+    poly_derivative,
+    poly_eval,
+    poly_integral,
+    poly_mul,
+)
+from repro.scalars.taylor import (
+    COEFFICIENT_API,
+    COEFFICIENT_UFUNCS,
+    Jet,
+    acos,
+    asin,
+    asjet,
+    atan,
+    atan2,
+    concatenate,
+    cos,
+    cosh,
+    cross,
+    dot,
+    exp,
+    is_jet,
+    log,
+    matmul,
+    matvec,
+    measure_costs,
+    norm,
+    ones_like,
+    order_of,
+    power,
+    sin,
+    sincos,
+    sinh,
+    sqrt,
+    square,
+    stack,
+    sum,
+    sx_jet,
+    tan,
+    tanh,
+    to_casadi,
+    zeros_like,
+)
+
+__all__ = [
+    "COEFFICIENT_API",
+    "COEFFICIENT_UFUNCS",
+    "Interval",
+    "Jet",
+    "acos",
+    "asin",
+    "asjet",
+    "atan",
+    "atan2",
+    "concatenate",
+    "cos",
+    "cosh",
+    "cross",
+    "dot",
+    "exp",
+    "is_jet",
+    "log",
+    "matmul",
+    "matvec",
+    "measure_costs",
+    "norm",
+    "ones_like",
+    "order_of",
+    "poly_antiderivative",
+    "poly_derivative",
+    "poly_eval",
+    "poly_integral",
+    "poly_mul",
+    "power",
+    "sin",
+    "sincos",
+    "sinh",
+    "sqrt",
+    "square",
+    "stack",
+    "sum",
+    "sx_jet",
+    "tan",
+    "tanh",
+    "to_casadi",
+    "zeros_like",
+]

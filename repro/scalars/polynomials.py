@@ -1,12 +1,12 @@
 """Exact polynomial helpers in the power basis, over generic coefficients.
 
 A polynomial p(τ) = Σ_k a_k τ^k is stored as a coefficient array whose axis
-``axis`` (default 0, the convention of :attr:`repro.scalars.taylor.Jet.coefficients`)
+``axis`` (default 0, the convention of :attr:`repro.scalars.jet.Jet.coefficients`)
 is the degree; every other axis is a batch axis (broadcast like numpy).  Use
 ``axis=-1`` for the degree-last layout (``numpy.polynomial.polynomial``
 order, batch on the leading axes).
 
-Unlike the truncated arithmetic of :class:`repro.scalars.taylor.Jet`, these are exact:
+Unlike the truncated arithmetic of :class:`repro.scalars.jet.Jet`, these are exact:
 the product of degrees n and m has degree n + m (needed for exact quantities
 such as ∫Γ(τ)² dτ over an interval, or μ²F_n² − ‖F_t‖² from force jets), and
 the integral over ``[lo, hi]`` of local time [s] is exact.
@@ -14,7 +14,7 @@ the integral over ``[lo, hi]`` of local time [s] is exact.
 The coefficients may be numpy floats, numpy object arrays of CasADi SX
 scalars (or mpmath numbers), or ``repro.scalars.intervals.Interval`` arrays: only
 ``+ - * /``, basic indexing and the numpy functions of
-:data:`repro.scalars.taylor.COEFFICIENT_API` are used (here: concatenate, sum,
+:data:`repro.scalars.coefficients.COEFFICIENT_API` are used (here: concatenate, sum,
 moveaxis, reshape, expand_dims).
 """
 
@@ -25,18 +25,15 @@ from typing import Any
 import numpy as np
 
 from repro.errors import InputError
+from repro.scalars.coefficients import as_value
 
 __all__ = ["poly_antiderivative", "poly_derivative", "poly_eval", "poly_integral", "poly_mul"]
 
 
 def _as_coeffs(a: Any, name: str) -> Any:
-    from repro.scalars.taylor import Jet, _as_value
-
-    if isinstance(a, Jet):
-        return a.coefficients
     if isinstance(a, (list, tuple)):
         a = np.asarray(a, dtype=float)
-    v = _as_value(a)
+    v = as_value(a)
     if len(getattr(v, "shape", ())) < 1 or v.shape[0] < 1:
         raise InputError(f"{name}: expected a coefficient array with a degree axis")
     if isinstance(v, np.ndarray) and v.dtype.kind == "f" and not np.all(np.isfinite(v)):
@@ -65,9 +62,7 @@ def _align(a: Any, nd: int) -> Any:
 
 def _row_value(x: Any, nd: int) -> Any:
     """A numeric/symbolic scalar or array as a row (1, ...) aligned to nd axes."""
-    from repro.scalars.taylor import _as_value
-
-    v = _as_value(x)
+    v = as_value(x)
     v = np.expand_dims(v, 0)
     return _align(v, nd)
 
@@ -76,8 +71,9 @@ def poly_mul(a: Any, b: Any, axis: int = 0) -> Any:
     """Exact product: coefficients of degree ``n + m`` (n + m + 1 entries).
 
     Args:
-        a: coefficients, degree on ``axis`` (or a Jet).
-        b: coefficients, degree on ``axis`` (or a Jet); other axes broadcast.
+        a: coefficients, degree on ``axis`` (a jet's are ``jet.coefficients``;
+            :meth:`repro.scalars.jet.Jet.full_product` multiplies jets).
+        b: coefficients, degree on ``axis``; other axes broadcast.
         axis: the degree axis of both inputs and of the result.
     """
     a, b = _as_coeffs(a, "a"), _as_coeffs(b, "b")
@@ -103,9 +99,7 @@ def poly_eval(a: Any, tau: Any, axis: int = 0) -> Any:
     ``tau`` broadcasts with the batch shape."""
     a = _as_coeffs(a, "a")
     A = _to_front(a, axis, "a")
-    from repro.scalars.taylor import _as_value
-
-    t = _as_value(tau)
+    t = as_value(tau)
     nd = max(len(A.shape) - 1, len(getattr(t, "shape", ())))
     A = _align(A, nd)
     n = A.shape[0] - 1
@@ -149,9 +143,7 @@ def poly_integral(a: Any, lo: Any, hi: Any, axis: int = 0) -> Any:
     """
     a = _as_coeffs(a, "a")
     A = _to_front(a, axis, "a")
-    from repro.scalars.taylor import _as_value
-
-    lo, hi = _as_value(lo), _as_value(hi)
+    lo, hi = as_value(lo), as_value(hi)
     nd = max(len(A.shape) - 1, len(getattr(lo, "shape", ())), len(getattr(hi, "shape", ())))
     A = _align(A, nd)
     n = A.shape[0] - 1

@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 
 from repro.errors import DomainError, InputError
 from repro.scalars import taylor as T
+from repro.scalars.coefficients import as_value
 from repro.scalars.polynomials import (
     poly_antiderivative,
     poly_derivative,
@@ -783,7 +784,7 @@ def test_casadi_backends_on_the_full_workload(kind):
     coefficients and agrees with the numpy backend."""
     order = 3
     t0 = getattr(ca, kind).sym("t0", 2)
-    jet = _protocol_workload(Jet.variable(T._as_value(t0), order))
+    jet = _protocol_workload(Jet.variable(as_value(t0), order))
     f = ca.Function("w", [t0], [T.to_casadi(jet)])
     for tv in ([0.1, 0.4], [-0.3, 0.2]):
         ref = _protocol_workload(Jet.variable(np.array(tv), order))
