@@ -43,9 +43,11 @@ from __future__ import annotations
 
 from functools import lru_cache
 from math import comb
+from typing import Any
 
 import numpy as np
 
+from repro.bounds.arguments import check_order
 from repro.errors import InputError
 
 __all__ = [
@@ -66,13 +68,7 @@ __all__ = [
 
 # --------------------------------------------------------------------------- helpers
 
-def _check_order(order) -> int:
-    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
-        raise InputError(f"order must be a non-negative integer, got {order!r}")
-    return int(order)
-
-
-def _resolve_interval(dt, interval):
+def _resolve_interval(dt: Any, interval: Any) -> tuple[np.ndarray, np.ndarray]:
     """(lo, hi) of local time [s] from ``dt`` or ``interval``; arrays allowed (batch)."""
     if interval is None:
         if dt is None:
@@ -128,7 +124,7 @@ def _exact_unit_matrices(order: int, alpha: float) -> tuple[np.ndarray, np.ndarr
     return N, Ninv
 
 
-def _scaled_matrix(order: int, lo, hi, inverse: bool) -> np.ndarray:
+def _scaled_matrix(order: int, lo: Any, hi: Any, inverse: bool) -> np.ndarray:
     """B^-1 (or B with ``inverse``) for intervals [lo, hi] (arrays broadcast: batch)."""
     lo, hi = np.broadcast_arrays(np.asarray(lo, dtype=float), np.asarray(hi, dtype=float))
     w = hi - lo
@@ -142,7 +138,7 @@ def _scaled_matrix(order: int, lo, hi, inverse: bool) -> np.ndarray:
     return np.power(w[..., None, None], k[:, None]) * base
 
 
-def conversion_matrix(order: int, dt=None, *, interval=None) -> np.ndarray:
+def conversion_matrix(order: int, dt: Any = None, *, interval: Any = None) -> np.ndarray:
     """The matrix B^-1 of Eq. 4 in closed form: ``p = a @ conversion_matrix(n, dt)``.
 
     Args:
@@ -153,12 +149,12 @@ def conversion_matrix(order: int, dt=None, *, interval=None) -> np.ndarray:
     Returns:
         Array of shape ``(*batch, n + 1, n + 1)``.
     """
-    n = _check_order(order)
+    n = check_order(order)
     lo, hi = _resolve_interval(dt, interval)
     return _scaled_matrix(n, lo, hi, inverse=False)
 
 
-def bernstein_matrix(order: int, dt=None, *, interval=None) -> np.ndarray:
+def bernstein_matrix(order: int, dt: Any = None, *, interval: Any = None) -> np.ndarray:
     """The matrix B of Eq. 3: f(τ) = p @ B @ [1, τ, ..., τ^n] on τ in [0, dt].
 
     Row i holds the power coefficients (in τ [s]) of the Bernstein basis
@@ -172,12 +168,12 @@ def bernstein_matrix(order: int, dt=None, *, interval=None) -> np.ndarray:
     Returns:
         Array of shape ``(*batch, n + 1, n + 1)``.
     """
-    n = _check_order(order)
+    n = check_order(order)
     lo, hi = _resolve_interval(dt, interval)
     return _scaled_matrix(n, lo, hi, inverse=True)
 
 
-def _as_coefficients(a, name: str = "a"):
+def _as_coefficients(a: Any, name: str = "a") -> np.ndarray:
     if isinstance(a, np.ndarray) and a.dtype == object:
         arr = a
     else:
@@ -193,14 +189,14 @@ def _as_coefficients(a, name: str = "a"):
     return arr
 
 
-def _apply(a, m):
+def _apply(a: np.ndarray, m: np.ndarray) -> np.ndarray:
     """a[..., k] @ m[..., k, j] with broadcasting of batch axes (object-safe)."""
     if m.ndim == 2:
         return a @ m
     return (a[..., None, :] @ m)[..., 0, :]
 
 
-def power_to_bernstein(a, dt=None, *, interval=None) -> np.ndarray:
+def power_to_bernstein(a: Any, dt: Any = None, *, interval: Any = None) -> np.ndarray:
     """Bernstein coefficients p = a B^-1 (Eq. 4) of a polynomial in local time τ [s].
 
     Args:
@@ -218,13 +214,13 @@ def power_to_bernstein(a, dt=None, *, interval=None) -> np.ndarray:
     return _apply(a, conversion_matrix(a.shape[-1] - 1, dt, interval=interval))
 
 
-def bernstein_to_power(p, dt=None, *, interval=None) -> np.ndarray:
+def bernstein_to_power(p: Any, dt: Any = None, *, interval: Any = None) -> np.ndarray:
     """Inverse of :func:`power_to_bernstein`: power coefficients in τ [s] from p."""
     p = _as_coefficients(p, "p")
     return _apply(p, bernstein_matrix(p.shape[-1] - 1, dt, interval=interval))
 
 
-def from_jet(coefficients) -> np.ndarray:
+def from_jet(coefficients: Any) -> np.ndarray:
     """Glue for :class:`repro.scalars.taylor.Jet`: move the degree axis 0 to the last axis.
 
     Accepts a ``Jet`` (uses ``.coefficients``) or a coefficient array of shape
@@ -237,7 +233,7 @@ def from_jet(coefficients) -> np.ndarray:
 
 # --------------------------------------------------------------------------- Bernstein-side tools
 
-def de_casteljau_split(p, s: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+def de_casteljau_split(p: Any, s: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
     """Split Bernstein coefficients at the fraction ``s`` of the interval (de Casteljau).
 
     Args:
@@ -262,7 +258,7 @@ def de_casteljau_split(p, s: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
     return np.stack(left, axis=-1), np.stack(right[::-1], axis=-1)
 
 
-def subdivide(p, pieces: int) -> np.ndarray:
+def subdivide(p: Any, pieces: int) -> np.ndarray:
     """Bernstein coefficients on ``pieces`` equal sub-intervals (repeated de Casteljau).
 
     Returns:
@@ -280,7 +276,7 @@ def subdivide(p, pieces: int) -> np.ndarray:
     return np.stack(out, axis=0)
 
 
-def elevate_degree(p, r: int = 1) -> np.ndarray:
+def elevate_degree(p: Any, r: int = 1) -> np.ndarray:
     """Degree elevation by ``r``: the same polynomial in the degree n + r Bernstein basis.
 
     p'_i = Σ_j C(n, j) C(r, i - j) / C(n + r, i) p_j.  The new coefficients are
@@ -299,7 +295,8 @@ def elevate_degree(p, r: int = 1) -> np.ndarray:
     return p @ e
 
 
-def control_points(p, dt=None, *, interval=None) -> tuple[np.ndarray, np.ndarray]:
+def control_points(p: Any, dt: Any = None, *,
+                   interval: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """Control polygon (τ_i, p_i) with τ_i = lo + i w / n [s] (for plots)."""
     p = _as_coefficients(p, "p")
     lo, hi = _resolve_interval(dt, interval)
@@ -309,7 +306,8 @@ def control_points(p, dt=None, *, interval=None) -> tuple[np.ndarray, np.ndarray
     return tau, p
 
 
-def evaluate_bernstein(p, tau, dt=None, *, interval=None) -> np.ndarray:
+def evaluate_bernstein(p: Any, tau: Any, dt: Any = None, *,
+                       interval: Any = None) -> np.ndarray:
     """Value of the Bernstein form at local times ``tau`` [s] (de Casteljau, stable).
 
     ``p`` has shape ``(..., n + 1)``; ``tau`` broadcasts against ``p.shape[:-1]``.
@@ -324,7 +322,7 @@ def evaluate_bernstein(p, tau, dt=None, *, interval=None) -> np.ndarray:
     return work[..., 0]
 
 
-def enclosure(a, dt=None, *, interval=None, subdivisions: int = 1,
+def enclosure(a: Any, dt: Any = None, *, interval: Any = None, subdivisions: int = 1,
               elevate: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Bounds of a polynomial over a local-time interval (Eq. 5), optionally tightened.
 
@@ -357,7 +355,8 @@ def enclosure(a, dt=None, *, interval=None, subdivisions: int = 1,
 
 # --------------------------------------------------------------------------- Eq. 6
 
-def eq6_residuals(a, value, n_e: int | None = None, dt: float | None = None) -> np.ndarray:
+def eq6_residuals(a: Any, value: Any, n_e: int | None = None,
+                  dt: float | None = None) -> np.ndarray:
     """Residuals of the equality constraints of Eq. 6: a_0 - C and a_i for 1 <= i <= N_e.
 
     A quantity (e.g. a contact point's coordinate) is constant on an interval

@@ -36,147 +36,39 @@ contact switch: a jet of a B-spline is exact only inside one knot span).
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 from numpy.polynomial import chebyshev as npcheb
 
 from repro.bounds import bernstein
+from repro.bounds.arguments import (
+    check_count,
+    check_duration,
+    check_expansion,
+    check_intervals,
+    check_order,
+    limits,
+    make_edges,
+)
+from repro.bounds.functions import TimeFunction, float_values, jet_coefficients
 from repro.errors import InputError
+from repro.scalars.jet import Jet
 
 __all__ = [
+    "ChebyshevBernstein",
     "Evaluator",
     "GridSampling",
     "TaylorBernstein",
-    "ChebyshevBernstein",
-    "make_edges",
-    "check_duration",
 ]
 
 
 # --------------------------------------------------------------------------- shared helpers
 
-def check_duration(duration) -> float:
-    """Validate a time span [s]: a positive finite float."""
-    try:
-        d = float(duration)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"duration must be a positive time [s], got {duration!r}") from exc
-    if not np.isfinite(d) or d <= 0:
-        raise InputError(f"duration must be a positive finite time [s], got {duration!r}")
-    return d
-
-
-def _check_intervals(intervals):
-    if isinstance(intervals, bool):
-        raise InputError(f"intervals must be an int or an array of edges, got {intervals!r}")
-    if isinstance(intervals, (int, np.integer)):
-        if intervals < 1:
-            raise InputError(f"intervals must be >= 1, got {intervals!r}")
-        return int(intervals)
-    try:
-        e = np.asarray(intervals, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"intervals must be an int or an array of edges [s], "
-                         f"got {intervals!r}") from exc
-    if e.ndim != 1 or e.size < 2:
-        raise InputError("intervals (edges) must be a 1-D array of at least 2 edges [s]")
-    if not np.all(np.isfinite(e)):
-        raise InputError("intervals (edges) must be finite")
-    if np.any(np.diff(e) <= 0):
-        raise InputError("intervals (edges) must be strictly increasing")
-    if e[0] != 0.0:
-        raise InputError(f"intervals (edges) must start at 0, got {e[0]!r}")
-    return e
-
-
-def make_edges(intervals, duration: float) -> np.ndarray:
-    """Interval edges [s] from an int (uniform) or explicit edges.
-
-    Raises:
-        InputError: explicit edges not starting at 0, not ending at ``duration``
-            (relative tolerance 1e-12), not strictly increasing, or a bad count.
-    """
-    d = check_duration(duration)
-    iv = _check_intervals(intervals)
-    if isinstance(iv, int):
-        return np.linspace(0.0, d, iv + 1)
-    if abs(iv[-1] - d) > 1e-12 * d:
-        raise InputError(f"intervals (edges) must end at duration={d!r}, got {iv[-1]!r}")
-    e = iv.copy()
-    e[-1] = d
-    return e
-
-
-def _check_order(order, name: str = "order") -> int:
-    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
-        raise InputError(f"{name} must be a non-negative integer, got {order!r}")
-    return int(order)
-
-
-def _as_values(v, m: int, what: str) -> np.ndarray:
-    """f's output on m sample times -> float array (m, dim)."""
-    arr = np.asarray(v, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full((m,), float(arr))
-    if arr.ndim > 2 or arr.shape[0] != m:
-        raise InputError(f"f must return shape (m, dim) or (m,) with m={m} ({what}); "
-                         f"got shape {arr.shape}")
-    if arr.ndim == 1:
-        arr = arr[:, None]
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"f returned non-finite values ({what})")
-    return arr
-
-
-def _jet_class():
-    from repro.scalars.taylor import (
-        Jet,  # imported lazily: repro.scalars.taylor is a sibling component
-    )
-    return Jet
-
-
-def _jet_coefficients(out, m: int, order: int) -> np.ndarray:
-    """f's output on a time jet of shape (m,) -> coefficients (m, dim, order + 1)."""
-    Jet = _jet_class()
-    if isinstance(out, Jet):
-        c = out.coefficients
-        if c.shape[0] != order + 1:
-            raise InputError(f"f returned a jet of order {c.shape[0] - 1}, expected {order}")
-        if c.ndim > 3 or c.ndim < 2 or c.shape[1] != m:
-            raise InputError(f"f must return a jet of shape (m, dim) or (m,) with m={m}; "
-                             f"got shape {c.shape[1:]}")
-        if c.ndim == 2:
-            c = c[:, :, None]
-        c = np.moveaxis(c, 0, -1)
-    else:
-        c0 = _as_values(out, m, "constant output on a jet")
-        c = np.zeros(c0.shape + (order + 1,))
-        c[..., 0] = c0
-    if c.dtype != object and not np.all(np.isfinite(c)):
-        raise InputError("f returned non-finite Taylor coefficients")
-    return c
-
-
-def _limits(lower, upper, dim: int):
-    def one(x, name):
-        if x is None:
-            return None
-        arr = np.asarray(x, dtype=float)
-        if arr.ndim > 1 or (arr.ndim == 1 and arr.shape[0] not in (1, dim)):
-            raise InputError(f"{name} must be a scalar or a ({dim},) array, got shape {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            raise InputError(f"{name} must be finite (use None to leave a side unconstrained)")
-        return np.broadcast_to(arr, (dim,))
-    lo, hi = one(lower, "lower"), one(upper, "upper")
-    if lo is None and hi is None:
-        raise InputError("give at least one of lower, upper")
-    if lo is not None and hi is not None and np.any(lo > hi):
-        raise InputError("lower must not exceed upper")
-    return lo, hi
-
-
-def _stack_constraints(p, lo, hi) -> np.ndarray:
+def _stack_constraints(p: np.ndarray, lo: np.ndarray | None,
+                       hi: np.ndarray | None) -> np.ndarray:
     """[(p - upper).ravel(), (lower - p).ravel()] with p (n, dim, k) or (n, dim)."""
     ex = (slice(None),) + (None,) * (p.ndim - 2) if p.ndim > 2 else (slice(None),)
     parts = []
@@ -189,9 +81,11 @@ def _stack_constraints(p, lo, hi) -> np.ndarray:
 
 # --------------------------------------------------------------------------- base class
 
-class Evaluator:
-    """Common interface (see the module docstring).  Subclasses define
-    :meth:`bounds` and :meth:`constraint_values`."""
+class Evaluator(ABC):
+    """Common interface of the continuous-constraint evaluators (see the module docstring).
+
+    Subclasses define :meth:`bounds` and :meth:`constraint_values`.
+    """
 
     name: str = "evaluator"
     last_calls: int = 0
@@ -208,15 +102,18 @@ class Evaluator:
 
     jet_order: int = 0
 
-    def params(self) -> dict:
+    def params(self) -> dict[str, Any]:
         """Parameters of the evaluator (for tables)."""
         return {}
 
-    def bounds(self, f, duration: float) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover
-        raise NotImplementedError
+    @abstractmethod
+    def bounds(self, f: TimeFunction, duration: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(lo, hi)`` of f on each interval of ``[0, duration]``, each ``(n_intervals, dim)``."""
 
-    def constraint_values(self, f, duration: float, lower=None, upper=None) -> np.ndarray:
-        raise NotImplementedError  # pragma: no cover
+    @abstractmethod
+    def constraint_values(self, f: TimeFunction, duration: float, lower: Any = None,
+                          upper: Any = None) -> np.ndarray:
+        """The 1-D constraint vector ``g <= 0`` of ``lower <= f <= upper`` (module docstring)."""
 
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self.params().items())
@@ -240,42 +137,47 @@ class GridSampling(Evaluator):
 
     name = "grid"
 
-    def __init__(self, n_samples: int):
-        if isinstance(n_samples, bool) or not isinstance(n_samples, (int, np.integer)) \
-                or n_samples < 2:
-            raise InputError(f"n_samples must be an integer >= 2, got {n_samples!r}")
-        self.n_samples = int(n_samples)
+    def __init__(self, n_samples: int) -> None:
+        self.n_samples = check_count(n_samples, "n_samples", 2)
 
     @property
     def function_evaluations(self) -> int:
+        """Point evaluations of f per call: ``n_samples``."""
         return self.n_samples
 
-    def params(self) -> dict:
+    def params(self) -> dict[str, Any]:
+        """``{"n_samples": ...}``."""
         return {"n_samples": self.n_samples}
 
     def times(self, duration: float) -> np.ndarray:
         """The sample times [s], shape ``(n_samples,)``."""
         return np.linspace(0.0, check_duration(duration), self.n_samples)
 
-    def samples(self, f, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    def samples(self, f: TimeFunction, duration: float) -> tuple[np.ndarray, np.ndarray]:
         """(times [s] ``(n_samples,)``, values ``(n_samples, dim)``)."""
         t = self.times(duration)
         self.last_calls = 1
-        return t, _as_values(f(t), t.size, "grid samples")
+        return t, float_values(f(t), t.size, "grid samples")
 
-    def bounds(self, f, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    def bounds(self, f: TimeFunction, duration: float) -> tuple[np.ndarray, np.ndarray]:
+        """Min and max of consecutive samples, each ``(n_samples - 1, dim)`` (not a bound of f)."""
         _, v = self.samples(f, duration)
         return np.minimum(v[:-1], v[1:]), np.maximum(v[:-1], v[1:])
 
-    def constraint_values(self, f, duration: float, lower=None, upper=None) -> np.ndarray:
+    def constraint_values(self, f: TimeFunction, duration: float, lower: Any = None,
+                          upper: Any = None) -> np.ndarray:
+        """Sample values minus the limits, ``[(v - upper).ravel(), (lower - v).ravel()]``.
+
+        Symbolic (object array) samples go through unchanged.
+        """
         t = self.times(duration)
         self.last_calls = 1
         out = f(t)
         if isinstance(out, np.ndarray) and out.dtype == object:
             v = out if out.ndim == 2 else out[:, None]
         else:
-            v = _as_values(out, t.size, "grid samples")
-        lo, hi = _limits(lower, upper, v.shape[1])
+            v = float_values(out, t.size, "grid samples")
+        lo, hi = limits(lower, upper, v.shape[1])
         return _stack_constraints(v, lo, hi)
 
 
@@ -284,14 +186,12 @@ class GridSampling(Evaluator):
 class _BernsteinEvaluator(Evaluator):
     """Shared part: per-interval Bernstein coefficients -> bounds / constraints."""
 
-    def __init__(self, order: int, intervals, subdivisions: int = 1, elevate: int = 0):
-        self.order = _check_order(order)
-        self.intervals = _check_intervals(intervals)
-        if isinstance(subdivisions, bool) or not isinstance(subdivisions, (int, np.integer)) \
-                or subdivisions < 1:
-            raise InputError(f"subdivisions must be an integer >= 1, got {subdivisions!r}")
-        self.subdivisions = int(subdivisions)
-        self.elevate = _check_order(elevate, "elevate")
+    def __init__(self, order: int, intervals: Any, subdivisions: int = 1,
+                 elevate: int = 0) -> None:
+        self.order = check_order(order)
+        self.intervals = check_intervals(intervals)
+        self.subdivisions = check_count(subdivisions, "subdivisions")
+        self.elevate = check_order(elevate, "elevate")
 
     def n_intervals(self) -> int:
         """Number of intervals."""
@@ -303,9 +203,9 @@ class _BernsteinEvaluator(Evaluator):
         """Interval edges [s], shape ``(n_intervals + 1,)``."""
         return make_edges(self.intervals, duration)
 
-    def bernstein_coefficients(self, f, duration: float) -> np.ndarray:  # pragma: no cover
+    @abstractmethod
+    def bernstein_coefficients(self, f: TimeFunction, duration: float) -> np.ndarray:
         """Bernstein coefficients per interval, ``(n_intervals, dim, order + 1)``."""
-        raise NotImplementedError
 
     def _bounds_from_p(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if p.dtype == object:
@@ -317,24 +217,28 @@ class _BernsteinEvaluator(Evaluator):
             return p.min(axis=(0, -1)), p.max(axis=(0, -1))
         return p.min(axis=-1), p.max(axis=-1)
 
-    def bounds(self, f, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    def bounds(self, f: TimeFunction, duration: float) -> tuple[np.ndarray, np.ndarray]:
+        """Min and max of the Bernstein coefficients per interval, each ``(n_intervals, dim)``."""
         return self._bounds_from_p(self.bernstein_coefficients(f, duration))
 
-    def constraint_values(self, f, duration: float, lower=None, upper=None) -> np.ndarray:
+    def constraint_values(self, f: TimeFunction, duration: float, lower: Any = None,
+                          upper: Any = None) -> np.ndarray:
+        """Every Bernstein coefficient minus its limit (module docstring; smooth in f)."""
         return self._constraints_from_p(self.bernstein_coefficients(f, duration), lower, upper)
 
-    def _constraints_from_p(self, p, lower, upper) -> np.ndarray:
+    def _constraints_from_p(self, p: np.ndarray, lower: Any, upper: Any) -> np.ndarray:
         p = bernstein.elevate_degree(p, self.elevate) if self.elevate else p
         if self.subdivisions > 1:
             # (pieces, n, dim, k) -> (n * pieces, dim, k): pieces of interval i are consecutive
             p = np.moveaxis(bernstein.subdivide(p, self.subdivisions), 0, 1)
             p = p.reshape(p.shape[0] * p.shape[1], *p.shape[2:])
-        lo, hi = _limits(lower, upper, p.shape[1])
+        lo, hi = limits(lower, upper, p.shape[1])
         return _stack_constraints(p, lo, hi)
 
-    def params(self) -> dict:
+    def params(self) -> dict[str, Any]:
+        """Order, intervals (a count or ``edges[n]``), and subdivisions / elevation if used."""
         iv = self.intervals if isinstance(self.intervals, int) else f"edges[{self.n_intervals()}]"
-        d = {"order": self.order, "intervals": iv}
+        d: dict[str, Any] = {"order": self.order, "intervals": iv}
         if self.subdivisions > 1:
             d["subdivisions"] = self.subdivisions
         if self.elevate:
@@ -369,23 +273,24 @@ class TaylorBernstein(_BernsteinEvaluator):
 
     name = "taylor"
 
-    def __init__(self, order: int, intervals, expansion: str = "start",
-                 subdivisions: int = 1, elevate: int = 0):
+    def __init__(self, order: int, intervals: Any, expansion: str = "start",
+                 subdivisions: int = 1, elevate: int = 0) -> None:
         super().__init__(order, intervals, subdivisions, elevate)
-        if expansion not in ("start", "mid"):
-            raise InputError(f"expansion must be 'start' or 'mid', got {expansion!r}")
-        self.expansion = expansion
-        self._cache: tuple | None = None
+        self.expansion = check_expansion(expansion)
+        self._cache: tuple[tuple[float, int], np.ndarray, np.ndarray] | None = None
 
     @property
     def jet_evaluations(self) -> int:
+        """Jet evaluations of f per call: one time jet per interval."""
         return self.n_intervals()
 
     @property
     def jet_order(self) -> int:  # type: ignore[override]
+        """Order of the time jets: ``order``."""
         return self.order
 
-    def params(self) -> dict:
+    def params(self) -> dict[str, Any]:
+        """As the Bernstein evaluators, plus ``expansion``."""
         return {**super().params(), "expansion": self.expansion}
 
     def expansion_points(self, duration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -396,7 +301,7 @@ class TaylorBernstein(_BernsteinEvaluator):
             return e[:-1], np.zeros_like(dt), dt
         return 0.5 * (e[:-1] + e[1:]), -0.5 * dt, 0.5 * dt
 
-    def _matrix(self, duration: float):
+    def _matrix(self, duration: float) -> tuple[np.ndarray, np.ndarray]:
         key = (float(duration), self.order)
         if self._cache is None or self._cache[0] != key:
             t0, lo, hi = self.expansion_points(duration)
@@ -408,15 +313,15 @@ class TaylorBernstein(_BernsteinEvaluator):
             self._cache = (key, t0, m)
         return self._cache[1], self._cache[2]
 
-    def taylor_coefficients(self, f, duration: float) -> np.ndarray:
+    def taylor_coefficients(self, f: TimeFunction, duration: float) -> np.ndarray:
         """Taylor coefficients in local time τ [s], ``(n_intervals, dim, order + 1)``."""
         t0, _ = self._matrix(check_duration(duration))
-        Jet = _jet_class()
         t = Jet.variable(t0, self.order)
         self.last_calls = 1
-        return _jet_coefficients(f(t), t0.size, self.order)
+        return jet_coefficients(f(t), t0.size, self.order)
 
-    def bernstein_coefficients(self, f, duration: float) -> np.ndarray:
+    def bernstein_coefficients(self, f: TimeFunction, duration: float) -> np.ndarray:
+        """Bernstein coefficients of the Taylor polynomials, ``(n_intervals, dim, order + 1)``."""
         a = self.taylor_coefficients(f, duration)
         _, m = self._matrix(float(duration))
         if m.ndim == 2:
@@ -475,6 +380,7 @@ class ChebyshevBernstein(_BernsteinEvaluator):
 
     @property
     def function_evaluations(self) -> int:
+        """Point evaluations of f per call: ``order + 1`` nodes per interval."""
         return self.n_intervals() * (self.order + 1)
 
     def nodes(self, duration: float) -> np.ndarray:
@@ -485,7 +391,7 @@ class ChebyshevBernstein(_BernsteinEvaluator):
         half = 0.5 * np.diff(e)
         return mid[:, None] + half[:, None] * u[None, :]
 
-    def from_values(self, values) -> np.ndarray:
+    def from_values(self, values: Any) -> np.ndarray:
         """Bernstein coefficients ``(n_intervals, dim, order + 1)`` from values at :meth:`nodes`.
 
         Args:
@@ -510,18 +416,20 @@ class ChebyshevBernstein(_BernsteinEvaluator):
         _, m = _chebyshev_unit(self.order)
         return np.swapaxes(v, 1, 2) @ m
 
-    def bernstein_coefficients(self, f, duration: float) -> np.ndarray:
+    def bernstein_coefficients(self, f: TimeFunction, duration: float) -> np.ndarray:
+        """Bernstein coefficients of the interpolants, ``(n_intervals, dim, order + 1)``."""
         t = self.nodes(duration)
         self.last_calls = 1
         out = f(t.reshape(-1))
         if isinstance(out, np.ndarray) and out.dtype == object:
             return self.from_values(out)
-        return self.from_values(_as_values(out, t.size, "Chebyshev nodes"))
+        return self.from_values(float_values(out, t.size, "Chebyshev nodes"))
 
-    def bounds_from_values(self, values) -> tuple[np.ndarray, np.ndarray]:
+    def bounds_from_values(self, values: Any) -> tuple[np.ndarray, np.ndarray]:
         """Bounds ``(n_intervals, dim)`` from values at :meth:`nodes`."""
         return self._bounds_from_p(self.from_values(values))
 
-    def constraint_values_from_values(self, values, lower=None, upper=None) -> np.ndarray:
+    def constraint_values_from_values(self, values: Any, lower: Any = None,
+                                      upper: Any = None) -> np.ndarray:
         """Constraint vector (g <= 0) from values at :meth:`nodes`."""
         return self._constraints_from_p(self.from_values(values), lower, upper)

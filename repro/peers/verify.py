@@ -113,7 +113,7 @@ def dense_torques(prob: PeerProblem, P: np.ndarray, rate: float = 10_000.0):
 def torque_function(prob: PeerProblem, P: np.ndarray):
     """τ(t) [N·m] as a function of a time batch (floats, float jets, interval jets):
     the generic RNEA of :mod:`repro.dynamics` on :func:`repro.bounds.spline_of_time`."""
-    from repro.bounds.taylor_model import spline_of_time
+    from repro.bounds import spline_of_time
     from repro.dynamics import rnea
 
     q_of_t = spline_of_time(prob.spline, np.asarray(P, dtype=float), 2)

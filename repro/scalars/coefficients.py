@@ -107,7 +107,8 @@ COEFFICIENT_UFUNCS: tuple[str, ...] = (
 )
 
 #: CasADi's matrix types (a raw CasADi value, not an object array of scalars).
-CASADI_TYPES: tuple[type, ...] = (casadi.SX, casadi.MX, casadi.DM)
+CASADI_TYPES: tuple[type[casadi.SX], type[casadi.MX], type[casadi.DM]] = (
+    casadi.SX, casadi.MX, casadi.DM)
 
 
 def mpmath_types() -> tuple[type, ...]:

@@ -340,8 +340,9 @@ def cosh(x: Any) -> Any:
 @implements(JET_UFUNCS, "tanh")
 def tanh(x: Any) -> Any:
     """Hyperbolic tangent."""
-    if lift(x) is not None:
-        e = exp(-2.0 * lift(x))
+    j = lift(x)
+    if j is not None:
+        e = exp(-2.0 * j)
         return (1.0 - e) / (1.0 + e)
     return _hyper(x, "tanh")
 
@@ -379,15 +380,15 @@ def power(x: Any, p: Any) -> Any:
             return np.power(np.asarray(xv, dtype=float), pa)
         return xv**pv
     if pj is not None:
-        order = order_of([x, p])
+        order = pj.order if xj is None else xj.order  # asjet checks that they agree
         return _jet_exp(multiply(asjet(p, order), _jet_log(asjet(x, order))))
     assert xj is not None
     if isinstance(p, np.ndarray) and p.ndim == 0 and p.dtype.kind in "biuf":
         p = float(p)
     if isinstance(p, numbers.Integral) and not isinstance(p, bool):
         return integer_power(xj, int(p))
-    if isinstance(p, numbers.Real) and float(p).is_integer() and abs(p) < 2**31:
-        return integer_power(xj, int(p))
+    if isinstance(p, numbers.Real) and float(p).is_integer() and abs(float(p)) < 2**31:
+        return integer_power(xj, int(float(p)))
     if isinstance(p, numbers.Real) and float(p) == 0.5:
         return _jet_sqrt(xj)
     pv = as_value(p)

@@ -70,7 +70,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -157,6 +157,8 @@ class Interval:
     """
 
     __slots__ = ("lo", "hi")
+    lo: np.ndarray
+    hi: np.ndarray
     __array_priority__ = 1000.0  # win over ndarray in binary operators
     __hash__ = None  # type: ignore[assignment]
 
@@ -235,7 +237,7 @@ class Interval:
             raise TypeError("len() of a scalar Interval")
         return self.shape[0]
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Interval]:
         if self.ndim == 0:
             raise TypeError("iteration over a scalar Interval")
         for i in range(self.shape[0]):
@@ -345,13 +347,13 @@ class Interval:
         return f"Interval(shape={self.shape},\n lo={self.lo!r},\n hi={self.hi!r})"
 
     # ----------------------------------------------------------- no comparison
-    def __eq__(self, other: object) -> Any:  # type: ignore[override]
+    def __eq__(self, other: object) -> Any:
         raise TypeError(
             "Interval has no == (an interval comparison is not a boolean); use "
             ".contains(), .subset(), .is_point() or np.array_equal on .lo/.hi"
         )
 
-    def __ne__(self, other: object) -> Any:  # type: ignore[override]
+    def __ne__(self, other: object) -> Any:
         raise TypeError("Interval has no !=; compare .lo and .hi explicitly")
 
     def __bool__(self) -> bool:
@@ -855,7 +857,7 @@ def subset(a: Any, b: Any) -> np.ndarray:
 def _normalize_axes(axis: Any, ndim: int) -> tuple[int, ...]:
     if axis is None:
         return tuple(range(ndim))
-    if isinstance(axis, numbers.Integral):
+    if isinstance(axis, (int, np.integer)):
         if not -ndim <= axis < ndim:
             raise InputError(f"axis {axis} out of range for ndim {ndim}")
         return (int(axis) % ndim,)

@@ -470,7 +470,7 @@ def norm_axis(axis: Any, ndim: int, name: str) -> int:
     Raises:
         InputError: not an integer in ``[-ndim, ndim)``, or a 0-d jet.
     """
-    if not isinstance(axis, numbers.Integral) or not -ndim <= axis < max(ndim, 1):
+    if not isinstance(axis, (int, np.integer)) or not -ndim <= axis < max(ndim, 1):
         raise InputError(f"{name}: axis {axis!r} out of range for {ndim} value dimensions")
     if ndim == 0:
         raise InputError(f"{name}: a 0-d jet has no axis {axis!r}")
@@ -527,7 +527,7 @@ def sx_jet(
         InputError: wrong number of entries, bad order, unknown symbol type.
     """
     order = check_order(order)
-    shape = (int(shape),) if isinstance(shape, numbers.Integral) else tuple(int(s) for s in shape)
+    shape = (int(shape),) if isinstance(shape, (int, np.integer)) else tuple(int(s) for s in shape)
     size = int(math.prod(shape))
     total = (order + 1) * size
     if isinstance(name_or_sx, str):
@@ -578,7 +578,8 @@ def to_casadi(jet: Jet) -> Any:
         raise InputError("jet: coefficients must be floats or CasADi scalars")
     items = list(c.reshape(-1))
     kind = casadi.MX if any(isinstance(e, casadi.MX) for e in items) else casadi.SX
-    return casadi.vertcat(*[e if isinstance(e, kind) else kind(float(e)) for e in items])
+    entries: list[Any] = [e if isinstance(e, kind) else kind(float(e)) for e in items]
+    return casadi.vertcat(*entries)
 
 
 # numpy functions that are methods of the type (the arithmetic modules add the others)

@@ -84,7 +84,7 @@ def _measure(ev, fns, truths, repeats: int) -> dict:
 def _taylor_model_parts(fns, cfg, repeats) -> list[dict]:
     """Cost of Taylor-model enclosures and certificates relative to Taylor-Bernstein."""
     try:
-        from repro.bounds.taylor_model import TaylorModel, certify
+        from repro.bounds import TaylorModel, certify
     except ImportError:
         return []
     rows = []

@@ -56,7 +56,7 @@ def taylor_model_available() -> bool:
     cls = getattr(rc, "TaylorModel", None)
     if cls is None:
         try:
-            from repro.bounds.taylor_model import TaylorModel as cls
+            from repro.bounds import TaylorModel as cls
         except ImportError:
             return False
     rc.register("taylor_model", cls)

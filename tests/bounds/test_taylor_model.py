@@ -12,13 +12,14 @@ import pytest
 from scipy.interpolate import BSpline as ScipyBSpline
 from scipy.interpolate import PPoly
 
-from repro.bounds import TaylorBernstein, make_evaluator
-from repro.bounds.taylor_model import (
+from repro.bounds import (
+    TaylorBernstein,
     TaylorModel,
     certificate_summary,
     certified_margin_loop,
     certify,
     enclose,
+    make_evaluator,
     margin_constraint_values,
     remainder_margin,
     tightened_limits,
@@ -394,7 +395,7 @@ def test_certified_margin_loop_on_a_scaled_trajectory():
 
 
 def test_spline_of_time_matches_bspline_and_certifies_a_pendulum():
-    from repro.bounds.taylor_model import spline_of_time
+    from repro.bounds import spline_of_time
     from repro.curves.bspline import BSpline
 
     spline = BSpline(3, 9, 3.0)
