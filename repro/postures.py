@@ -38,6 +38,7 @@ from scipy.spatial import ConvexHull
 from repro.errors import InputError, NotFoundError, SolverError
 from repro.models import RobotModel, load
 from repro.models.base import base_rotation
+from repro.scalars.linalg import skew
 from repro.units import GRAVITY
 
 G = GRAVITY  # [m/s²] (repro.units)
@@ -151,10 +152,6 @@ def _rot_y(a: float) -> np.ndarray:
     return base_rotation(0.0, 0.0, a)
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def _frame_from_normal(n: np.ndarray) -> np.ndarray:
     """Rotation with columns (t1, t2, n)."""
     n = n / np.linalg.norm(n)
@@ -193,7 +190,7 @@ class _Kin:
     def point(self, name: str, p_local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         M, J = self.frame(name)
         r = M.rotation @ p_local
-        return M.translation + r, J[:3] - _skew(r) @ J[3:]
+        return M.translation + r, J[:3] - skew(r) @ J[3:]
 
 
 # --------------------------------------------------------------- the solver
@@ -585,7 +582,7 @@ def balance_lp(points: np.ndarray, normals: np.ndarray, com: np.ndarray, mass: f
     for ax in moment_axes:
         row = np.zeros(nvar)
         for i, p in enumerate(points):
-            S = _skew(p)[ax]  # (p × f)_ax = S · f
+            S = skew(p)[ax]  # (p × f)_ax = S · f
             row[i * nd:(i + 1) * nd] = S[dims]
         Aeq.append(row)
         beq.append(m_w[ax])

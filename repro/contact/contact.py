@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from repro.errors import DegenerateContactError, InputError
+from repro.scalars.linalg import skew  # P̂ @ x == cross3(p, x), batched; re-exported
 from repro.units import GRAVITY
 
 
@@ -32,15 +33,6 @@ def cross3(a, b) -> np.ndarray:
     return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
                      a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
-
-
-def skew(p: np.ndarray) -> np.ndarray:
-    """Cross-product matrix ``P̂`` with ``P̂ @ x == cross3(p, x)``; works batched on (..., 3)."""
-    p = np.asarray(p, dtype=float)
-    z = np.zeros(p.shape[:-1])
-    x, y, w = p[..., 0], p[..., 1], p[..., 2]
-    return np.stack([np.stack([z, -w, y], -1), np.stack([w, z, -x], -1),
-                     np.stack([-y, x, z], -1)], -2)
 
 
 def frame_from_normal(normal: Sequence[float], tangent_hint: Sequence[float] | None = None

@@ -23,7 +23,7 @@ from repro.scalars.coefficients import CASADI_TYPES, align_values, as_value, sha
 from repro.scalars.elementary import sqrt
 from repro.scalars.jet import JET_FUNCTIONS, JET_UFUNCS, Jet, implements, order_of, wrap
 
-__all__ = ["cross", "dot", "matmul", "matvec", "norm"]
+__all__ = ["cross", "dot", "matmul", "matvec", "norm", "skew"]
 
 
 def _matmul_coeffs(ca: Any, cb: Any, a_jet: bool, b_jet: bool) -> Any:
@@ -119,6 +119,33 @@ def cross(a: Any, b: Any) -> Any:
     a0, a1, a2 = av[..., 0], av[..., 1], av[..., 2]
     b0, b1, b2 = bv[..., 0], bv[..., 1], bv[..., 2]
     return stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def skew(p: Any) -> Any:
+    """Cross-product matrix ``P̂`` of 3-vectors: ``skew(p) @ x == cross(p, x)``.
+
+    ``P̂ = [[0, -p_z, p_y], [p_z, 0, -p_x], [-p_y, p_x, 0]]``, batched over the
+    leading axes: ``p`` of shape ``(..., 3)`` gives ``(..., 3, 3)`` (units of p).
+    Floats and numpy arrays give a float array (object arrays of CasADi
+    scalars an object array), jets a jet.
+
+    Raises:
+        InputError: the last axis does not have length 3.
+    """
+    order = order_of(p)
+    v = as_value(p) if order is None else asjet(p, order)
+    if shape_of(v)[-1:] != (3,):
+        raise InputError(f"skew: last axis must have length 3, got shape {shape_of(v)}")
+    if order is None:
+        # slices of length 1 keep object arrays of CasADi scalars arrays (v[..., 0] would
+        # be a raw SX scalar for a 1-D v)
+        x, y, w = v[..., 0:1], v[..., 1:2], v[..., 2:3]
+        z = np.zeros(shape_of(x))
+        return np.stack([np.concatenate([z, -w, y], -1), np.concatenate([w, z, -x], -1),
+                         np.concatenate([-y, x, z], -1)], -2)
+    x, y, w = v[..., 0], v[..., 1], v[..., 2]
+    return stack([stack([0.0, -w, y], axis=-1), stack([w, 0.0, -x], axis=-1),
+                  stack([-y, x, 0.0], axis=-1)], axis=-2)
 
 
 def dot(a: Any, b: Any) -> Any:

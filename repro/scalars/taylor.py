@@ -33,7 +33,7 @@ This module gathers the public names of the parts, one concept each:
 :mod:`repro.scalars.arithmetic`        ``+ - * /`` and integer powers (truncated)
 :mod:`repro.scalars.elementary`        :func:`sin` ... :func:`power`
 :mod:`repro.scalars.linalg`            :func:`matmul`, :func:`matvec`, :func:`cross`,
-                                       :func:`dot`, :func:`norm`
+                                       :func:`skew`, :func:`dot`, :func:`norm`
 :mod:`repro.scalars.costs`             representative costs (``python -m
                                        repro.scalars.taylor`` prints them)
 =====================================  ==================================================
@@ -95,7 +95,7 @@ from repro.scalars.elementary import (
     tanh,
 )
 from repro.scalars.jet import Jet, is_jet, order_of, sx_jet, to_casadi
-from repro.scalars.linalg import cross, dot, matmul, matvec, norm
+from repro.scalars.linalg import cross, dot, matmul, matvec, norm, skew
 
 __all__ = [
     "COEFFICIENT_API",
@@ -124,6 +124,7 @@ __all__ = [
     "sin",
     "sincos",
     "sinh",
+    "skew",
     "sqrt",
     "square",
     "stack",

@@ -75,6 +75,7 @@ def perturbed(check: checks.Check, reference) -> checks.Check:
     return dataclasses.replace(check, extract=lambda o: moved(check.extract(o)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("check", FAST, ids=lambda c: c.name)
 def test_check_passes_now_and_fails_when_perturbed(check, outputs):
     ref = REFERENCE["checks"].get(check.name)

@@ -26,11 +26,6 @@ def robot(request):
     return models.load(request.param)
 
 
-@pytest.fixture(scope="module")
-def hrp2():
-    return models.load("hrp2")
-
-
 def _reference(robot, q, pairs):
     """Distances from Pinocchio's frame placements (oMf), computed independently."""
     d = robot.model.createData()

@@ -60,11 +60,6 @@ def _taylor_reference(f, t0: float, order: int, radius: float = 0.04, deg: int =
     return np.array(coefs).T  # (order + 1, n)
 
 
-@pytest.fixture(scope="module")
-def hrp2():
-    return models.load("hrp2")
-
-
 @pytest.mark.parametrize("which", ["hrp2", "custom"])
 def test_jet_rnea_coefficients_are_time_derivatives(which, hrp2):
     m = hrp2.model if which == "hrp2" else custom_model(0)
@@ -273,6 +268,7 @@ def test_casadi_path_equals_numpy_and_its_jacobian_matches_fd():
     # asserted: they are Jacobians of different approximants.
 
 
+@pytest.mark.slow
 def test_casadi_jets_on_hrp2_equal_numpy_jets(hrp2):
     spline, edges, P = _setup(hrp2, n_ctrl=4, duration=0.5, per_span=1, seed=6)
     cas = TorquePolynomials(hrp2, spline, edges, 3, path="casadi")
@@ -391,6 +387,7 @@ def test_casadi_chebyshev_path_equals_the_pinocchio_path(hrp2):
         TorquePolynomials(hrp2, spline, edges, ORDER, path="casadi", polynomial="bernstein")
 
 
+@pytest.mark.slow
 def test_mid_expansion_is_the_taylor_polynomial_about_the_midpoint(hrp2):
     """expansion="mid": exact at each interval's midpoint (value of the true dynamics,
     generic joint_torques), the CasADi path equals the numpy path and its Jacobian the

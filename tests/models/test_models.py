@@ -317,6 +317,7 @@ def test_contact_frames_and_spheres(robot):
         assert np.allclose(size[:2], expected)
 
 
+@pytest.mark.slow
 def test_models_experiment_quick(tmp_path):
     """Quick run of the `models` experiment: tables and figures written, numbers real."""
     from repro import studies

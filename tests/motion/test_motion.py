@@ -176,6 +176,7 @@ def test_nlp_derivatives_match_finite_differences(quick_problem):
 # within the forward-difference error bound)
 
 
+@pytest.mark.slow
 def test_infeasible_scenario_reports_infeasibility():
     sc = scenario.load(FLEX, quick=True).with_overrides(
         physics={"fmin": 2000.0}, solver={"max_iter": 300},
@@ -197,6 +198,7 @@ def solved(tmp_path_factory):
     return {"summary": summary, "dir": res, "out": out}
 
 
+@pytest.mark.slow
 def test_quick_solve_certifies_and_has_small_drift(solved):
     import pandas as pd
 
@@ -219,6 +221,7 @@ def test_quick_solve_certifies_and_has_small_drift(solved):
         assert (solved["out"] / "figures" / f"2d_flexing_{f}_quick.png").stat().st_size > 1e4
 
 
+@pytest.mark.slow
 def test_saved_trajectory_reverifies_through_cli(solved, capsys):
     from repro.app.cli import main
 

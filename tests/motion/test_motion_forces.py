@@ -109,6 +109,7 @@ def test_bernstein_gram_is_the_integral():
     assert np.allclose(G, ref, rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_forces_2d_quick_table(study):
     df = study["df"]
     assert list(df.forces) == ["closed_form", "qp_forces"]
@@ -128,6 +129,7 @@ def test_forces_2d_quick_table(study):
               "qp_viol_torque_Nm", "qp_balance_residual_N"]].to_string())
 
 
+@pytest.mark.slow
 def test_qp_solution_satisfies_its_rows(study, qp_problem):
     """The saved motion and forces, put back into the NLP: balance equalities and the cones
     hold; and the closed-form optimum (feasible here) leads IPOPT lower."""
@@ -158,6 +160,7 @@ def test_qp_solution_satisfies_its_rows(study, qp_problem):
           f"(+ reg {warm.extras['force_regularization']:.1f})")
 
 
+@pytest.mark.slow
 def test_qp_forces_verification_is_consistent(study, qp_problem):
     """Balance residual: zero at every interval start (the Taylor polynomial is exact
     there), growing like τ^(n+1) inside (the Taylor remainder of D2); the generic
@@ -250,6 +253,7 @@ def test_qp_forces_refused_with_grid_and_file_checks(tmp_path):
         qp_forces.load(tmp_path)
 
 
+@pytest.mark.slow
 def test_repro_verify_reads_the_forces_file(study, capsys):
     """`repro verify` on a qp_forces directory verifies the optimiser's forces too (the
     forces file the trajectory names), to the numbers of the study's own verification."""
@@ -269,6 +273,7 @@ def test_repro_verify_reads_the_forces_file(study, capsys):
     assert "qp_forces" not in json.loads(capsys.readouterr().out)
 
 
+@pytest.mark.slow
 def test_spline_at_time_equals_the_bspline_and_its_jets(study):
     """SplineAtTime (the torque functions' q, q̇, q̈): equal to BSpline.evaluate at float
     times (the knots included), and on a time jet t0 + τ its coefficients are q and

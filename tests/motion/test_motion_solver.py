@@ -33,6 +33,7 @@ def _start(pb, seed: int = 0, sigma: float = 0.01) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- solver reuse
+@pytest.mark.slow
 def test_solver_is_built_once_and_logs_are_split(quick_problem, tmp_path):
     s = nlp.Solver(quick_problem, log_dir=tmp_path / "reused", max_iter=4)
     a = s.solve()
@@ -78,6 +79,7 @@ def _forward_difference_bound(pb, x: np.ndarray, h: float) -> tuple[np.ndarray, 
     return hj[None, :] * np.abs(d2) + 8.0 * rho[:, None] / hj[None, :], rho
 
 
+@pytest.mark.slow
 def test_ipopt_derivative_checker_flags_only_forward_difference_error(quick_problem):
     """IPOPT's checker (first order) at a physical start point: every entry it flags is
     within the forward-difference error bound, i.e. no derivative error above it.
@@ -139,6 +141,7 @@ def test_derivative_test_settings_validated():
 
 
 # --------------------------------------------------------------------------- multi-start
+@pytest.mark.slow
 def test_multistart_seeds_give_different_starts_and_record_the_spread(quick_problem):
     pb = quick_problem
     free = ~pb.fixed.reshape(-1)

@@ -176,6 +176,7 @@ def test_kinematic_constraint_hessian_matches_differences_of_the_jacobian(cheb):
         assert np.max(np.abs(fd - H[:, c])) <= 1e-5 * max(1.0, np.abs(H[:, c]).max())
 
 
+@pytest.mark.slow
 def test_derivative_path_casadi_gives_the_same_rows_as_pinocchio(cheb):
     """constraints.derivative_path: the chebyshev rows differentiated by CasADi (AD of the
     generic RNEA at the nodes) equal those from Pinocchio's analytic derivatives; a Taylor
@@ -207,6 +208,7 @@ def test_derivative_path_casadi_gives_the_same_rows_as_pinocchio(cheb):
         cheb.scenario.with_overrides(constraints={"derivative_path": "finite-differences"})
 
 
+@pytest.mark.slow
 def test_mid_expansion_rows_match_central_differences(cheb):
     """constraints.expansion = "mid" (taylor): the torque rows are Bernstein coefficients of
     the Taylor polynomial about each midpoint; their Jacobian matches central differences;

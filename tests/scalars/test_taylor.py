@@ -820,3 +820,24 @@ def test_to_casadi_numeric_and_from_casadi_alias():
         T.to_casadi(np.zeros(3))
     with pytest.raises(InputError):
         T.sx_jet(3.0, 2)
+
+
+def test_skew_is_the_cross_product_matrix_on_floats_casadi_and_jets():
+    """skew(p) @ x equals np.cross(p, x) batched, on CasADi scalars, and on jets (whose
+    coefficients are compared with T.cross of the same jets)."""
+    rng = np.random.default_rng(7)
+    p, x = rng.normal(size=(4, 5, 3)), rng.normal(size=(4, 5, 3))
+    S = T.skew(p)
+    assert S.shape == (4, 5, 3, 3)
+    np.testing.assert_allclose(np.einsum("...ij,...j->...i", S, x), np.cross(p, x), atol=1e-15)
+    np.testing.assert_array_equal(S, -np.swapaxes(S, -1, -2))
+    sym = ca.SX.sym("p", 3)
+    Ssx = T.skew(np.array([sym[i] for i in range(3)], dtype=object))
+    f = ca.Function("S", [sym], [ca.vertcat(*[Ssx[i, j] for i in range(3) for j in range(3)])])
+    np.testing.assert_allclose(np.asarray(f(p[0, 0])).reshape(3, 3), S[0, 0], atol=0.0)
+    jp = Jet(rng.normal(size=(3, 5, 3)))
+    jx = Jet(rng.normal(size=(3, 5, 3)))
+    via_skew = T.matvec(T.skew(jp), jx)
+    np.testing.assert_allclose(via_skew.coefficients, T.cross(jp, jx).coefficients, atol=1e-14)
+    with pytest.raises(InputError, match="length 3"):
+        T.skew(np.zeros(4))

@@ -16,6 +16,7 @@ def _table(out, short):
     return pd.read_csv(out / "paper_results" / "ablations_quick" / f"{short}.csv")
 
 
+@pytest.mark.slow
 def test_ablation_bounds_quick(tmp_path):
     studies.run("ablation-bounds", out=tmp_path, quick=True, show_progress=False)
     df = _table(tmp_path, "bounds")
@@ -52,6 +53,7 @@ def _violates_eq8(F, mu, weight):
                 or np.any(-F[:, 2] > tol))
 
 
+@pytest.mark.slow
 def test_ablation_contact_qp_quick(tmp_path):
     from repro.contact import closed_form
 
@@ -74,6 +76,7 @@ def test_ablation_contact_qp_quick(tmp_path):
     assert cf.success_rate < 1.0
 
 
+@pytest.mark.slow
 def test_ablation_contact_weights_quick(tmp_path):
     from repro.contact import closed_form, closed_form_2d
     from repro.studies.ablation_contact_weights import _base
@@ -103,6 +106,7 @@ def test_ablation_contact_weights_quick(tmp_path):
     assert share.hands_share_static_mean[4.0] < share.hands_share_static_mean[0.25]
 
 
+@pytest.mark.slow
 def test_ablation_motion_eq6_is_rejected_with_counts(tmp_path, monkeypatch):
     """Eq. 6 taken literally over-determines the NLP (the solves run in make ablations)."""
     mod = studies.get("ablation-motion-2d")
@@ -120,6 +124,7 @@ def test_ablation_motion_eq6_is_rejected_with_counts(tmp_path, monkeypatch):
     assert rows > free
 
 
+@pytest.mark.slow
 def test_ablation_flexing_cases_and_quick_run(tmp_path):
     """The HRP-2 grid's cases apply their settings to the scenario; the quick run (3 IPOPT
     iterations) goes through build, solve, verification and reports a FAILED solve."""

@@ -89,6 +89,7 @@ def test_failed_qp_is_reported_as_failed():
     assert not res.found and res.status == "failed" and np.isnan(res.objective)
 
 
+@pytest.mark.slow
 def test_quick_run_writes_tables_figures_and_real_numbers(tmp_path):
     summary = studies.run("bspline-hull", out=tmp_path, quick=True)
     res_dir = tmp_path / "paper_results" / "bspline_hull_quick"

@@ -4,8 +4,11 @@ import json
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from repro import studies
+
+pytestmark = pytest.mark.slow  # every test here runs an experiment's quick run
 
 
 def test_bench_contact_quick(tmp_path):

@@ -5,8 +5,11 @@ from __future__ import annotations
 import json
 
 import pandas as pd
+import pytest
 
 from repro import studies
+
+pytestmark = pytest.mark.slow  # every test here runs an experiment's quick run
 
 
 def test_bench_dynamics_quick(tmp_path):

@@ -14,6 +14,8 @@ from repro import studies, trajectory
 from repro.app.cli import main
 from repro.verification import verify
 
+pytestmark = pytest.mark.slow  # every test here runs an experiment's quick run
+
 
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from repro import studies
+
+pytestmark = pytest.mark.slow  # every test here runs an experiment's quick run
 
 
 def test_motion_2d_quick(tmp_path):

@@ -120,6 +120,7 @@ def test_fixed_base_rows_equal_taylor_bernstein_evaluator():
                                    ref, rtol=1e-10, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_fixed_base_taylor_model_certifies_and_verify_agrees():
     """repro taylor_model on arm2: certified, and the dense Pinocchio check finds no
     violation; the plain taylor solution has Bernstein rows within the limits."""
@@ -171,6 +172,7 @@ def test_drake_bspline_is_repro_bspline():
     np.testing.assert_allclose(np.asarray(basis.knots()), p.spline.knots, atol=1e-15)
 
 
+@pytest.mark.slow
 @needs_drake
 def test_drake_sampled_solution_violates_between_samples():
     """Drake with N = 4 samples on arm3: limits hold at the samples (solver tolerance)
@@ -191,6 +193,7 @@ def test_drake_sampled_solution_violates_between_samples():
     assert v.cost == pytest.approx(s.objective, rel=1e-8)
 
 
+@pytest.mark.slow
 @needs_drake
 def test_quick_run(tmp_path):
     """Quick experiment: one arm and hrp2_lean in both tools, real numbers from the table."""

@@ -69,6 +69,7 @@ def test_table_around_the_hands(flexing):
         rd.Table.around_hands(np.zeros((2, 2)))
 
 
+@pytest.mark.slow
 def test_snapshots_figure_on_the_interpolated_flexing(flexing, tmp_path):
     sc, robot, tk, qs = flexing
     t = np.linspace(0.0, sc.duration, 5)

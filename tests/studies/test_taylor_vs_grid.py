@@ -10,6 +10,8 @@ import pytest
 
 import repro.studies as studies
 
+pytestmark = pytest.mark.slow  # every test here runs an experiment's quick run
+
 
 @pytest.fixture(scope="module")
 def tvg(tmp_path_factory):

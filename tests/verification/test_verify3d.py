@@ -338,6 +338,7 @@ def test_polygon_margin_inside_outside():
 
 
 # --------------------------------------------------------------------------- certificate
+@pytest.mark.slow
 def test_certificate_contains_the_sampled_torques_and_finds_a_violation(flex, hrp2):
     from repro.bounds import certificate_summary, certify
 
@@ -396,6 +397,7 @@ def test_dynamic_report_on_3d_samples(flex, hrp2):
     assert rep["active_torque_limits"]  # the knees are above 85 % of their limit
 
 
+@pytest.mark.slow
 def test_save_load_and_cli_reverify_to_the_same_numbers(flex, tmp_path, capsys):
     from repro.app.cli import main
 
