@@ -59,7 +59,7 @@ all: $(EXPERIMENTS) ## regenerate every figure and results table (default settin
 test: $(STAMP) ## run the test suite (includes --quick runs of the experiments)
 	MPLBACKEND=Agg $(PY) -m pytest -q
 
-test-fast: $(STAMP) ## the tests without the slow ones (solves, quick experiment runs)
+test-fast: $(STAMP) ## the tests without the slow ones (NLP solves, quick experiment runs, > 3 s)
 	MPLBACKEND=Agg $(PY) -m pytest -q -m "not slow"
 
 # CI accuracy checks (repro/checks.py): quick runs of the experiments compared with the
@@ -103,8 +103,9 @@ paper: ## everything at full resolution + ablations + report (long)
 report: $(STAMP) ## generate paper_results/REPORT.md from the results files
 	$(RUN) -m repro.app.report
 
-lint: $(STAMP) ## ruff on the package, tests and experiments
+lint: $(STAMP) ## ruff (incl. docstrings of the public API) on repro, tests, experiments; mypy on the bottom layers
 	$(VENV)/bin/ruff check repro tests experiments
+	$(VENV)/bin/mypy
 
 clean: ## remove .venv, caches and quick-run outputs (committed results stay)
 	rm -rf $(VENV) .pytest_cache .ruff_cache build *.egg-info

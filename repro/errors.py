@@ -38,8 +38,11 @@ class NotFoundError(ReproError, KeyError):
 
 
 class DomainError(ReproError, ValueError):
-    """A mathematical function was evaluated outside its domain (e.g. log of a
-    non-positive number, division by a jet whose constant term is zero)."""
+    """A mathematical function was evaluated outside its domain.
+
+    E.g. the log of a non-positive number, a division by a jet whose constant
+    term is zero.
+    """
 
 
 class DegenerateContactError(ReproError, ValueError):
@@ -67,5 +70,7 @@ class ScenarioError(ReproError, ValueError):
 
 
 class OverdeterminedError(ScenarioError):
-    """A motion problem has more (or redundant) equality constraints than its
-    degrees of freedom allow; the message gives the counts and the rank."""
+    """A motion problem has more (or redundant) equality constraints than its freedoms.
+
+    The message gives the counts and the rank.
+    """

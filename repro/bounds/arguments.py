@@ -160,8 +160,9 @@ def limits(lower: Any, upper: Any, dim: int) -> tuple[np.ndarray | None, np.ndar
     """Normalise the limits of a ``dim``-dimensional quantity.
 
     Args:
-        lower, upper: ``None`` (side absent), a finite scalar or a ``(dim,)``
-            (or ``(1,)``) array, in the units of the quantity.
+        lower: ``None`` (side absent), a finite scalar or a ``(dim,)`` (or
+            ``(1,)``) array, in the units of the quantity.
+        upper: the same for the upper side.
         dim: number of dimensions of the quantity.
 
     Returns:

@@ -139,7 +139,7 @@ def _scaled_matrix(order: int, lo: Any, hi: Any, inverse: bool) -> np.ndarray:
 
 
 def conversion_matrix(order: int, dt: Any = None, *, interval: Any = None) -> np.ndarray:
-    """The matrix B^-1 of Eq. 4 in closed form: ``p = a @ conversion_matrix(n, dt)``.
+    """The matrix ``M = B^-1`` of Eq. 4 in closed form (power to Bernstein: ``p = a @ M``).
 
     Args:
         order: polynomial degree n.

@@ -35,7 +35,7 @@ VERDICTS = ("proved", "violated", "undecided")
 
 
 def _values(f: TimeFunction, t: np.ndarray) -> np.ndarray:
-    """f at the float times ``t`` as finite floats ``(t.size, dim)``."""
+    """``f`` at the float times ``t`` as finite floats ``(t.size, dim)``."""
     return float_values(f(t), t.size)
 
 
@@ -67,7 +67,8 @@ def certify(f: TimeFunction, edges: Any, lower: Any = None, upper: Any = None, *
             (floats and jets), returning (m, dim) or (m,) for m times.
         edges: increasing interval edges [s] (the enclosure needs f smooth
             inside each interval: put every breakpoint on an edge).
-        lower, upper: limits in the units of f: None, a scalar or a (dim,) array.
+        lower: lower limit in the units of f: None, a scalar or a (dim,) array.
+        upper: upper limit, the same.
         order: Taylor-model order (remainder of order + 1).
         max_depth: maximal number of bisections of an interval.
         expansion: ``"mid"`` (default) or ``"start"``.
@@ -242,9 +243,12 @@ def _refine_worst(f: TimeFunction, still: np.ndarray, a0: np.ndarray, b0: np.nda
                   half_width: np.ndarray, lo_lim: np.ndarray, hi_lim: np.ndarray,
                   worst_t: np.ndarray, worst_v: np.ndarray, worst_x: np.ndarray,
                   iterations: int = 30) -> None:
-    """Local maximisation of the excess around the worst point of every (interval, dim)
-    pair in ``still``: golden-section search vectorised over the pairs (one call of f
-    per iteration on all pairs), bracket = worst point ± ``half_width[interval]``."""
+    """Local maximisation of the excess around the worst point of the pairs in ``still``.
+
+    For every (interval, dim) pair in ``still``: golden-section search vectorised
+    over the pairs (one call of f per iteration on all pairs), bracket = worst
+    point ± ``half_width[interval]``; updates ``worst_t``, ``worst_v``, ``worst_x``.
+    """
     pi, dj = np.nonzero(still)
     if pi.size == 0:
         return

@@ -191,7 +191,8 @@ def enclose(f: TimeFunction, a: Any, b: Any, order: int, expansion: str = "start
     Args:
         f: function of time written with ``repro.scalars.taylor`` functions, returning
             shape ``(m, dim)`` or ``(m,)`` for a time batch of shape ``(m,)``.
-        a, b: interval ends [s], float arrays of shape (m,), ``a < b``.
+        a: interval starts [s], float array of shape (m,).
+        b: interval ends [s], float array of shape (m,), ``a < b``.
         order: Taylor order n of the polynomial part (the remainder uses n + 1).
         expansion: ``"start"`` (t0 = a) or ``"mid"`` (t0 = (a + b) / 2).
         pieces: bound the Taylor model on that many equal sub-ranges of each

@@ -70,8 +70,10 @@ def tightened_limits(lower: Any, upper: Any, margin_lo: np.ndarray,
     """Per-interval limits for the Taylor polynomial: ``upper - margin_hi``, ``lower - margin_lo``.
 
     Args:
-        lower, upper: limits of f (None, scalar or (dim,)), units of f.
-        margin_lo, margin_hi: from :func:`remainder_margin`, (n_intervals, dim).
+        lower: lower limit of f (None, scalar or (dim,)), units of f.
+        upper: upper limit of f, the same.
+        margin_lo: lower margins from :func:`remainder_margin`, (n_intervals, dim), <= 0.
+        margin_hi: upper margins, (n_intervals, dim), >= 0.
 
     Returns:
         ``(lower_t, upper_t)``, each (n_intervals, dim) or None for an absent side.
@@ -103,7 +105,9 @@ def margin_constraint_values(p: Any, lower_t: Any, upper_t: Any) -> np.ndarray:
     Args:
         p: Bernstein coefficients of the Taylor polynomial, (n_intervals, dim, k)
             (e.g. ``TaylorBernstein.bernstein_coefficients``; float or object/SX).
-        lower_t, upper_t: (n_intervals, dim) from :func:`tightened_limits` (or None).
+        lower_t: tightened lower limits (n_intervals, dim) from :func:`tightened_limits`,
+            or None.
+        upper_t: tightened upper limits, the same.
 
     Returns:
         ``[(p - upper_t).ravel(), (lower_t - p).ravel()]`` (broadcast over k),
@@ -199,14 +203,16 @@ def certified_margin_loop(solve: Callable[[Any, Any, Any], Any],
         quantity: ``quantity(solution) -> f``, f a function of time as for
             :func:`certify` (written with ``repro.scalars.taylor``).
         edges: the interval edges [s] of the constraint (same as the solver's).
-        lower, upper: the limits (None, scalar or (dim,)).
-        order, expansion: of the optimiser's Taylor-Bernstein constraint.
+        lower: the lower limit (None, scalar or (dim,)), units of f.
+        upper: the upper limit, the same.
+        order: Taylor order of the optimiser's Taylor-Bernstein constraint.
+        expansion: its expansion point, ``"start"`` or ``"mid"``.
         dim: number of columns of f (needed only for round 0 without
             ``initial_margin``; default 1 if limits are scalars).
         max_rounds: maximal number of solves (>= 1).
         inflate: safety factor (>= 1) on newly measured margins.
-        certify_order, certify_max_depth: settings of the final certificate
-            (default order + 2 and 6).
+        certify_order: Taylor-model order of the certificates (default order + 2).
+        certify_max_depth: their maximal number of bisections (default 6).
         initial_margin: (margin_lo, margin_hi) for round 0.
 
     Returns:

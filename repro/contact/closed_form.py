@@ -230,7 +230,8 @@ def closed_form_batch(positions, rotations, wrenches, beta=1.0, alpha=1.0,
         positions: (N, n, 3) or (n, 3) contact points [m], world frame.
         rotations: (N, n, 3, 3) or (n, 3, 3) contact frames (columns t1, t2, n).
         wrenches: (N, 6) or (6,) wrenches D2 [N·m, N] (moments about the world origin).
-        beta, alpha: weights of Eq. 9, scalars or arrays broadcastable to (N, n).
+        beta: weight β of Eq. 9 per contact, a scalar or an array broadcastable to (N, n).
+        alpha: weight α of Eq. 9 (tangential / normal), the same.
         chunk: samples processed per block (cache size).
 
     Returns:

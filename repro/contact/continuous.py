@@ -79,13 +79,16 @@ def hull_margins(F, mu, dt=None, *, interval=None, cone: str = "exact", facets: 
     Args:
         F: force power coefficients (..., 3, d + 1) or a Jet.
         mu: friction coefficient(s), broadcast to ``F.shape[:-2]``.
-        dt, interval: local-time interval [s] (see
+        dt: length of the local-time interval [0, dt] [s] (see
             :func:`repro.bounds.bernstein.power_to_bernstein`).
+        interval: or the local-time interval (lo, hi) [s] itself.
         cone: ``"exact"`` (Coulomb) or ``"pyramid"``.
-        facets, inner: pyramid shape (``inner=False`` is NOT sound for the exact cone).
+        facets: number of facets of the pyramid.
+        inner: inner pyramid (``inner=False`` is NOT sound for the exact cone).
         fmin: lower bound on F_n [N].
         squared: exact cone as ``μ² b_n² − ‖b_t‖²`` (smooth; needed for object arrays).
-        subdivisions, elevate: tightening (numeric input only).
+        subdivisions: de Casteljau pieces per interval (tightening; numeric input only).
+        elevate: degree elevation (tightening; numeric input only).
 
     Returns:
         (cone_margins, normal_margins): cone margins of shape (..., m + 1) for the exact
@@ -144,8 +147,11 @@ def friction_polynomial(F, mu) -> np.ndarray:
 
 def scalar_margins(F, mu, dt=None, *, interval=None, fmin: float = 0.0,
                    subdivisions: int = 1, elevate: int = 0):
-    """Scalar-form margins: Bernstein coefficients of g (..., 2d + 1) [N²] and of
-    ``F_n − fmin`` (..., d + 1) [N]; all >= 0 certifies Eq. 8 on the interval."""
+    """Scalar-form margins of Eq. 8; all >= 0 certifies it on the interval.
+
+    The Bernstein coefficients of ``g = μ² F_n² − ‖F_t‖²`` (..., 2d + 1) [N²]
+    and of ``F_n − fmin`` (..., d + 1) [N].
+    """
     a = force_coefficients(F)
     g = elevate_degree(power_to_bernstein(friction_polynomial(a, mu), dt, interval=interval),
                        elevate)

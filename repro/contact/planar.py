@@ -63,8 +63,11 @@ class Contact2D:
     @classmethod
     def from_normal(cls, position, normal, mu: float, beta: float = 1.0, alpha: float = 1.0,
                     name: str = "") -> Contact2D:
-        """Contact at ``position`` (x, z) [m] with normal ``normal`` (x, z) and tangent
-        ``t = (n_z, −n_x)`` (for a floor, n = (0, 1) gives t = (1, 0) = +x)."""
+        """Contact at ``position`` (x, z) [m] with normal ``normal`` (x, z).
+
+        The tangent is ``t = (n_z, −n_x)`` (for a floor, n = (0, 1) gives
+        t = (1, 0) = +x).
+        """
         n = np.asarray(normal, dtype=float)
         if n.shape != (2,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) == 0:
             raise InputError(f"normal must be a finite non-zero (x, z) vector, got {normal!r}")
@@ -168,8 +171,11 @@ def solve_qp_2d(contacts: Sequence[Contact2D], wrench, solver: str = "quadprog",
     """Eq. 9's cost with the planar Coulomb cone ``|F_t| ≤ μ F_n`` (exact: it is linear in 2D).
 
     Args:
-        contacts: planar stance; wrench: [My, Fx, Fz] [N·m, N]; solver: a qpsolvers
-        backend; fmin: lower bound on F_n [N]; options: solver settings.
+        contacts: planar stance.
+        wrench: [My, Fx, Fz] [N·m, N].
+        solver: a qpsolvers backend.
+        fmin: lower bound on F_n [N].
+        **options: solver settings.
 
     Returns:
         :class:`repro.contact.ContactSolution` with forces (n, 2) = (F_t, F_n) [N].

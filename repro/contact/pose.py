@@ -1,6 +1,8 @@
-"""3D contact equalities on minimal coordinates: the pose of a flat contact (a sole)
-and the position of a point contact (a hand), as residuals that vanish when the
-contact holds, on every scalar backend and with numeric Jacobians.
+"""3D contact equalities on minimal coordinates, as residuals on every scalar backend.
+
+The pose of a flat contact (a sole) and the position of a point contact (a
+hand), as residuals that vanish when the contact holds, on every scalar
+backend and with numeric Jacobians.
 
 Eq. 6 of the paper pins every Taylor coefficient of every contact coordinate;
 imposed on the four corners of a sole it is rank-deficient (the corners move
@@ -208,9 +210,10 @@ def pose_jacobian(model, q, targets: Sequence[PoseTarget]) -> tuple[np.ndarray, 
 
 
 class PosePolynomials:
-    """Chebyshev polynomials of the pose residuals per interval (layout of
-    :class:`repro.dynamics.kinematic_polynomials.ConfigurationPolynomials`), for Bernstein
-    |drift| <= ε rows or edge equalities in a 3D transcription.
+    """Chebyshev polynomials of the pose residuals per interval.
+
+    Layout of :class:`repro.dynamics.kinematic_polynomials.ConfigurationPolynomials`,
+    for Bernstein |drift| <= ε rows or edge equalities in a 3D transcription.
 
     Args:
         robot: ``RobotModel``; spline, edges, order: as in
@@ -235,8 +238,11 @@ class PosePolynomials:
         return self.cheb.jacobian(P)
 
     def jacobian_blocks(self, P) -> tuple[np.ndarray, np.ndarray]:
-        """Values and dense Jacobian blocks (N, order + 1, S, degree + 1) (layout of
-        :meth:`repro.dynamics.kinematic_polynomials.ConfigurationPolynomials.jacobian_blocks`)."""
+        """Values and dense Jacobian blocks (N, order + 1, S, degree + 1).
+
+        Layout of
+        :meth:`repro.dynamics.kinematic_polynomials.ConfigurationPolynomials.jacobian_blocks`.
+        """
         return self.cheb.jacobian_blocks(P)
 
     @property

@@ -57,8 +57,11 @@ def _usable(solver: str) -> bool:
 
 
 def available_qp_solvers() -> list[str]:
-    """Backends usable by :class:`ContactQP`: qpsolvers' installed backends that solve a
-    tiny QP (a commercial one without a licence is left out), plus native paths."""
+    """Backends usable by :class:`ContactQP`.
+
+    The installed qpsolvers backends that solve a tiny QP (a commercial one
+    without a licence is left out), plus the native paths.
+    """
     qs = [s for s in sorted(qpsolvers.available_solvers) if _usable(s)]
     return qs + [s for s in NATIVE if "proxqp" in qs]
 

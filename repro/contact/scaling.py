@@ -32,6 +32,7 @@ class ScaledStance:
 
     @classmethod
     def build(cls, contacts: Sequence[Contact]) -> ScaledStance:
+        """The scaled stance of ``contacts``: centre and radius L from their positions [m]."""
         pos, rot, mu, w = stance_arrays(contacts)
         c = pos.mean(0)
         pc = pos - c

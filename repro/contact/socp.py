@@ -54,8 +54,12 @@ def _usable(solver: str) -> bool:
 
 
 def available_socp_solvers() -> list[str]:
-    """``"clarabel-native"`` (if clarabel is installed) and the conic solvers of cvxpy that
-    are installed *and usable* (a commercial solver without a licence is left out)."""
+    """Backends usable by :class:`ContactSOCP`.
+
+    ``"clarabel-native"`` (if clarabel is installed) and the conic solvers of
+    cvxpy that are installed *and usable* (a commercial solver without a
+    licence is left out).
+    """
     out = []
     try:
         import clarabel  # noqa: F401
@@ -146,9 +150,12 @@ class ContactSOCP:
         self.build_time = time.perf_counter() - t0
 
     def solve(self, wrench) -> ContactSolution:
-        """Solve for one wrench D2 (6,) [N·m, N]; raises :class:`InfeasibleContactError`
-        when no force inside the exact cones balances it, :class:`SolverError` on other
-        solver failures."""
+        """Solve for one wrench D2 (6,) [N·m, N].
+
+        Raises:
+            InfeasibleContactError: no force inside the exact cones balances it.
+            SolverError: another solver failure.
+        """
         d2 = check_wrench(wrench)
         b, s = self.stance.scaled_rhs(d2, self.weight)
         lo = self.fmin / s

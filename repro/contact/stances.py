@@ -26,8 +26,11 @@ def rectangle_contacts(centre, yaw: float = 0.0, size=HRP2_SOLE, mu: float = 0.5
         centre: (3,) centre of the rectangle [m].
         yaw: rotation of the rectangle about the normal [rad] (0: length along world x).
         size: (length, width) [m].
-        mu, beta, alpha: contact parameters.
+        mu: friction coefficient.
         normal: the surface normal (world).
+        beta: weight β of Eq. 9 of each corner.
+        alpha: weight α of Eq. 9 (tangential / normal).
+        name: prefix of the corner names (``<name>_fl``, ``_fr``, ``_br``, ``_bl``).
     """
     R = frame_from_normal(normal, tangent_hint=(np.cos(yaw), np.sin(yaw), 0.0)
                           if abs(np.asarray(normal, float)[2]) > 0.5 else None)

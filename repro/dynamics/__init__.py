@@ -1,5 +1,7 @@
-"""Inverse dynamics and kinematics over generic scalars (floats, jets, intervals),
-and the per-interval torque / D2 polynomials with their derivative paths.
+"""Inverse dynamics and kinematics over generic scalars, and per-interval torque polynomials.
+
+Generic scalars are floats, jets and intervals; the per-interval torque / D2
+polynomials come with their derivative paths.
 
 Numeric and generic (floats, numpy / CasADi / interval jets):
 :func:`rnea`, :func:`split` (Eq. 7 without contact forces: Γ_free and D2),

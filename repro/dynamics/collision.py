@@ -1,5 +1,6 @@
-"""Self-collision distances between the collision spheres of a robot, as smooth
-functions of the configuration, on every scalar backend.
+"""Self-collision distances between the collision spheres of a robot.
+
+They are smooth functions of the configuration, on every scalar backend.
 
 Each link listed in ``RobotModel.collision_spheres`` carries a few spheres
 (centre in the link frame [m], radius [m]); ``RobotModel.collision_pairs``
@@ -307,9 +308,12 @@ class DistancePolynomials:
         return self._cheb.jacobian(P)
 
     def jacobian_blocks(self, P) -> tuple[np.ndarray, np.ndarray]:
-        """Values and dense Jacobian blocks (layout of
+        """Values and dense Jacobian blocks.
+
+        Layout of
         :meth:`repro.dynamics.kinematic_polynomials.ConfigurationPolynomials.jacobian_blocks`;
-        ``support_entries`` gives the (pair, coordinate) of each block column)."""
+        ``support_entries`` gives the (pair, coordinate) of each block column.
+        """
         if self.path != "chebyshev":
             raise InputError("path: 'numpy' gives values only; use 'chebyshev'")
         return self._cheb.jacobian_blocks(P)

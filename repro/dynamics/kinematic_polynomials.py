@@ -1,5 +1,7 @@
-"""Per-interval polynomials of a configuration function f(q) along a B-spline, with
-their sparse Jacobian w.r.t. the control points (the Chebyshev derivative path).
+"""Per-interval polynomials of a configuration function f(q) along a B-spline.
+
+With their sparse Jacobian w.r.t. the control points (the Chebyshev
+derivative path).
 
 Setting as in :mod:`repro.dynamics.paths`: every coordinate of q is a B-spline
 q(t) = Σ_c P[c] B_c(t) (nq == nv), ``edges`` refine the knot spans, and on
@@ -113,7 +115,7 @@ class ConfigurationPolynomials:
         return P
 
     def node_configurations(self, P) -> np.ndarray:
-        """q at the Chebyshev nodes of every interval (N, order + 1, nq) [m, rad]."""
+        """Configurations at the Chebyshev nodes of each interval (N, order + 1, nq) [m, rad]."""
         P = self.check_P(P)
         W = P[self.first_ctrl[:, None] + np.arange(self.degree + 1)[None, :]]
         return np.einsum("ijc,icq->ijq", self._B, W)
@@ -127,8 +129,10 @@ class ConfigurationPolynomials:
 
     @property
     def support_entries(self) -> tuple[np.ndarray, np.ndarray]:
-        """(output, coordinate) index pairs of the ``support`` mask, in the order of the
-        ``S`` axis of :meth:`jacobian_blocks`."""
+        """The (output, coordinate) index pairs of the ``support`` mask.
+
+        In the order of the ``S`` axis of :meth:`jacobian_blocks`.
+        """
         return self._sr, self._sq
 
     def jacobian_blocks(self, P) -> tuple[np.ndarray, np.ndarray]:

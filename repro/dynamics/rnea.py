@@ -120,7 +120,7 @@ def _motion_cross(w: sp.Vec, v: sp.Vec, w2: sp.Vec, v2: sp.Vec) -> tuple[sp.Vec,
 
 
 def _body_force(e: Elem, w: sp.Vec, v: sp.Vec, aw: sp.Vec, al: sp.Vec) -> tuple[sp.Vec, sp.Vec]:
-    """f = I a + v ×* (I v) for the body carried by ``e`` (moment, force)."""
+    """Body force ``f = I a + v ×* (I v)`` of the body carried by ``e`` (moment, force)."""
     if e.mass == 0.0 and not np.any(e.inertia):
         return sp.ZERO3, sp.ZERO3
     m, c, ic = e.mass, e.lever, e.inertia
@@ -253,7 +253,9 @@ def split(model, q, v, a):
 
     Args:
         model: ``pinocchio.Model`` or ``RobotModel``.
-        q: (..., nq) [m, rad]; v: (..., nv) [m/s, rad/s]; a: (..., nv) [m/s², rad/s²].
+        q: configuration (..., nq) [m, rad].
+        v: velocity (..., nv) [m/s, rad/s].
+        a: acceleration (..., nv) [m/s², rad/s²].
 
     Returns:
         (gamma_free (..., nv - n_base) [N·m], wrench (..., 6) [N·m, N]).

@@ -99,8 +99,9 @@ def joint_torques(model, q, v, a, contacts, forces, rotations=None, rows: str = 
 
     Args:
         model: ``pinocchio.Model`` or ``RobotModel``.
-        q: configuration (..., nq) [m, rad]; v: (..., nv) [m/s, rad/s];
-            a: (..., nv) [m/s², rad/s²] (arrays or jets).
+        q: configuration (..., nq) [m, rad] (arrays or jets).
+        v: velocity (..., nv) [m/s, rad/s].
+        a: acceleration (..., nv) [m/s², rad/s²].
         contacts: contact points: :class:`~repro.dynamics.ContactPoint` or
             ``(frame, point_in_frame [m])`` pairs.
         forces: (..., n_contacts, 3) [N], forces of the environment on the robot

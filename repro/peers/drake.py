@@ -92,8 +92,11 @@ def build_plant(prob: PeerProblem):
 
 
 def inverse_dynamics(plant, context, q, v, a) -> np.ndarray:
-    """Drake's τ = M(q) a + C(q, v) v + g(q) [N·m]: ``CalcInverseDynamics`` with the
-    force-element contribution (gravity) computed by ``CalcForceElementsContribution``."""
+    """Drake's τ = M(q) a + C(q, v) v + g(q) [N·m].
+
+    ``CalcInverseDynamics`` with the force-element contribution (gravity)
+    computed by ``CalcForceElementsContribution``.
+    """
     from pydrake.multibody.tree import MultibodyForces
 
     plant.SetPositions(context, np.asarray(q, dtype=float))

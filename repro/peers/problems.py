@@ -117,9 +117,11 @@ class PeerProblem:
 
 
 def initial_control_points(prob: PeerProblem) -> np.ndarray:
-    """The initial guess shared by every tool: control points on the straight line
-    from ``q_start`` to ``q_goal`` (P_0 = P_1 = q_start, P_{n-2} = P_{n-1} = q_goal,
-    the others evenly spaced), shape (n_ctrl, n_joints) [rad]."""
+    """The initial guess shared by every tool, shape (n_ctrl, n_joints) [rad].
+
+    Control points on the straight line from ``q_start`` to ``q_goal``
+    (P_0 = P_1 = q_start, P_{n-2} = P_{n-1} = q_goal, the others evenly spaced).
+    """
     n = prob.n_ctrl
     s = np.clip((np.arange(n) - 1.0) / (n - 3.0), 0.0, 1.0)
     P = prob.q_start[None, :] + s[:, None] * (prob.q_goal - prob.q_start)[None, :]

@@ -58,7 +58,8 @@ def urdf_from_model(model: pin.Model, name: str | None = None, lower=None, upper
     Args:
         model: ``pinocchio.Model`` whose joints are all revolute (1 dof each).
         name: robot name (default ``model.name``).
-        lower, upper: position limits per joint [rad] (default the model's).
+        lower: lower position limit per joint [rad] (default the model's).
+        upper: upper position limit per joint [rad] (default the model's).
         velocity: velocity limits [rad/s] (default the model's).
         effort: torque limits [N·m] (default the model's).
 
@@ -129,7 +130,9 @@ def urdf_from_model(model: pin.Model, name: str | None = None, lower=None, upper
 
 
 def urdf_from_problem(prob) -> str:
-    """URDF of a :class:`~repro.peers.problems.PeerProblem`: its model with its limits
-    (position [rad], velocity [rad/s], torque [N·m])."""
+    """URDF of a :class:`~repro.peers.problems.PeerProblem`: its model with its limits.
+
+    Position [rad], velocity [rad/s] and torque [N·m] limits.
+    """
     return urdf_from_model(prob.model, prob.name, prob.lower, prob.upper,
                            prob.velocity_limit, prob.torque_limit)

@@ -112,7 +112,7 @@ CASADI_TYPES: tuple[type[casadi.SX], type[casadi.MX], type[casadi.DM]] = (
 
 
 def mpmath_types() -> tuple[type, ...]:
-    """mpmath's number types if the caller imported mpmath (optional), else ``()``."""
+    """The number types of mpmath if the caller imported it (optional), else ``()``."""
     mp = sys.modules.get("mpmath")
     if mp is None:
         return ()

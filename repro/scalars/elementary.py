@@ -124,7 +124,7 @@ def _jet_sqrt(x: Jet) -> Jet:
 
 
 def _jet_rpow(x: Jet, p: Any) -> Jet:
-    """x ** p for a real (non-integer or array) exponent p: requires c0 > 0."""
+    """``x ** p`` for a real (non-integer or array) exponent p: requires c0 > 0."""
     c = x.coefficients
     n = x.order
     a0 = c[0:1]
@@ -263,7 +263,7 @@ def sqrt(x: Any) -> Any:
 
 @implements(JET_UFUNCS, "square")
 def square(x: Any) -> Any:
-    """x * x."""
+    """``x * x``."""
     j = lift(x)
     if j is None:
         v = value_level(x)

@@ -218,18 +218,22 @@ class Interval:
     # ------------------------------------------------------------- array shape
     @property
     def shape(self) -> tuple[int, ...]:
+        """Shape of the array of intervals (that of ``lo`` and ``hi``)."""
         return self.lo.shape
 
     @property
     def ndim(self) -> int:
+        """Number of dimensions."""
         return self.lo.ndim
 
     @property
     def size(self) -> int:
+        """Number of intervals."""
         return self.lo.size
 
     @property
     def dtype(self) -> np.dtype:
+        """The dtype of the endpoints (always float64)."""
         return self.lo.dtype
 
     def __len__(self) -> int:
@@ -252,35 +256,48 @@ class Interval:
         self.hi[key] = v.hi
 
     def reshape(self, *shape: Any) -> Interval:
+        """The same intervals in another shape (like ``ndarray.reshape``)."""
         if len(shape) == 1 and isinstance(shape[0], tuple | list):
             shape = tuple(shape[0])
         return Interval._raw(self.lo.reshape(shape), self.hi.reshape(shape))
 
     def transpose(self, *axes: Any) -> Interval:
+        """Permuted axes (like ``ndarray.transpose``)."""
         if len(axes) == 1 and (axes[0] is None or isinstance(axes[0], tuple | list)):
             axes = () if axes[0] is None else tuple(axes[0])
         return Interval._raw(self.lo.transpose(*axes), self.hi.transpose(*axes))
 
     @property
     def T(self) -> Interval:  # noqa: N802 (numpy name)
+        """Axes reversed (like ``ndarray.T``)."""
         return self.transpose()
 
     def ravel(self) -> Interval:
+        """Flattened (C order)."""
         return Interval._raw(self.lo.ravel(), self.hi.ravel())
 
     def flatten(self) -> Interval:
+        """A flattened copy (C order)."""
         return Interval._raw(self.lo.flatten(), self.hi.flatten())
 
     def squeeze(self, axis: Any = None) -> Interval:
+        """Length-one axes removed (like ``ndarray.squeeze``)."""
         return Interval._raw(self.lo.squeeze(axis), self.hi.squeeze(axis))
 
     def swapaxes(self, a: int, b: int) -> Interval:
+        """Axes ``a`` and ``b`` interchanged."""
         return Interval._raw(self.lo.swapaxes(a, b), self.hi.swapaxes(a, b))
 
     def copy(self) -> Interval:
+        """A copy (new endpoint arrays)."""
         return Interval._raw(self.lo.copy(), self.hi.copy())
 
     def astype(self, dtype: Any, copy: bool = True) -> Interval:
+        """Itself (or a copy) for ``float64``, the only supported dtype.
+
+        Raises:
+            InputError: another dtype.
+        """
         if np.dtype(dtype) != np.float64:
             raise InputError("Interval.astype: only float64 is supported")
         return self.copy() if copy else self
@@ -328,9 +345,11 @@ class Interval:
         return (o.lo <= self.lo) & (self.hi <= o.hi)
 
     def contains_zero(self) -> np.ndarray:
+        """Elementwise: does the interval contain 0?"""
         return (self.lo <= 0) & (self.hi >= 0)
 
     def is_point(self) -> np.ndarray:
+        """Elementwise: is the interval a single number (``lo == hi``)?"""
         return self.lo == self.hi
 
     def certainly_le(self, bound: Any) -> np.ndarray:
@@ -772,8 +791,11 @@ def _rpow(x: Interval, p: np.ndarray) -> Interval:
 
 
 def power(x: Any, p: Any) -> Interval:
-    """``x ** p``: integer exponents (tight even powers), real exponents (x >= 0),
-    or interval exponents (``exp(p · log x)``, x > 0)."""
+    """``x ** p`` of intervals.
+
+    Integer exponents (tight even powers), real exponents (x >= 0), or
+    interval exponents (``exp(p · log x)``, x > 0).
+    """
     if isinstance(p, Interval):
         if p.is_point().all():
             p = p.lo

@@ -223,7 +223,7 @@ class Jet:
 
     @property
     def dtype(self) -> Any:
-        """dtype of the coefficient array (float, object, ...)."""
+        """The dtype of the coefficient array (float, object, ...)."""
         return getattr(self._c, "dtype", None)
 
     def __len__(self) -> int:
@@ -325,11 +325,14 @@ class Jet:
         return v[0]
 
     def __call__(self, tau: Any) -> Any:
+        """Same as :meth:`evaluate`."""
         return self.evaluate(tau)
 
     def derivatives(self) -> Any:
-        """Time derivatives ``f^(k)(t0) = k! c_k`` for k = 0..n (shape of
-        ``coefficients``; units of ``f`` per ``s^k``)."""
+        """Time derivatives ``f^(k)(t0) = k! c_k`` for k = 0..n.
+
+        Shape of ``coefficients``; units of ``f`` per ``s^k``.
+        """
         fact = degree_weights([math.factorial(k) for k in range(self.order + 1)], self.ndim)
         return self._c * fact
 

@@ -95,8 +95,10 @@ def poly_mul(a: Any, b: Any, axis: int = 0) -> Any:
 
 
 def poly_eval(a: Any, tau: Any, axis: int = 0) -> Any:
-    """Value of the polynomial(s) at local time(s) ``tau`` (Horner);
-    ``tau`` broadcasts with the batch shape."""
+    """Value of the polynomial(s) at local time(s) ``tau`` (Horner).
+
+    ``tau`` broadcasts with the batch shape.
+    """
     a = _as_coeffs(a, "a")
     A = _to_front(a, axis, "a")
     t = as_value(tau)

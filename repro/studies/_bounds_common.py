@@ -50,7 +50,7 @@ class TestFunction:
     breakpoints: np.ndarray | None = None
 
     def values(self, t) -> np.ndarray:
-        """f at float times ``t`` [s], shape ``(len(t), dim)``."""
+        """``f`` at float times ``t`` [s], shape ``(len(t), dim)``."""
         v = np.asarray(self.f(np.asarray(t, dtype=float)), dtype=float)
         return v.reshape(v.shape[0], -1)
 

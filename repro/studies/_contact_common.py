@@ -41,8 +41,10 @@ def _feet_centre(robot, q) -> np.ndarray:
 
 def ik_hands_on_table(robot, com_ahead: float, table: dict | None = None,
                       tol: float = 1e-6) -> np.ndarray:
-    """A posture with both hand points on the table and the CoM ``com_ahead`` [m]
-    ahead of the feet centre (feet at their q0 placements).
+    """A posture with both hand points on the table and the CoM ahead of the feet.
+
+    The CoM is ``com_ahead`` [m] ahead of the feet centre (feet at their q0
+    placements).
 
     Bounded nonlinear least squares (``scipy.optimize.least_squares``, analytic
     Pinocchio Jacobians) on the task residuals [feet 6D; hands 3D; CoM xy],

@@ -1,6 +1,7 @@
-"""Shared part of the 2D motion case studies (``2d-flexing``, ``2d-sit-to-stand``,
-``2d-reach-wall``) and of the ``motion-2d`` comparison: solve a shipped scenario,
-verify it, save its trajectory, draw its figures.
+"""Shared part of the 2D motion case studies and of the ``motion-2d`` comparison.
+
+The case studies are ``2d-flexing``, ``2d-sit-to-stand`` and ``2d-reach-wall``:
+solve a shipped scenario, verify it, save its trajectory, draw its figures.
 """
 
 from __future__ import annotations
@@ -20,8 +21,10 @@ from repro.verification.verify import _stances
 
 
 def case_scenario(name: str, quick: bool) -> scenario.Scenario:
-    """The shipped scenario ``name`` (its ``[quick]`` variant for quick runs; quick runs
-    use the L-BFGS Hessian to stay within test time)."""
+    """The shipped scenario ``name`` (its ``[quick]`` variant for quick runs).
+
+    Quick runs use the L-BFGS Hessian to stay within test time.
+    """
     sc = scenario.shipped(name, quick=quick)
     if quick:
         sc = sc.with_overrides(solver={"hessian": "limited-memory"})
@@ -172,8 +175,11 @@ def _phase_lines(ax, r) -> None:
 
 
 def figure_torques(r: pipeline.MotionResult, path: Path) -> None:
-    """Torques with limits, the per-interval bounds of the NLP's Taylor polynomials
-    (boxes, the paper's Eq. 5) and the rigorous certificate's enclosures (hatched)."""
+    """Torques with limits, the NLP's per-interval bounds and the certificate's enclosures.
+
+    The bounds of the NLP's Taylor polynomials are boxes (the paper's Eq. 5),
+    the rigorous certificate's enclosures are hatched.
+    """
     from repro.bounds import TaylorBernstein
     from repro.verification.verify import torque_function
 

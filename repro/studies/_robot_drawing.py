@@ -1,5 +1,7 @@
-"""Snapshots of a 3D humanoid motion (the paper's Fig. 1): links as segments, soles
-as rectangles, hand contact points, the table; a side view and perspective views.
+"""Snapshots of a 3D humanoid motion (the paper's Fig. 1).
+
+Links as segments, soles as rectangles, hand contact points, the table; a
+side view and perspective views.
 
 Used by the flexing experiment (issue 9) on optimised trajectories; anything
 giving configurations ``Q (M, nq)`` at times ``t (M,)`` [s] can be drawn.
@@ -47,9 +49,12 @@ class Table:
     @classmethod
     def around_hands(cls, hands: np.ndarray, near: float = 0.10, far: float = 0.30,
                      side: float = 0.15) -> Table:
-        """The table under hand contact points ``hands`` (k, 3) [m]: its top at their
-        height, ``near`` [m] of top in front of the robot before them, ``far`` [m]
-        beyond them, ``side`` [m] beyond them sideways (drawing choices)."""
+        """The table under hand contact points ``hands`` (k, 3) [m].
+
+        Its top at their height, ``near`` [m] of top in front of the robot before
+        them, ``far`` [m] beyond them, ``side`` [m] beyond them sideways (drawing
+        choices).
+        """
         h = np.atleast_2d(np.asarray(hands, dtype=float))
         if h.shape[-1] != 3 or not np.all(np.isfinite(h)):
             raise InputError("hands: expected finite (k, 3) points [m]")
@@ -61,8 +66,9 @@ class Table:
 
 
 def key_posture_interpolation(times: Sequence[float], qs: np.ndarray, t) -> np.ndarray:
-    """Configurations between key postures with a quintic time-scaling (a kinematic
-    interpolation, not an optimised motion).
+    """Configurations between key postures with a quintic time-scaling.
+
+    A kinematic interpolation, not an optimised motion.
 
     Between consecutive keys (t_k, q_k), (t_{k+1}, q_{k+1}):
     q = q_k + s(u) (q_{k+1} - q_k), u = (t - t_k) / (t_{k+1} - t_k),
@@ -154,21 +160,26 @@ def snapshots_figure(robot, t: np.ndarray, Q: np.ndarray, path: Path | str, *,
                      table: Table | None = None, phase_labels: Sequence[str] | None = None,
                      title: str, label: str, shift: float | None = None,
                      elev: float = 18.0, azim: float = -60.0) -> dict[str, float]:
-    """Fig. 1-style figure: one perspective view per instant (top row) and the side
-    views of the same instants side by side (bottom), each with the table.
+    """Fig. 1-style figure: perspective views (top row) and side views of the same instants.
+
+    One perspective view per instant on the top row, the side views side by
+    side on the bottom row, each with the table.
 
     Args:
         robot: a 3D ``RobotModel``.
-        t: instants (M,) [s]; Q: configurations (M, nq) [m, rad].
+        t: instants (M,) [s].
+        Q: configurations (M, nq) [m, rad].
         path: output PNG.
         table: the table to draw (None: no table).
         phase_labels: (M,) text under each instant (e.g. the active contacts).
-        title: figure title; label: what the motion is (e.g. "kinematic
-            interpolation of key postures, NOT optimised" or "optimised, taylor
-            order 4"); printed in the title line.
+        title: figure title.
+        label: what the motion is (e.g. "kinematic interpolation of key
+            postures, NOT optimised" or "optimised, taylor order 4"); printed in
+            the title line.
         shift: x offset between side-view snapshots [m] (default: the body's x
             extent plus a gap).
-        elev, azim: perspective view angles [deg].
+        elev: elevation of the perspective views [deg].
+        azim: azimuth of the perspective views [deg].
 
     Returns:
         Drawing facts for tests: ``n_snapshots``, ``shift_m``, and the lowest

@@ -1,6 +1,8 @@
-"""Ablation ``ablation-bounds``: Taylor order × number of intervals × expansion point, and
-Taylor–Bernstein (the paper, Eqs. 2–5) versus Chebyshev–Bernstein versus Taylor models,
-on the joint torques [N·m] of planar 2- and 3-link arms along seeded random cubic
+"""Ablation ``ablation-bounds``: order × intervals × expansion, and the bound methods.
+
+Taylor order × number of intervals × expansion point, and Taylor–Bernstein
+(the paper, Eqs. 2–5) versus Chebyshev–Bernstein versus Taylor models, on the
+joint torques [N·m] of planar 2- and 3-link arms along seeded random cubic
 B-spline trajectories (the test functions of ``taylor-vs-grid``).
 
 One case = (arm, method, order, intervals, expansion) evaluated on the same
@@ -71,8 +73,10 @@ def cases(cfg: dict, seed: int) -> list[dict]:
 @functools.lru_cache(maxsize=8)
 def _function_and_truth(arm: str, n_traj: int, traj_seed: int, n_dense: int, duration: float,
                         n_ctrl: int, degree: int):
-    """The arm's torque function on its seeded trajectories and the true extrema (cached
-    per worker process)."""
+    """The arm's torque function on its seeded trajectories and the true extrema.
+
+    Cached per worker process.
+    """
     rng = np.random.default_rng([traj_seed, {"arm2": 2, "arm3": 3}[arm]])
     fn = arm_function(arm, rng, n_traj=n_traj, duration=duration, n_ctrl=n_ctrl, degree=degree)
     tmin, _, tmax, _ = true_extrema(fn, 0.0, duration, n_dense=n_dense)
@@ -153,6 +157,7 @@ def figure(df: pd.DataFrame, path) -> None:
 
 
 def run(ctx: RunContext) -> dict:
+    """Run the sweep (resumable) and write its table and figure; returns the summary."""
     cfg = config(ctx.quick)
     cfg["taylor_model"] = taylor_model_available()
     cfg["miss_delta"] = MISS_DELTA

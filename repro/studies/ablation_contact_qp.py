@@ -1,5 +1,7 @@
-"""Ablation ``ablation-contact-qp``: the QP backend (and cone linearisation) used to recompute
-the contact forces, versus the exact-cone SOCP and the paper's closed form (Eqs. 9–15).
+"""Ablation ``ablation-contact-qp``: the QP backend used to recompute the contact forces.
+
+The QP backend (and cone linearisation), versus the exact-cone SOCP and the
+paper's closed form (Eqs. 9–15).
 
 One case = a force method: a qpsolvers backend with an inner or outer pyramid of 4
 or 8 facets (Eq. 9's cost), an exact-cone SOCP backend, or the closed form.  Two
@@ -196,6 +198,7 @@ def _label(r) -> str:
 
 
 def figure(df: pd.DataFrame, path) -> None:
+    """Draw the sweep's table ``df`` (one row per force method) into ``path``."""
     ok = df[df.status == "ok"].copy()
     ok["label"] = [_label(r) for r in ok.itertuples()]
     ok = ok.sort_values(["family", "solver", "facets", "inner"])
@@ -221,6 +224,7 @@ def figure(df: pd.DataFrame, path) -> None:
 
 
 def run(ctx: RunContext) -> dict:
+    """Run the sweep (resumable) and write its table and figure; returns the summary."""
     ctx.config.update({"quick_set": ctx.quick, "set_seed": ctx.seed, "mu_motion": MU_MOTION,
                        "success_tolerance": "1e-6 m g", "qp_solvers": available_qp_solvers(),
                        "socp_solvers": available_socp_solvers()})

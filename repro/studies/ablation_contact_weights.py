@@ -1,5 +1,7 @@
-"""Ablation ``ablation-contact-weights``: friction coefficient μ and the weights β (hand
-contacts), α (tangential) of Eq. 9, on the paper's closed-form forces (Eqs. 9–15).
+"""Ablation ``ablation-contact-weights``: μ and the weights β, α of Eq. 9 on the closed form.
+
+The friction coefficient μ and the weights β (hand contacts) and α
+(tangential) of Eq. 9, on the paper's closed-form forces (Eqs. 9–15).
 
 One case = (μ, β_hands, α) applied to every stance and wrench of the bench-contact
 test set (3D HRP-2 [and Talos] double support, single support, flexing with both
@@ -53,6 +55,7 @@ DEFAULT_SEED = 7
 
 
 def config(quick: bool) -> dict:
+    """The grid of μ, β_hands and α (a small one for quick runs)."""
     if quick:
         return {"mus": [0.3, 0.8], "beta_hands": [0.25, 4.0], "alphas": [0.5, 2.0]}
     return {"mus": [0.2, 0.3, 0.5, 0.8, 1.0], "beta_hands": [0.1, 0.25, 1.0, 4.0, 10.0],
@@ -122,11 +125,13 @@ def measure(p: dict, seed: int) -> dict:
 
 
 def cases(cfg: dict, quick: bool, seed: int) -> list[dict]:
+    """One case per (μ, β_hands, α) of ``cfg``, on the test set of ``quick`` and ``seed``."""
     return sweeps.grid(mu=cfg["mus"], beta_hands=cfg["beta_hands"], alpha=cfg["alphas"],
                        quick_set=[bool(quick)], set_seed=[int(seed)])
 
 
 def figure(df: pd.DataFrame, path) -> None:
+    """Draw the sweep's table ``df`` into ``path``."""
     ok = df[df.status == "ok"]
     mus = sorted(ok.mu.unique())
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
@@ -175,6 +180,7 @@ def _cfg_note(n: int) -> str:
 
 
 def run(ctx: RunContext) -> dict:
+    """Run the sweep (resumable) and write its table and figure; returns the summary."""
     cfg = config(ctx.quick)
     ctx.config.update({**cfg, "quick_set": ctx.quick, "set_seed": ctx.seed})
     n = len(_base(ctx.quick, ctx.seed))

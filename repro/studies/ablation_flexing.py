@@ -73,8 +73,10 @@ def _base_case() -> dict[str, Any]:
 
 
 def cases(quick: bool) -> list[dict[str, Any]]:
-    """The order × intervals grid, then the one-factor cases (``max_iter`` 0: the
-    scenario's own limit)."""
+    """The order × intervals grid, then the one-factor cases.
+
+    ``max_iter`` 0 is the scenario's own limit.
+    """
     base = _base_case()
     if quick:
         return [{**base, "ablation": "derivative_path", "method": "chebyshev",
@@ -136,6 +138,7 @@ def measure(p: dict[str, Any], seed: int) -> dict[str, Any]:
 
 
 def figure(df: pd.DataFrame, path) -> None:
+    """Draw the sweep's table ``df`` into ``path``."""
     ok = df[df.status == "ok"].copy()
     for c in ("solve_time_s", "cost", "viol_torque_Nm", "drift_m", "success", "ipopt_status"):
         if c not in ok:
@@ -206,6 +209,7 @@ def _label(r) -> str:
 
 
 def run(ctx: RunContext) -> dict:
+    """Run the HRP-2 grids (resumable) and write their table and figure."""
     ctx.config.update({"base": f"{SCENARIO} ([quick] coarse spline), taylor order 4, "
                                "2 intervals per span",
                        "orders": list(ORDERS), "intervals_per_span": list(INTERVALS_PER_SPAN),

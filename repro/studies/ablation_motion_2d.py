@@ -136,6 +136,7 @@ def measure(p: dict, seed: int) -> dict:
 
 
 def figure(df: pd.DataFrame, path) -> None:
+    """Draw the sweep's table ``df`` into ``path``."""
     ok = df[(df.status == "ok")].copy()
     for c in ("solve_time_s", "cost", "viol_torque_Nm", "drift_m"):
         if c not in ok:
@@ -180,9 +181,11 @@ STALE_REFUSAL = "is not implemented yet"
 
 
 def _drop_stale_refusals(path) -> int:
-    """Remove from a resumable table the rows of variants refused as not implemented
-    (e.g. ``forces = qp_forces`` before repro.motion transcribed it), so that the sweep
-    runs them; returns how many rows were dropped."""
+    """Remove the rows of variants refused as not implemented from a resumable table.
+
+    E.g. ``forces = qp_forces`` before repro.motion transcribed it, so that
+    the sweep runs them; returns how many rows were dropped.
+    """
     df = sweeps.load(path)
     if not len(df) or "note" not in df:
         return 0
@@ -193,6 +196,7 @@ def _drop_stale_refusals(path) -> int:
 
 
 def run(ctx: RunContext) -> dict:
+    """Run the 2D motion sweep (resumable) and write its table and figure."""
     ctx.config.update({"base": "2d-flexing (quick settings)",
                        "factors": {k: v[2] for k, v in FACTORS.items()},
                        "certificate": not ctx.quick})

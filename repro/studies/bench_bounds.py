@@ -123,6 +123,7 @@ def _taylor_model_parts(fns, cfg, repeats) -> list[dict]:
 
 
 def run(ctx: RunContext) -> dict:
+    """Run the benchmark and write its tables and figure; returns the summary."""
     cfg = config(ctx.quick)
     ctx.config.update(cfg)
     rng = np.random.default_rng(ctx.seed)

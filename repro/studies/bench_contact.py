@@ -332,6 +332,7 @@ def sgm(t_us: np.ndarray, shift: float = SHIFT_US) -> float:
 
 
 def summarise(df: pd.DataFrame) -> pd.DataFrame:
+    """One row per (method, family, solver): success counts and errors of the test set."""
     rows = []
     for (m, fam, sol), g in df.groupby(["method", "family", "solver"], sort=False):
         feas = g[g.feasible]
@@ -365,8 +366,11 @@ def _hull_area(points2d: np.ndarray) -> float:
 
 
 def coverage(quick: bool, show: bool) -> pd.DataFrame:
-    """Static CoM ground positions: where the closed form keeps F_n >= 0 (and Eq. 8)
-    versus where the exact-cone SOCP finds admissible forces."""
+    """Static CoM ground positions where the closed form and the exact-cone SOCP succeed.
+
+    Where the closed form keeps F_n >= 0 (and Eq. 8) versus where the
+    exact-cone SOCP finds admissible forces.
+    """
     import repro.models as models
     rows = []
     n = 25 if quick else 61
@@ -450,8 +454,10 @@ def rates(quick: bool, rng) -> tuple[pd.DataFrame, dict]:
     W = cc.static_wrench(robot, post.lean) + rng.normal(0, 20.0, (N, 6))
 
     def best(f):
-        """(min, median) wall time [s] over ``reps`` repeats (min: timeit's convention,
-        least disturbed by other jobs on the machine)."""
+        """The (min, median) wall time [s] over ``reps`` repeats.
+
+        The min is timeit's convention, least disturbed by other jobs on the machine.
+        """
         ts = []
         for _ in range(reps):
             t0 = time.perf_counter()
@@ -639,6 +645,7 @@ def _report(ctx, summary, cov, rt, cont, extra) -> str:
 
 
 def run(ctx) -> dict:
+    """Run the benchmark and write its tables, figures and report; returns the summary."""
     rng = np.random.default_rng(ctx.seed)
     ctx.config.update({"mus": list(MUS), "variants": VARIANTS, "tol_rel": TOL_REL,
                        "shift_us": SHIFT_US, "slow_backends": list(SLOW),

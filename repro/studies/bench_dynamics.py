@@ -62,8 +62,11 @@ def _median_time(f, repeat: int, cpu: bool = False) -> float | tuple[float, floa
 
 
 def _phases(robot, spline, P, n_intervals: int):
-    """Three flexing-like phases (feet / feet + hands / feet), closed-form force maps
-    (Eqs. 9-15, mu = 0.3) at the trajectory's configuration at each phase start."""
+    """Three flexing-like phases (feet / feet + hands / feet) with closed-form force maps.
+
+    The maps (Eqs. 9-15, mu = 0.3) are taken at the trajectory's configuration
+    at each phase start.
+    """
     from repro.dynamics.paths import closed_form_phase
 
     a, b = n_intervals * 3 // 10, n_intervals * 7 // 10

@@ -153,8 +153,10 @@ class HullProblem:
         raise NotFoundError("limit variant", variant, ["hull", "sampled"])
 
     def violations(self, P: np.ndarray) -> tuple[float, float]:
-        """True maximum violation of the position [rad] and velocity [rad/s] limits
-        over [0, T] (0 when satisfied), from the exact range of the spline."""
+        """True maximum violation of the position [rad] and velocity [rad/s] limits over [0, T].
+
+        0 when satisfied; from the exact range of the spline.
+        """
         lo, hi = self.spline.exact_bounds(P, 0)
         vlo, vhi = self.spline.exact_bounds(P, 1)
         vp = max(0.0, float(np.max(hi - self.q_upper)), float(np.max(self.q_lower - lo)))

@@ -1,7 +1,9 @@
-"""The 2D case study `2d-sit-to-stand` (reconstruction of the Humanoids 2010 companion
-paper's case; its text is not public): one solve of experiments/scenarios/2d-sit-to-stand.toml
-with the paper's method (Taylor order 4), verified; figures of the motion,
-joint angles, torques with per-interval bounds and contact forces.
+"""The 2D case study `2d-sit-to-stand`: one solve with the paper's method, verified.
+
+A reconstruction of the Humanoids 2010 companion paper's case (its text is
+not public): one solve of experiments/scenarios/2d-sit-to-stand.toml with the
+paper's method (Taylor order 4), verified; figures of the motion, joint
+angles, torques with per-interval bounds and contact forces.
 """
 
 from __future__ import annotations
@@ -14,4 +16,5 @@ DEFAULT_SEED = 0
 
 
 def run(ctx) -> dict:
+    """Solve, verify and draw the case; returns the summary."""
     return run_case(ctx, NAME)

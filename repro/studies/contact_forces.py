@@ -257,6 +257,7 @@ def _plot_weights(ctx, df):
 
 
 def run(ctx) -> dict:
+    """Run the comparison along the flexing-like motion and write its figures and tables."""
     import repro.models as models
     t0 = time.perf_counter()
     rng = np.random.default_rng(ctx.seed)

@@ -84,13 +84,16 @@ def _peak_rss_mb() -> float:
 
 
 def run(ctx) -> dict:
+    """Solve, verify and draw the configurations of the experiment (quick: fewer)."""
     confs = QUICK_CONFIGURATIONS if ctx.quick else CONFIGURATIONS
     return run_tier(ctx, confs, coarse=True, prefix="flexing", tractable=False)
 
 
 def run_tier(ctx, confs, coarse: bool, prefix: str, tractable: bool) -> dict:
-    """Solve, verify and plot configurations ``confs`` on the coarse (``[quick]``) or the
-    files' own scenario resolution; figures ``<prefix>_*.png``."""
+    """Solve, verify and plot configurations ``confs``; figures ``<prefix>_*.png``.
+
+    On the coarse (``[quick]``) or the files' own scenario resolution.
+    """
     ctx.config.update({"configurations": [{"robot": r, **c} for r, c in confs],
                        "resolution": "coarse ([quick] variant)" if coarse else "scenario file"})
     rows, results = [], {}
@@ -175,8 +178,11 @@ def _tag(row: dict, coarse: bool) -> str:
 
 
 def _previous_rows(d) -> dict[str, dict]:
-    """Rows of an interrupted run in ``d`` (``results_partial.csv``, removed when a run
-    completes): tag -> row.  A completed run is never resumed: ``make`` re-solves."""
+    """Rows of an interrupted run in ``d``: tag -> row.
+
+    They are in ``results_partial.csv``, removed when a run completes.  A
+    completed run is never resumed: ``make`` re-solves.
+    """
     p = d / "results_partial.csv"
     if not p.exists():
         return {}
@@ -184,8 +190,11 @@ def _previous_rows(d) -> dict[str, dict]:
 
 
 def _resume(sc, d, row: dict):
-    """(row, MotionResult) of a configuration solved earlier: the problem rebuilt, the
-    saved trajectory re-verified, the solve columns taken from the recorded row."""
+    """The (row, MotionResult) of a configuration solved earlier.
+
+    The problem rebuilt, the saved trajectory re-verified, the solve columns
+    taken from the recorded row.
+    """
     import time
 
     from repro import trajectory
@@ -291,9 +300,11 @@ def _figures(ctx, r: pipeline.MotionResult, tag: str, prefix: str) -> None:
 
 def _force_figure(ctx, r: pipeline.MotionResult, tag: str, prefix: str, every: int = 20
                   ) -> None:
-    """Per contact: total normal force and tangential magnitude against μF_n, closed
-    form (1 kHz), QP (ProxQP, inscribed pyramid) and SOCP (exact cones) recomputed on
-    the final motion's D2 (every ``every``-th sample)."""
+    """Per contact: total normal force and tangential magnitude against μF_n.
+
+    Closed form (1 kHz), QP (ProxQP, inscribed pyramid) and SOCP (exact
+    cones) recomputed on the final motion's D2 (every ``every``-th sample).
+    """
     from repro.contact import ContactQP
     from repro.errors import InfeasibleContactError
     from repro.verification import spatial as verify3d
@@ -413,9 +424,12 @@ def _comparison_figure(ctx, df: pd.DataFrame, prefix: str) -> None:
 
 
 def tractability(ctx, iterations: int = 8) -> pd.DataFrame:
-    """Rows, Jacobian size and time per IPOPT iteration of transcription variants of the
-    quick hrp2 problem (the exchange method vs every collision row; 2 intervals per span
-    at order 4 vs 1 at order 6; Gauss-Newton vs L-BFGS Hessian)."""
+    """Rows, Jacobian size and time per IPOPT iteration of transcription variants.
+
+    Of the quick hrp2 problem: the exchange method vs every collision row;
+    2 intervals per span at order 4 vs 1 at order 6; Gauss-Newton vs L-BFGS
+    Hessian.
+    """
     import tempfile
     from pathlib import Path
 

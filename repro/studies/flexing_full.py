@@ -1,7 +1,10 @@
-"""§3 / Fig. 1 with every method (``make paper``): taylor, chebyshev, grid and
-taylor_model on HRP-2 and the paper's method on Talos, plus the tractability table
-(issue 9 §2), on the coarse scenario variant as :mod:`repro.studies.flexing`.  Outputs
-under ``paper_results/flexing_full/`` and ``figures/flexing_full_*.png``."""
+"""§3 / Fig. 1 with every method (``make paper``), and the tractability table.
+
+Taylor, chebyshev, grid and taylor_model on HRP-2 and the paper's method on
+Talos, plus the tractability table (issue 9 §2), on the coarse scenario
+variant as :mod:`repro.studies.flexing`.  Outputs under
+``paper_results/flexing_full/`` and ``figures/flexing_full_*.png``.
+"""
 
 from __future__ import annotations
 
@@ -14,6 +17,7 @@ DEFAULT_SEED = 0
 
 
 def run(ctx) -> dict:
+    """Solve, verify and draw every configuration (quick: those of the flexing quick run)."""
     if ctx.quick:
         return flexing.run_tier(ctx, flexing.QUICK_CONFIGURATIONS, coarse=True,
                                 prefix="flexing_full", tractable=False)

@@ -1,5 +1,7 @@
-"""Closed-form contact forces (the paper, Eqs. 9-15) versus forces as decision variables
-(``constraints.forces = "qp_forces"``, issue 8 §1) on the 2D case studies, verified.
+"""Closed-form contact forces versus forces as decision variables on the 2D cases.
+
+The paper's closed form (Eqs. 9-15) versus ``constraints.forces =
+"qp_forces"`` (issue 8 §1) on the 2D case studies, every solution verified.
 
 For each 2D case (experiments/scenarios/2d-*.toml, the paper's method: Taylor order 4,
 two intervals per knot span) the scenario is solved twice, identical but for the force
@@ -70,6 +72,7 @@ def scenarios(ctx) -> list[tuple[str, str, Any]]:
 
 
 def run(ctx) -> dict:
+    """Solve every case with both force models, verify, write the table and figures."""
     jobs = scenarios(ctx)
     ctx.config.update({"cases": list(dict.fromkeys(c for c, _, _ in jobs)),
                        "forces": list(FORCES),
@@ -168,8 +171,11 @@ def _figure_summary(df: pd.DataFrame, ctx) -> None:
 
 
 def _figure_forces(cf: pipeline.MotionResult, qp: pipeline.MotionResult, ctx) -> None:
-    """Normal forces of every contact point on 2d-flexing: the closed form of the
-    closed-form solve, and the optimiser's forces of the qp_forces solve."""
+    """Normal forces of every contact point on 2d-flexing, for both force models.
+
+    The closed form of the closed-form solve, and the optimiser's forces of
+    the qp_forces solve.
+    """
     from repro.motion import qp_forces
 
     s_cf = cf.verification.samples

@@ -1,5 +1,6 @@
-"""Experiment ``models``: the robot models drawn in their key postures, and their
-parameter tables with the source of every value.
+"""Experiment ``models``: the robot models in their key postures, and their parameter tables.
+
+The tables give the source of every value.
 
 Writes ``figures/models_<robot>.png`` (each key posture in side, front and top
 views: links as segments from joint to joint, sole rectangles, contact points,
@@ -161,6 +162,7 @@ def _figure(robot: models.RobotModel, solved: dict[str, postures.Posture], path)
 
 
 def run(ctx: RunContext) -> dict:
+    """Draw every robot in its key postures and write the parameter tables."""
     robots = ["hrp2", "hrp2_2d"] if ctx.quick else ["hrp2", "hrp2_2d", "talos"]
     key = {r: (KEY_POSTURES[r][:2] if ctx.quick else KEY_POSTURES[r]) for r in robots}
     ctx.config.update({"robots": robots, "postures": key,

@@ -1,5 +1,7 @@
-"""The comparison of §3 on the 2D cases: constraint methods for the torque (and force,
-drift) families, every solution verified by the same independent checks.
+"""The comparison of §3 on the 2D cases: the constraint methods, every solution verified.
+
+Constraint methods for the torque (and force, drift) families, every
+solution verified by the same independent checks.
 
 For each 2D case (experiments/scenarios/2d-*.toml) the scenario is solved with
 
@@ -62,6 +64,7 @@ def configurations(quick: bool) -> list[dict[str, Any]]:
 
 
 def run(ctx) -> dict:
+    """Solve every case with every configuration, verify, write the table and figure."""
     cases = ("2d-flexing",) if ctx.quick else CASES
     confs = configurations(ctx.quick)
     ctx.config.update({"cases": list(cases), "configurations": confs})

@@ -125,9 +125,12 @@ def _summary(df: pd.DataFrame, main: str) -> pd.DataFrame:
 
 
 def _figure_torques(ctx, probs, sols, df: pd.DataFrame, path_name: str) -> None:
-    """Left: τ_j(t) of the most loaded joint against its limit; right: max_j |τ_j|/τ_max,j
-    zoomed around 1.  Drake at its smallest N and at the first N under 1 % (SNOPT),
-    repro taylor_model; dots: Drake's sample times."""
+    """Torques against their limits, Drake (sampled) and repro (certified).
+
+    Left: τ_j(t) of the most loaded joint against its limit; right: max_j
+    |τ_j|/τ_max,j zoomed around 1.  Drake at its smallest N and at the first N
+    under 1 % (SNOPT), repro taylor_model; dots: Drake's sample times.
+    """
     fig, axes = plt.subplots(len(probs), 2, figsize=(13.0, 3.3 * len(probs)), squeeze=False,
                              gridspec_kw={"width_ratios": [1.25, 1.0]})
     rate = ctx.config["rate"]

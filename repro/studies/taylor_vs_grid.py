@@ -1,5 +1,7 @@
-"""Experiment ``taylor-vs-grid``: the paper's Taylor-Bernstein bounds (Eqs. 2-5) versus
-time-grid sampling, Chebyshev-Bernstein and (when available) rigorous Taylor models.
+"""Experiment ``taylor-vs-grid``: the paper's Taylor-Bernstein bounds versus the others.
+
+The paper's Taylor-Bernstein bounds (Eqs. 2-5) versus time-grid sampling,
+Chebyshev-Bernstein and rigorous Taylor models.
 
 Measured on the same test functions (a polynomial, a sum of sines, a
 Runge-like function, the joint torques of planar 2- and 3-link arms along
@@ -240,9 +242,13 @@ def _poly_max(a: np.ndarray, h: float) -> float:
 
 
 def _convergence_site(fn: TestFunction, n_dense: int) -> tuple[float, float, int, float]:
-    """(c, h_max, component d, sign): an interior local maximum c of sign * f_d and the
-    longest interval [c - 0.4 h, c + 0.6 h] inside one analytic piece (between knots).
-    Minima are used through sign = -1 when they are farther from the knots."""
+    """An interior extremum and the longest interval around it inside one analytic piece.
+
+    Returns (c, h_max, component d, sign): an interior local maximum c of
+    sign * f_d and the longest interval [c - 0.4 h, c + 0.6 h] inside one
+    analytic piece (between knots).  Minima are used through sign = -1 when
+    they are farther from the knots.
+    """
     t = np.linspace(0.0, fn.duration, n_dense)
     vals = fn.values(t)
     bps = fn.breakpoints if fn.breakpoints is not None else np.array([0.0, fn.duration])
@@ -695,6 +701,7 @@ def findings(df: pd.DataFrame, miss: pd.DataFrame, slopes: pd.DataFrame) -> tupl
 # ----------------------------------------------------------------- run
 
 def run(ctx: RunContext) -> dict:
+    """Run every measurement and write the tables and figures; returns the summary."""
     cfg = config(ctx.quick)
     cfg["taylor_model"] = taylor_model_available()
     cfg["under_tol_findings"] = UNDER_TOL
