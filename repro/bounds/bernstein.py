@@ -41,6 +41,7 @@ through unchanged when the interval is a plain float.
 
 from __future__ import annotations
 
+from fractions import Fraction
 from functools import lru_cache
 from math import comb
 from typing import Any
@@ -102,8 +103,6 @@ def _exact_unit_matrices(order: int, alpha: float) -> tuple[np.ndarray, np.ndarr
     with :class:`fractions.Fraction` (alpha is converted exactly from its float value),
     so every entry is correctly rounded once.
     """
-    from fractions import Fraction
-
     n = order
     al = Fraction(alpha)
     t = [[Fraction(comb(i, j), comb(n, j)) if j <= i else Fraction(0) for i in range(n + 1)]

@@ -111,8 +111,7 @@ TRANSCENDENTAL_ULPS = 4
 """Outward widening, in ulps of the result, of numpy's transcendental functions."""
 
 _U = 2.0**-53  # unit roundoff of float64
-_PI_LO = np.nextafter(np.pi, 0.0)  # np.pi < true π, so [np.pi, nextafter(np.pi, 4)] ∋ π
-_PI_HI = np.nextafter(np.pi, 4.0)
+_PI_HI = np.nextafter(np.pi, 4.0)  # np.pi < true π < _PI_HI: [np.pi, _PI_HI] ∋ π
 _TWO_PI = 2.0 * np.pi
 _INF = np.inf
 
