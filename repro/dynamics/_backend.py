@@ -15,30 +15,26 @@ from typing import Any
 import numpy as np
 
 from repro.errors import InputError
+from repro.scalars import taylor
+from repro.scalars.jet import Jet
 
 
 def is_jet(x: Any) -> bool:
-    """Whether ``x`` is a truncated Taylor series (has ``.coefficients``)."""
-    return hasattr(x, "coefficients") and hasattr(x, "order")
-
-
-def _taylor():
-    from repro.scalars import taylor
-
-    return taylor
+    """Whether ``x`` is a truncated Taylor series (a :class:`repro.scalars.jet.Jet`)."""
+    return isinstance(x, Jet)
 
 
 def sin(x: Any) -> Any:
     """``sin`` of a float array or a jet."""
     if is_jet(x):
-        return _taylor().sin(x)
+        return taylor.sin(x)
     return np.sin(x)
 
 
 def cos(x: Any) -> Any:
     """``cos`` of a float array or a jet."""
     if is_jet(x):
-        return _taylor().cos(x)
+        return taylor.cos(x)
     return np.cos(x)
 
 
@@ -94,6 +90,6 @@ def stack(comps: list[Any], ref: Any) -> Any:
     """Stack components on a new last axis (arrays or jets)."""
     comps = materialise(comps, ref)
     if any(is_jet(c) for c in comps):
-        return _taylor().stack(comps, axis=-1)
+        return taylor.stack(comps, axis=-1)
     return np.stack([np.asarray(c, dtype=float) if not isinstance(c, np.ndarray) or
                      c.dtype != object else c for c in comps], axis=-1)

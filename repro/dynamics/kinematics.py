@@ -16,10 +16,11 @@ from typing import Any
 import numpy as np
 
 from repro.dynamics import spatial as sp
-from repro.dynamics._backend import stack
+from repro.dynamics._backend import is_jet, stack
 from repro.dynamics.compiled import Compiled
 from repro.dynamics.rnea import _joint_terms, _JointTerms, prepare
 from repro.errors import InputError, NotFoundError
+from repro.scalars import taylor
 
 
 @dataclass(frozen=True)
@@ -131,11 +132,7 @@ def _upto(c: Compiled, elems: list[int]) -> set[int]:
 def _rot_out(cols, ref) -> Any:
     # R[..., i, j] = cols[j][i]
     rows = [stack([cols[j][i] for j in range(3)], ref) for i in range(3)]
-    from repro.dynamics._backend import is_jet
-
     if any(is_jet(r) for r in rows):
-        from repro.scalars import taylor
-
         return taylor.stack(rows, axis=-2)
     return np.stack(rows, axis=-2)
 
@@ -195,11 +192,7 @@ def contact_point_positions(model, q, points) -> Any:
     ps = forward_kinematics(c, qc, upto=_upto(c, [e for _, e, _ in pts]))
     pos = _point_positions(c, ps, pts)
     rows = [stack(list(p), ref) for p in pos]
-    from repro.dynamics._backend import is_jet
-
     if any(is_jet(r) for r in rows):
-        from repro.scalars import taylor
-
         return taylor.stack(rows, axis=-2)
     return np.stack(rows, axis=-2)
 
@@ -233,15 +226,11 @@ def _jacobian_columns(c: Compiled, ps: Poses, ej: int, p: sp.Vec) -> list[tuple[
 
 def _jac_out(cols, ref, rows: int = 6) -> Any:
     # J[..., r, k]
-    from repro.dynamics._backend import is_jet
-
     lin_ang = [[cols[k][0][r] for k in range(len(cols))] for r in range(3)]
     if rows == 6:
         lin_ang += [[cols[k][1][r] for k in range(len(cols))] for r in range(3)]
     rr = [stack(row, ref) for row in lin_ang]
     if any(is_jet(x) for x in rr):
-        from repro.scalars import taylor
-
         return taylor.stack(rr, axis=-2)
     return np.stack(rr, axis=-2)
 
@@ -284,11 +273,7 @@ def contact_jacobians(model, q, points) -> Any:
     pos = _point_positions(c, ps, pts)
     js = [_jac_out(_jacobian_columns(c, ps, ej, p), ref, rows=3)
           for (_, ej, _), p in zip(pts, pos, strict=True)]
-    from repro.dynamics._backend import is_jet
-
     if any(is_jet(j) for j in js):
-        from repro.scalars import taylor
-
         return taylor.stack(js, axis=-3)
     return np.stack(js, axis=-3)
 
