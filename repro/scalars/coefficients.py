@@ -119,16 +119,8 @@ def mpmath_types() -> tuple[type, ...]:
     return (mp.mpf, mp.mpc)
 
 
-# numpy ufunc name -> the scalar function of each backend
-_CASADI_NAMES = {
-    "sin": "sin",
-    "cos": "cos",
-    "exp": "exp",
-    "log": "log",
-    "sqrt": "sqrt",
-    "arctan2": "atan2",
-}
-_MPMATH_NAMES = {
+# numpy ufunc name -> the name of the scalar function in CasADi and in mpmath (the same)
+_SCALAR_NAMES = {
     "sin": "sin",
     "cos": "cos",
     "exp": "exp",
@@ -149,10 +141,10 @@ _NUMPY_UFUNCS: dict[str, np.ufunc] = {
 def _scalar_function(name: str, args: tuple[Any, ...]) -> Callable[..., Any]:
     """The scalar implementation of ``name`` for these (object) elements."""
     if any(isinstance(a, CASADI_TYPES) for a in args):
-        return getattr(casadi, _CASADI_NAMES[name])
+        return getattr(casadi, _SCALAR_NAMES[name])
     mt = mpmath_types()
     if mt and any(isinstance(a, mt) for a in args):
-        return getattr(sys.modules["mpmath"], _MPMATH_NAMES[name])
+        return getattr(sys.modules["mpmath"], _SCALAR_NAMES[name])
     return _NUMPY_UFUNCS[name]
 
 
@@ -181,12 +173,12 @@ def elementwise(name: str, *args: Any) -> Any:
         *args: the coefficient arrays or values.
     """
     if any(isinstance(a, CASADI_TYPES) for a in args):
-        return getattr(casadi, _CASADI_NAMES[name])(*args)
+        return getattr(casadi, _SCALAR_NAMES[name])(*args)
     if any(isinstance(a, np.ndarray) and a.dtype == object for a in args):
         return _OBJECT_UFUNCS[name](*args)
     mt = mpmath_types()
     if mt and any(isinstance(a, mt) for a in args):
-        return getattr(sys.modules["mpmath"], _MPMATH_NAMES[name])(*args)
+        return getattr(sys.modules["mpmath"], _SCALAR_NAMES[name])(*args)
     return _NUMPY_UFUNCS[name](*args)
 
 
