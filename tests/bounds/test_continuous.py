@@ -208,6 +208,51 @@ def test_registry_and_costs():
         rc.make_evaluator("grid", n_samples=10, order=3)
 
 
+def test_method_registry_names_and_guarantees():
+    """METHODS holds the motion's method names with their evaluators and descriptions, and
+    its ``rigorous`` flag is what the bounds do: each non-rigorous method misses the dense
+    range of one function (grid: an interior maximum between two samples; taylor and
+    chebyshev at order 1: the convex exp(t) above their line at t = 1), the rigorous one
+    contains all of them."""
+    from repro.motion.scenario import METHODS as SCENARIO_METHODS
+
+    assert tuple(rc.METHODS) == SCENARIO_METHODS
+    assert all(m.description and m.name == k for k, m in rc.METHODS.items())
+    assert dict(rc.EVALUATORS) == {k: m.evaluator for k, m in rc.METHODS.items()}
+    assert {k for k, m in rc.METHODS.items() if m.rigorous} == {"taylor_model"}
+    params = {"grid": {"n_samples": 2}}
+    counterexample = {"grid": lambda t: tl.sin(3.0 * t), "taylor": tl.exp, "chebyshev": tl.exp}
+    t = np.linspace(0.0, 1.0, 20001)
+    for name, f in counterexample.items():
+        v = np.asarray(f(t), dtype=float)
+        for method in rc.METHODS.values():
+            ev = rc.make_evaluator(method.name, **params.get(method.name,
+                                                             {"order": 1, "intervals": 1}))
+            lo, hi = ev.bounds(f, 1.0)
+            contains = lo.min() <= v.min() and hi.max() >= v.max()
+            if method.rigorous:
+                assert contains, (name, method.name)
+            elif method.name == name:
+                assert not contains, name
+
+
+def test_register_adds_a_method_and_refuses_non_evaluators():
+    class Doubled(rc.GridSampling):
+        name = "doubled"
+
+    try:
+        m = rc.register("doubled", Doubled, "grid with twice the samples", rigorous=False)
+        assert rc.METHODS["doubled"] is m and rc.EVALUATORS["doubled"] is Doubled
+        assert isinstance(rc.make_evaluator("doubled", n_samples=4), Doubled)
+    finally:
+        rc.METHODS.pop("doubled", None)
+    assert "doubled" not in rc.EVALUATORS
+    with pytest.raises(InputError, match="Evaluator"):
+        rc.register("bad", dict)
+    with pytest.raises(InputError, match="non-empty"):
+        rc.register("", Doubled)
+
+
 @pytest.mark.parametrize("bad", [
     lambda: rc.GridSampling(1),
     lambda: rc.GridSampling(2.5),
