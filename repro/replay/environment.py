@@ -1,5 +1,6 @@
-"""The world of a replay, built from the planned contacts: the floor and one box per
-non-floor contact surface (a table top, a wall).
+"""The world of a replay, built from the planned contacts.
+
+The floor and one box per non-floor contact surface (a table top, a wall).
 
 A motion file states, for every contact, world targets and a normal; nothing else of
 the scene.  The replay builds the smallest scene those data imply:
@@ -63,7 +64,7 @@ class Slab:
 
     @property
     def face_offset(self) -> float:
-        """d such that the contact face is {x : n · x = d} [m]."""
+        """Offset ``d`` of the contact face ``{x : n · x = d}`` [m]."""
         return float(self.normal @ self.center + self.half_size[2])
 
 

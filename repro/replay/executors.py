@@ -59,8 +59,10 @@ def _subtree(model: pin.Model, j: int) -> set[int]:
 
 
 def stance_inertia(robot: RobotModel, q: np.ndarray, anchor_frames: list[str]) -> np.ndarray:
-    """(n_act,) moment of inertia [kg·m²] each actuated joint moves with the anchor
-    frames fixed (module docstring): about the joint's axis line at q."""
+    """Moment of inertia (n_act,) [kg·m²] each actuated joint moves, the anchors fixed.
+
+    About the joint's axis line at q, with the anchor frames fixed (module docstring).
+    """
     model = robot.model
     data = model.createData()
     pin.forwardKinematics(model, data, q)
@@ -91,8 +93,11 @@ def stance_inertia(robot: RobotModel, q: np.ndarray, anchor_frames: list[str]) -
 def pd_gains(robot: RobotModel, q: np.ndarray, anchor_frames: list[str],
              saturation_error: float = PD_SATURATION_ERROR, damping: float = PD_DAMPING
              ) -> tuple[np.ndarray, np.ndarray]:
-    """(K_p [N·m/rad], K_d [N·m·s/rad]) of every actuated joint (module docstring):
-    K_p = τ_max / θ_sat, K_d = 2 ζ sqrt(K_p I) with I = :func:`stance_inertia`."""
+    """PD gains (K_p [N·m/rad], K_d [N·m·s/rad]) of every actuated joint.
+
+    K_p = τ_max / θ_sat, K_d = 2 ζ sqrt(K_p I) with I = :func:`stance_inertia`
+    (module docstring).
+    """
     inertia = stance_inertia(robot, q, anchor_frames)
     kp = np.asarray(robot.torque_limit, dtype=float) / saturation_error
     return kp, 2.0 * damping * np.sqrt(kp * inertia)
@@ -106,6 +111,7 @@ class FeedForward:
     name: str = "ff"
 
     def __call__(self, k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The planned torques of sample ``k`` (the last one after the plan) [N·m]."""
         return self.plan.tau[min(k, self.plan.n - 1)]
 
     def describe(self) -> dict:
@@ -121,9 +127,11 @@ class ZeroTorque:
     name: str = "zero"
 
     def __call__(self, k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Zero torques [N·m]."""
         return np.zeros(self.plan.robot.n_actuated)
 
     def describe(self) -> dict:
+        """Settings for the run record."""
         return {"executor": self.name}
 
 
@@ -154,12 +162,14 @@ class FeedForwardPD:
         return self.kd
 
     def __call__(self, k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Planned torques of sample ``k`` plus the PD correction towards its q, v [N·m]."""
         k = min(k, self.plan.n - 1)
         nb = self._nb
         p = self.plan
         return p.tau[k] + self.kp * (p.q[k, nb:] - q[nb:]) + self.kd * p.v[k, nb:]
 
     def describe(self) -> dict:
+        """Settings for the run record (gains per joint)."""
         return {"executor": self.name, "pd_saturation_error_rad": self.saturation_error,
                 "pd_damping": PD_DAMPING,
                 "kp": dict(zip(self.plan.robot.joint_names, map(float, self.kp), strict=True)),

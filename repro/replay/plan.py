@@ -258,9 +258,12 @@ def load_plan(path: str | Path, rate: float = 1000.0, socp_every: int = 10) -> P
 
 
 def hold(plan: Plan, k: int = 0, duration: float = 1.0) -> Plan:
-    """A plan that holds sample ``k`` of ``plan`` for ``duration`` [s]: q constant, zero
-    velocity and acceleration, the torques and forces of sample k (exact statics only
-    if sample k is at rest, as the committed motions' first sample is)."""
+    """A plan that holds sample ``k`` of ``plan`` for ``duration`` [s].
+
+    q constant, zero velocity and acceleration, the torques and forces of
+    sample k (exact statics only if sample k is at rest, as the committed
+    motions' first sample is).
+    """
     if not 0 <= k < plan.n:
         raise InputError(f"k: expected a sample index in [0, {plan.n}), got {k!r}")
     if not (np.isfinite(duration) and duration > 0):

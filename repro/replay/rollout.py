@@ -124,8 +124,11 @@ def rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
 
 def _contacts(sm: _sim.SimModel, data: mujoco.MjData, owner: np.ndarray,
               is_env: np.ndarray, names: list[str]):
-    """Per contact frame: summed world force of the world on it, max |F_t|/F_n, max
-    sliding speed; other robot geoms touching the world (label -> max normal force).
+    """Contact forces, friction use and sliding per contact frame, and unplanned contacts.
+
+    Per contact frame: summed world force of the world on it, max |F_t|/F_n,
+    max sliding speed; other robot geoms touching the world (label -> max
+    normal force).
 
     Vectorised over MuJoCo's contacts: with elliptic cones the contact's constraint
     rows hold its force (normal, t1, t2) in the contact frame (``efc_force``, what

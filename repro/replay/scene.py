@@ -18,8 +18,11 @@ from repro.replay import sim as _sim
 
 
 def point_normals(plan) -> dict[str, np.ndarray]:
-    """Contact frame -> the contact normal in the frame at the first planned active
-    sample, for every one-point contact of the plan (a hand) [unit]."""
+    """Contact frame -> its contact normal in the frame, for every one-point contact.
+
+    The normal [unit] at the first planned active sample of each one-point
+    contact of the plan (a hand).
+    """
     out: dict[str, np.ndarray] = {}
     r = plan.robot
     for i, c in enumerate(plan.contacts.values()):

@@ -375,8 +375,10 @@ def to_mujoco(sm: SimModel, q, v) -> tuple[np.ndarray, np.ndarray]:
 
 
 def from_mujoco(sm: SimModel, qpos, qvel) -> tuple[np.ndarray, np.ndarray]:
-    """The suite's (q, v) of a MuJoCo state (3D base angles from the rotation; roll in
-    [-π/2, π/2])."""
+    """The suite's (q, v) of a MuJoCo state.
+
+    3D base angles from the rotation; roll in [-π/2, π/2].
+    """
     r = sm.robot
     nb = r.n_base
     q = np.empty(r.nq)
@@ -426,8 +428,11 @@ def dynamics_in_suite_coordinates(sm: SimModel, data: mujoco.MjData, q, v
 
 
 def random_states(robot: RobotModel, n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
-    """``n`` seeded random states: joints uniform in their limits, base within ±1 m
-    (height 0.3-1 m), yaw in ±π, roll and pitch in ±0.8 rad, v ~ N(0, 1)."""
+    """``n`` seeded random states.
+
+    Joints uniform in their limits, base within ±1 m (height 0.3-1 m), yaw in
+    ±π, roll and pitch in ±0.8 rad, v ~ N(0, 1).
+    """
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
@@ -444,11 +449,13 @@ def random_states(robot: RobotModel, n: int, seed: int) -> list[tuple[np.ndarray
 
 
 def check_against_pinocchio(sm: SimModel, n: int = 10, seed: int = 0) -> dict[str, float]:
-    """Largest relative errors of MuJoCo's M, gravity torques and bias forces against
-    Pinocchio (``crba``, ``computeGeneralizedGravity``, ``nonLinearEffects`` on the
+    """Largest relative errors of MuJoCo's M, gravity and bias forces against Pinocchio.
+
+    Against Pinocchio (``crba``, ``computeGeneralizedGravity``, ``nonLinearEffects`` on the
     suite's composite-base model) over ``n`` seeded random states
     (:func:`random_states`); relative = max |Δ| / max |Pinocchio|.  Only meaningful at
-    ``mass_scale = 1``."""
+    ``mass_scale = 1``.
+    """
     r = sm.robot
     pm = r.model
     pd = pm.createData()

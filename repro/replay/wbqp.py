@@ -152,6 +152,7 @@ class WholeBodyQP:
 
     # ----------------------------------------------------------------- step
     def __call__(self, k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Torques [N·m] of the whole-body QP at sample ``k`` and the measured state."""
         p = self.plan
         k = min(k, p.n - 1)
         keys = tuple(key for key, on in zip(p.keys, p.active[k], strict=True) if on)

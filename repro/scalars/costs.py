@@ -38,7 +38,7 @@ from repro.scalars.arrays import ones_like, stack, zeros_like
 from repro.scalars.elementary import sincos
 from repro.scalars.jet import Jet, sx_jet, to_casadi
 
-__all__ = ["main", "measure_costs"]
+__all__ = ["measure_costs"]
 
 
 def _rotation(axis: str, q: Any) -> Any:
@@ -115,11 +115,6 @@ def measure_costs(repeats: int = 200) -> dict[str, float]:
     return out
 
 
-def main() -> None:
-    """Print :func:`measure_costs` (``python -m repro.scalars.costs``)."""
+if __name__ == "__main__":  # pragma: no cover
     for key, val in measure_costs().items():
         print(f"{key:32s} {val:.6g}")
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()

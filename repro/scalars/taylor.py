@@ -75,7 +75,7 @@ from __future__ import annotations
 
 from repro.scalars.arrays import asjet, concatenate, ones_like, stack, sum, zeros_like
 from repro.scalars.coefficients import COEFFICIENT_API, COEFFICIENT_UFUNCS
-from repro.scalars.costs import main, measure_costs
+from repro.scalars.costs import measure_costs
 from repro.scalars.elementary import (
     acos,
     asin,
@@ -137,4 +137,5 @@ __all__ = [
 ]
 
 if __name__ == "__main__":  # pragma: no cover
-    main()
+    for key, val in measure_costs().items():
+        print(f"{key:32s} {val:.6g}")

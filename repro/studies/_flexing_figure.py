@@ -1,7 +1,9 @@
-"""Fig. 1 of the paper at publication quality: a row of snapshots of the flexing motion
-rendered from the 3D scene of the animations (:mod:`repro.viz`: primitives or meshes,
-the table, force arrows, friction cones, CoM, support polygon), a three-quarter view
-above and an orthographic side view with a metric scale bar below; PNG (200 dpi) and PDF.
+"""Fig. 1 of the paper at publication quality: snapshots of the flexing motion.
+
+A row of snapshots rendered from the 3D scene of the animations
+(:mod:`repro.viz`: primitives or meshes, the table, force arrows, friction
+cones, CoM, support polygon), a three-quarter view above and an orthographic
+side view with a metric scale bar below; PNG (200 dpi) and PDF.
 
 Kept apart from :mod:`repro.studies.flexing` (which calls :func:`fig1`) so that the study
 and the figure can change independently.

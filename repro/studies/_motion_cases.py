@@ -89,13 +89,15 @@ def _surfaces(tr) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def figure_snapshots(r: pipeline.MotionResult, path: Path, n: int = 7) -> None:
-    """Stick figures of the motion at n instants (side view, x-z plane), each with its own
-    copy of the contact surfaces (tables, walls, armrests).
+    """Stick figures of the motion at n instants (side view, x-z plane).
+
+    Each with its own copy of the contact surfaces (tables, walls, armrests).
 
     The shift between snapshots is the x extent of the robot *and* the surfaces over the
     whole motion plus a margin, so each snapshot's surfaces stay beside its own robot
     (a fixed 0.55 m put each table next to the following robot); dotted lines separate
-    the snapshots."""
+    the snapshots.
+    """
     robot = r.problem.robot
     tr = r.trajectory
     sp = tr.spline()

@@ -372,10 +372,13 @@ def _force_figure(ctx, r: pipeline.MotionResult, tag: str, prefix: str, every: i
 
 
 def _comparison_figure(ctx, df: pd.DataFrame, prefix: str) -> None:
-    """One row per configuration (horizontal bars, value written on each bar): solve time,
-    IPOPT iterations, cost, and the verified violations (torque, friction, drift) on a
-    linear axis where 0 reads "0".  Colours: the method (repro.results.plotting); a failed
-    solve is grey and hatched and says so."""
+    """One row per configuration: solve time, iterations, cost and verified violations.
+
+    Horizontal bars, value written on each bar: solve time, IPOPT iterations,
+    cost, and the verified violations (torque, friction, drift) on a linear
+    axis where 0 reads "0".  Colours: the method (repro.results.plotting); a failed
+    solve is grey and hatched and says so.
+    """
     lab = [f"{r} {m}" + (" (file res.)" if res == "file" else "")
            for r, m, res in zip(df["robot"], df["constraint_method"], df["resolution"],
                                 strict=True)]

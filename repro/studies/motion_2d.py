@@ -119,10 +119,13 @@ def _label(case: str, method: str, params: str) -> str:
 
 
 def _figure(df: pd.DataFrame, ctx) -> None:
-    """One row per (case, method, parameters), horizontal bars with their values: verified
-    torque and friction violations (symlog: 0 reads "0", nothing is cut) and solve time.
+    """One row per (case, method, parameters): verified violations and solve time.
+
+    Horizontal bars with their values: verified torque and friction violations
+    (symlog: 0 reads "0", nothing is cut) and solve time.
     Colours: the method (legend inside the first panel; the same colours in every figure);
-    hatched: a failed solve."""
+    hatched: a failed solve.
+    """
     cases = list(dict.fromkeys(df["scenario"]))
     n = len(df)
     y = np.arange(n)

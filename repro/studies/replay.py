@@ -326,8 +326,10 @@ def _two_d(df: pd.DataFrame, executor: str, surfaces: str = "phase-gated") -> pd
 
 
 def _verdict(df: pd.DataFrame) -> dict:
-    """Item 4 from the numbers: per 2D scenario and executor, the grid motions against
-    the certified ones (nominal, phase-gated surfaces)."""
+    """Item 4 from the numbers: the grid motions against the certified ones.
+
+    Per 2D scenario and executor (nominal, phase-gated surfaces).
+    """
     out = {}
     for e in ("wbqp", "ff_pd"):
         d = _two_d(df, e)
@@ -553,6 +555,7 @@ def _sweeps_figure(ctx, df: pd.DataFrame) -> None:
 
 
 def run(ctx) -> dict:
+    """Replay every motion with every executor and sweep; write the tables and figures."""
     return run_config(ctx, QUICK if ctx.quick else FULL)
 
 

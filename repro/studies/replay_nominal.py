@@ -16,4 +16,5 @@ DEFAULT_SEED = replay.DEFAULT_SEED
 
 
 def run(ctx) -> dict:
+    """Replay every committed motion nominally; write the tables and figures."""
     return replay.run_config(ctx, replay.QUICK if ctx.quick else replay.NOMINAL)

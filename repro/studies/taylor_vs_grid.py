@@ -503,15 +503,18 @@ _FUNCTION_MARKERS = {"sines": "o", "runge": "s", "arm2": "^"}
 
 
 def figure_convergence(df: pd.DataFrame, slopes: pd.DataFrame, ctx: RunContext) -> None:
-    """Measured convergence order (log-log slope of error versus interval length h) against
-    the expected one, one panel per quantity, all test functions and orders n in each.
+    """Measured convergence orders against the expected ones, one panel per quantity.
+
+    The measured order is the log-log slope of the error versus the interval
+    length h; all test functions and orders n in each panel.
 
     A slope that cannot be measured because fewer than three h give an error above the
     floor (1e-9 × the function's scale; the quantity is exact, e.g. the Bernstein bound
     of a degree-1 polynomial, or the error reaches rounding level at the larger h) is
     drawn as a hollow marker near the bottom axis and explained under
     the figure, never as "nan".  The slopes are ``convergence.csv``; the errors at every
-    h they are fitted to, ``convergence_points.csv``."""
+    h they are fitted to, ``convergence_points.csv``.
+    """
     quants = list(dict.fromkeys(df["quantity"]))
     funcs = list(dict.fromkeys(df["function"]))
     cols = 3

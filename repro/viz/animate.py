@@ -1,5 +1,7 @@
-"""Animate a trajectory file: its HTML page and its GIF (what ``repro animate`` and
-``make animations`` run)."""
+"""Animate a trajectory file: its HTML page and its GIF.
+
+What ``repro animate`` and ``make animations`` run.
+"""
 
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ class AnimationResult:
     times: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
+        """The record as JSON-ready data (paths as strings, times rounded to ms)."""
         return {"source": str(self.source), "html": None if self.html is None else str(self.html),
                 "gif": None if self.gif is None else str(self.gif), "bytes": dict(self.sizes),
                 "frames": dict(self.frames), "times_s": {k: round(v, 3) for k, v in
@@ -43,7 +46,8 @@ def animate(path: str | Path, html_out: str | Path | None = None,
 
     Args:
         path: ``trajectory.json`` / ``.npz`` or their directory.
-        html_out, gif_out: output files (at least one).
+        html_out: the HTML page to write (or None).
+        gif_out: the GIF to write (or None; at least one of the two).
         fps: frames per second of the HTML animation (default :data:`HTML_FPS`) and, if
             ``gif_fps`` is not given, of the GIF.
         gif_fps: frames per second of the GIF (default :data:`GIF_FPS`, or ``fps``).

@@ -1,5 +1,7 @@
-"""Animations of every committed motion (``make animations``): one HTML page and one GIF
-per ``paper_results/**/trajectory.json``, in ``figures/animations/``.
+"""Animations of every committed motion (``make animations``).
+
+One HTML page and one GIF per ``paper_results/**/trajectory.json``, in
+``figures/animations/``.
 
 Naming: the trajectory's directory relative to ``paper_results/``, the folder
 ``trajectories`` left out, ``/`` replaced by ``__`` (``flexing/hrp2_taylor`` ->
@@ -41,8 +43,10 @@ def _one(args: tuple[str, str, str]) -> dict:
 
 
 def run(results: Path, out: Path, jobs: int = 1, only: list[str] | None = None) -> list[dict]:
-    """Animate every motion of ``results`` into ``out``; returns one record per motion
-    and writes ``out/index.md``."""
+    """Animate every motion of ``results`` into ``out``.
+
+    Returns one record per motion and writes ``out/index.md``.
+    """
     files = discover(results)
     if not files:
         raise InputError(f"results: no trajectory.json under {results}")

@@ -44,8 +44,10 @@ FLOOR_COLOR = (0.86, 0.86, 0.84)
 
 @dataclass(frozen=True)
 class Floor:
-    """The plane z = ``height`` [m], drawn as a square of side ``size`` [m] centred on
-    ``center`` (x, y) [m]."""
+    """The plane z = ``height`` [m].
+
+    Drawn as a square of side ``size`` [m] centred on ``center`` (x, y) [m].
+    """
 
     height: float = 0.0
     size: float = FLOOR_SIZE
@@ -54,8 +56,11 @@ class Floor:
 
 @dataclass(frozen=True)
 class Block:
-    """A box: ``center`` (3,) [m], edge lengths ``size`` (3,) [m] along the columns of
-    ``rotation`` (3, 3), and how it was obtained (``source``)."""
+    """A box: ``center`` (3,) [m], edge lengths ``size`` (3,) [m], ``rotation`` (3, 3).
+
+    The edges lie along the columns of ``rotation``; ``source`` says how the
+    box was obtained.
+    """
 
     name: str
     center: tuple[float, float, float]

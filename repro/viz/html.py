@@ -1,6 +1,7 @@
-"""A self-contained HTML page of a :class:`repro.viz.scene.Scene`: the meshcat viewer
-(three.js) with a time slider and playback, everything embedded, nothing fetched at
-run time.
+"""A self-contained HTML page of a :class:`repro.viz.scene.Scene`.
+
+The meshcat viewer (three.js) with a time slider and playback, everything
+embedded, nothing fetched at run time.
 
 Why meshcat: a maintained WebGL viewer that robotics users already know (Pinocchio's
 ``MeshcatVisualizer``, Drake, Crocoddyl's display), with orbit controls, a scene tree to
@@ -60,7 +61,7 @@ def _uuid(name: str) -> str:
 
 
 def _objects(shape: Shape, name: str, overlay: bool, grid_lines: bool = False):
-    """meshcat (geometry, material, placement (4, 4) in the shape frame) of a shape."""
+    """The meshcat (geometry, material, placement (4, 4) in the shape frame) of a shape."""
     import meshcat.geometry as g
 
     kw = {}
@@ -134,6 +135,7 @@ def commands(scene: Scene, fps: float | None = None, play: bool = True,
     """The lowered meshcat commands (dicts) that build and animate ``scene``.
 
     Args:
+        scene: the scene to draw.
         fps: frames per second of the animation clips (default from ``scene.t``).
         play: start playing (looping) when the page opens.
         camera: (eye, target) [m] (default: a three-quarter view framing the scene).

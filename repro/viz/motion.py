@@ -1,6 +1,9 @@
-"""The scene of a motion: robot, environment, forces, cones, CoM and support polygon
-over the frames of an animation (:func:`build_scene`), the one description every
-renderer draws (:mod:`repro.viz.html`, :mod:`repro.viz.raster`)."""
+"""The scene of a motion over the frames of an animation (:func:`build_scene`).
+
+Robot, environment, forces, cones, CoM and support polygon: the one
+description every renderer draws (:mod:`repro.viz.html`,
+:mod:`repro.viz.raster`).
+"""
 
 from __future__ import annotations
 
@@ -24,7 +27,8 @@ def build_scene(traj: Trajectory, fps: float = 25.0, *, meshes: bool | None = No
     Args:
         traj: the trajectory file (:func:`repro.trajectory.load`).
         fps: frames per second of motion time [Hz].
-        meshes, mesh_budget: see :func:`repro.viz.robot.robot_nodes`.
+        meshes: draw meshes (see :func:`repro.viz.robot.robot_nodes`).
+        mesh_budget: total triangles of the decimated meshes (the same).
         force_scale: arrow length per newton [m/N].
         env: the environment (default: derived from the contacts,
             :func:`repro.viz.environment.from_trajectory`).

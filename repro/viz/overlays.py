@@ -1,6 +1,7 @@
-"""What the motion's physics looks like: contact forces, friction cones, the centre of
-mass and the support polygon, as scene nodes over the frames of a
-:class:`repro.viz.samples.MotionFrames`.
+"""What the motion's physics looks like, as scene nodes.
+
+Contact forces, friction cones, the centre of mass and the support polygon,
+over the frames of a :class:`repro.viz.samples.MotionFrames`.
 
 * **Force arrows**, one per active contact: the resultant of the contact's point forces
   (the environment's force on the robot, closed form of Eq. 9 recomputed by the
@@ -102,9 +103,11 @@ def com_nodes(mf: MotionFrames) -> list[Node]:
 
 
 def support_polygon(points: np.ndarray, planar: bool) -> np.ndarray | None:
-    """Counter-clockwise vertices (k, 2) [m] of the convex hull of floor points (m, 2),
-    None when there are none; collinear points of a planar robot are widened across the
-    plane by :data:`PLANAR_SOLE_WIDTH`."""
+    """Counter-clockwise vertices (k, 2) [m] of the convex hull of floor points (m, 2).
+
+    None when there are none; collinear points of a planar robot are widened
+    across the plane by :data:`PLANAR_SOLE_WIDTH`.
+    """
     P = np.asarray(points, dtype=float).reshape(-1, 2)
     if len(P) == 0:
         return None

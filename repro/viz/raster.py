@@ -1,5 +1,6 @@
-"""Raster and vector images of a :class:`repro.viz.scene.Scene` with matplotlib (Agg):
-the GIF of a motion and the snapshots of Fig. 1.
+"""Raster and vector images of a :class:`repro.viz.scene.Scene` with matplotlib (Agg).
+
+The GIF of a motion and the snapshots of Fig. 1.
 
 Why matplotlib: it runs headless everywhere the suite runs (no OpenGL, EGL or OSMesa,
 no browser), it draws the very triangles the HTML page shows, and it writes PDF/SVG
@@ -50,8 +51,11 @@ class Camera:
     @classmethod
     def orbit(cls, target, distance: float, azimuth: float, elevation: float,
               fov: float = 30.0, ortho_half_height: float | None = None) -> Camera:
-        """The camera at ``distance`` [m] from ``target``, at ``azimuth`` [deg] about z
-        from +x and ``elevation`` [deg] above the horizontal."""
+        """The camera at ``distance`` [m] from ``target``.
+
+        At ``azimuth`` [deg] about z from +x and ``elevation`` [deg] above the
+        horizontal.
+        """
         a, e = np.radians(azimuth), np.radians(elevation)
         t = np.asarray(target, dtype=float)
         eye = t + distance * np.array([np.cos(a) * np.cos(e), np.sin(a) * np.cos(e), np.sin(e)])
@@ -93,8 +97,10 @@ def default_camera(scene: Scene, azimuth: float = -72.0, elevation: float = 10.0
 
 
 def subdivide(V: np.ndarray, F: np.ndarray, max_edge: float) -> tuple[np.ndarray, np.ndarray]:
-    """Split triangles (1 -> 4, at edge midpoints) until no edge exceeds ``max_edge``
-    [m] (vertices duplicated per triangle)."""
+    """Split triangles (1 -> 4, at edge midpoints) until no edge exceeds ``max_edge`` [m].
+
+    Vertices are duplicated per triangle.
+    """
     T = V[F]  # (f, 3, 3)
     for _ in range(8):
         e = np.linalg.norm(T - np.roll(T, -1, axis=1), axis=2).max(axis=1)
@@ -111,8 +117,10 @@ def subdivide(V: np.ndarray, F: np.ndarray, max_edge: float) -> tuple[np.ndarray
 
 
 def _triangles(scene: Scene, k: int, groups, detail: int, cache: dict | None = None):
-    """World triangles (t, 3, 3), RGBA (t, 4), cull flags, flat flags and the node group
-    at frame k (``cache``: tessellations reused across frames)."""
+    """World triangles (t, 3, 3), RGBA (t, 4), cull and flat flags and groups at frame k.
+
+    ``cache``: tessellations reused across frames.
+    """
     cache = {} if cache is None else cache
     tris, cols, closed, flat, rob = [], [], [], [], []
     for nd in scene.nodes:
@@ -156,6 +164,10 @@ def draw(ax, scene: Scene, k: int, cam: Camera, *, groups=None, detail: int = 14
     """Draw frame k of ``scene`` seen by ``cam`` on a 2D matplotlib axis.
 
     Args:
+        ax: the matplotlib axis.
+        scene: the scene.
+        k: the frame index.
+        cam: the camera.
         groups: node groups to draw (default: all).
         detail: segments around the axis of round shapes.
         grid: draw the floor grid (:data:`GRID_STEP`).
@@ -290,8 +302,9 @@ def render_frame(scene: Scene, k: int, cam: Camera, width: int = 480, height: in
 def write_gif(scene: Scene, path: str | Path, cam: Camera | None = None, *,
               width: int = 480, height: int = 360, colors: int = 96, detail: int = 12,
               groups=None) -> dict:
-    """Write the animated GIF of ``scene`` (one image per frame, real-time speed,
-    looping) with a shared adaptive palette of ``colors`` colours.
+    """Write the animated GIF of ``scene`` (one image per frame, real time, looping).
+
+    With a shared adaptive palette of ``colors`` colours.
 
     Returns:
         ``frames``, ``bytes``, ``fps`` and the per-frame facts of :func:`draw`.

@@ -1,5 +1,6 @@
-"""The robot in the scene: one node per body (Pinocchio joint), posed by forward
-kinematics at every frame, carrying meshes or primitives.
+"""The robot in the scene: one node per body (Pinocchio joint), meshes or primitives.
+
+Each node is posed by forward kinematics at every frame.
 
 **Meshes** where the model has them (:data:`MESH_SOURCES`: Talos, the visual meshes
 of the installed example-robot-data URDF, loaded by Pinocchio's URDF geometry parser,
@@ -93,8 +94,10 @@ def _decimate(V: np.ndarray, F: np.ndarray, target: int) -> tuple[np.ndarray, np
 @cache
 def mesh_shapes(name: str, mesh_budget: int | None = MESH_BUDGET
                 ) -> dict[int, list[tuple[object, np.ndarray]]]:
-    """Joint id -> (shape, placement in the joint frame) of the URDF visual geometry of
-    robot ``name`` (decimated to ``mesh_budget`` triangles in total; None: full)."""
+    """Joint id -> (shape, placement in the joint frame) of robot ``name``'s URDF visuals.
+
+    Decimated to ``mesh_budget`` triangles in total (None: full).
+    """
     robot = models.load(name)
     urdf, pkgs = MESH_SOURCES[name]()
     g = pin.buildGeomFromUrdf(robot.model, str(urdf), pin.GeometryType.VISUAL,
@@ -146,8 +149,7 @@ def _capsule_to(p: np.ndarray, radius: float) -> tuple[Capsule, np.ndarray]:
 
 
 def primitive_shapes(robot: models.RobotModel) -> dict[int, list[tuple[object, np.ndarray]]]:
-    """Joint id -> (shape, placement in the joint frame) of the primitives (module
-    docstring)."""
+    """Joint id -> (shape, placement in the joint frame) of the primitives (module docstring)."""
     m = robot.model
     out: dict[int, list[tuple[object, np.ndarray]]] = {}
     for j in range(2, m.njoints):
@@ -206,6 +208,8 @@ def robot_nodes(robot: models.RobotModel, Q: np.ndarray, meshes: bool | None = N
     """One :class:`Node` per body of ``robot`` posed at the configurations Q (n, nq).
 
     Args:
+        robot: the robot model.
+        Q: configurations (n, nq) [m, rad].
         meshes: draw the URDF meshes (default: when the robot has a mesh source);
             contact boxes/spheres are added to meshes too (they show the contact
             geometry the motion uses).

@@ -1,5 +1,6 @@
-"""The one adapter between the viewer and the verification: what a motion looks like
-at the frames of an animation.
+"""The one adapter between the viewer and the verification.
+
+What a motion looks like at the frames of an animation.
 
 Everything the scene shows of a motion comes from here, computed by the independent
 verification's dense sampler (:func:`repro.verification.verify.sample`: Pinocchio
@@ -56,9 +57,12 @@ class ContactTrack:
 
     @property
     def application_point(self) -> np.ndarray:
-        """(n, 3) where the resultant acts [m]: the centre of pressure of the normal
-        forces for a multi-point contact (Σ p_i F_n,i / Σ F_n,i), the point itself for a
-        single-point one; the points' mean where the total normal force is <= 0."""
+        """Where the resultant acts (n, 3) [m].
+
+        The centre of pressure of the normal forces for a multi-point contact
+        (Σ p_i F_n,i / Σ F_n,i), the point itself for a single-point one; the
+        points' mean where the total normal force is <= 0.
+        """
         if self.points.shape[1] == 1:
             return self.points[:, 0].copy()
         n = np.where(np.isfinite(self.normals), self.normals, 0.0)
@@ -104,8 +108,10 @@ class MotionFrames:
 
 
 def frame_times(duration: float, fps: float) -> np.ndarray:
-    """Frame times k / fps for k = 0 .. floor(duration fps), plus the end if it falls
-    between two frames [s]."""
+    """Frame times k / fps [s] for k = 0 .. floor(duration fps).
+
+    Plus the end if it falls between two frames.
+    """
     if not np.isfinite(fps) or fps <= 0 or fps > 1000:
         raise InputError(f"fps: expected a frame rate in (0, 1000] Hz, got {fps!r}")
     k = int(np.floor(duration * fps + 1e-9))

@@ -28,9 +28,11 @@ def _ring(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _surface_of_revolution(profile: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Triangles of the surface swept by a (m, 2) profile (radius, z) about z, from the
-    first to the last profile point; points of radius 0 are poles.  Outward normals for a
-    profile going up (counter-clockwise seen from outside)."""
+    """Triangles of the surface swept by a (m, 2) profile (radius, z) about z.
+
+    From the first to the last profile point; points of radius 0 are poles.
+    Outward normals for a profile going up (counter-clockwise seen from outside).
+    """
     c, s = _ring(n)
     V, F = [], []
     rows = []
@@ -66,14 +68,16 @@ class Shape:
     opacity: float = 1.0
 
     def triangles(self, detail: int = 16) -> tuple[np.ndarray, np.ndarray]:
-        """(vertices (v, 3) [m], faces (f, 3) int), counter-clockwise seen from outside
-        for closed shapes; ``detail`` is the number of segments around an axis."""
+        """The triangles of the shape: (vertices (v, 3) [m], faces (f, 3) int).
+
+        Counter-clockwise seen from outside for closed shapes; ``detail`` is the
+        number of segments around an axis.
+        """
         raise NotImplementedError
 
     @property
     def closed(self) -> bool:
-        """Whether the triangles bound a volume with outward winding (back faces may be
-        culled)."""
+        """Whether the triangles bound a volume with outward winding (back faces may be culled)."""
         return True
 
 
@@ -84,6 +88,7 @@ class Box(Shape):
     size: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     def triangles(self, detail: int = 16):
+        """The triangles of the shape (see :meth:`Shape.triangles`)."""
         h = 0.5 * np.asarray(self.size, dtype=float)
         V = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)],
                      dtype=float) * h
@@ -103,6 +108,7 @@ class Sphere(Shape):
     radius: float = 0.05
 
     def triangles(self, detail: int = 16):
+        """The triangles of the shape (see :meth:`Shape.triangles`)."""
         m = max(3, detail // 2)
         th = np.linspace(-np.pi / 2, np.pi / 2, m + 1)
         prof = np.column_stack([self.radius * np.cos(th), self.radius * np.sin(th)])
@@ -112,13 +118,13 @@ class Sphere(Shape):
 
 @dataclass(frozen=True)
 class Capsule(Shape):
-    """A capsule of ``radius`` [m] around the segment from the node origin to
-    ``length`` [m] along +z."""
+    """A capsule of ``radius`` [m] around the segment from the origin to ``length`` [m] on +z."""
 
     radius: float = 0.05
     length: float = 0.3
 
     def triangles(self, detail: int = 16):
+        """The triangles of the shape (see :meth:`Shape.triangles`)."""
         m = max(2, detail // 4)
         th = np.linspace(-np.pi / 2, 0.0, m + 1)
         lo = np.column_stack([self.radius * np.cos(th), self.radius * np.sin(th)])
@@ -131,14 +137,17 @@ class Capsule(Shape):
 
 @dataclass(frozen=True)
 class Cylinder(Shape):
-    """A closed cylinder (or cone frustum) along +z from z = 0 to ``length`` [m], radius
-    ``radius_bottom`` at z = 0 and ``radius_top`` at the top [m]."""
+    """A closed cylinder (or cone frustum) along +z from z = 0 to ``length`` [m].
+
+    Radius ``radius_bottom`` at z = 0 and ``radius_top`` at the top [m].
+    """
 
     radius_bottom: float = 0.05
     radius_top: float = 0.05
     length: float = 0.3
 
     def triangles(self, detail: int = 16):
+        """The triangles of the shape (see :meth:`Shape.triangles`)."""
         prof = np.array([[0.0, 0.0], [self.radius_bottom, 0.0], [self.radius_top, self.length],
                          [0.0, self.length]])
         prof = prof[[i for i in range(4) if i in (0, 3) or prof[i, 0] > 1e-12]]
@@ -147,18 +156,22 @@ class Cylinder(Shape):
 
 @dataclass(frozen=True)
 class Cone(Shape):
-    """An open cone (no base) with its apex at the node origin opening along +z:
-    ``height`` [m], base ``radius`` [m] (a friction cone: radius = μ · height)."""
+    """An open cone (no base) with its apex at the node origin opening along +z.
+
+    ``height`` [m], base ``radius`` [m] (a friction cone: radius = μ · height).
+    """
 
     radius: float = 0.05
     height: float = 0.2
 
     def triangles(self, detail: int = 16):
+        """The triangles of the shape (see :meth:`Shape.triangles`)."""
         return _surface_of_revolution(np.array([[0.0, 0.0], [self.radius, self.height]]),
                                       detail)
 
     @property
     def closed(self) -> bool:
+        """Whether the triangles bound a volume (see :attr:`Shape.closed`)."""
         return False
 
 
@@ -169,6 +182,7 @@ class Polygon(Shape):
     vertices: tuple[tuple[float, float, float], ...] = ()
 
     def triangles(self, detail: int = 16):
+        """The triangles of the shape (see :meth:`Shape.triangles`)."""
         V = np.asarray(self.vertices, dtype=float)
         if V.shape[0] < 3:
             raise InputError("vertices: a polygon needs at least 3 points")
@@ -177,6 +191,7 @@ class Polygon(Shape):
 
     @property
     def closed(self) -> bool:
+        """Whether the triangles bound a volume (see :attr:`Shape.closed`)."""
         return False
 
 
@@ -189,10 +204,12 @@ class Mesh(Shape):
     name: str = ""
 
     def triangles(self, detail: int = 16):
+        """The triangles of the shape (see :meth:`Shape.triangles`)."""
         return np.asarray(self.vertices, dtype=float), np.asarray(self.faces, dtype=np.int64)
 
     @property
     def closed(self) -> bool:
+        """Whether the triangles bound a volume (see :attr:`Shape.closed`)."""
         return False  # winding of imported meshes is not checked
 
 
@@ -251,6 +268,7 @@ class Scene:
 
     @property
     def n(self) -> int:
+        """Number of frames."""
         return int(self.t.size)
 
     def groups(self) -> list[str]:
@@ -295,8 +313,10 @@ def translation(p) -> np.ndarray:
 
 
 def z_to(direction) -> np.ndarray:
-    """(3, 3) rotation taking +z to the unit ``direction`` (the shortest rotation; a
-    half turn about x for -z)."""
+    """The (3, 3) rotation taking +z to the unit ``direction``.
+
+    The shortest rotation; a half turn about x for -z.
+    """
     d = np.asarray(direction, dtype=float)
     n = np.linalg.norm(d)
     if not np.isfinite(n) or n == 0:

@@ -31,6 +31,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("repro.motion",),
     ("repro.peers",),
     ("repro.results",),
+    ("repro.replay",),
+    ("repro.viz",),
     ("repro.studies",),
     ("repro.app",),
 )

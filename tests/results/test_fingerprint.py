@@ -82,6 +82,7 @@ def test_closure_contains_every_source_a_quick_run_executes(tmp_path):
     assert fp.stale(rec["fingerprints"]) == []
 
 
+@pytest.mark.slow
 def test_edited_source_makes_the_result_stale(tmp_path, capsys):
     root = _tree(tmp_path)
     _result(root, "flexing", "repro.studies.flexing", "experiments/flexing.py")

@@ -72,6 +72,7 @@ def test_commands_carry_the_motion(scene):
     assert n_obj > 40
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(browser.chromium() is None,
                     reason="chromium is not installed (Debian package; .ci/run installs it)")
 def test_browser_shows_the_robot(scene, tmp_path):
