@@ -171,6 +171,7 @@ class CheckResult:
     message: str = ""
 
     def as_row(self) -> dict[str, Any]:
+        """The result as a table row (check, experiment, status, comparison, values)."""
         return {"check": self.name, "experiment": self.experiment,
                 "status": "skipped" if self.skipped else ("pass" if self.passed else "FAIL"),
                 "comparison": self.comparison, "tolerance": _short(self.tolerance),
@@ -446,9 +447,12 @@ def probe_motion_2d(seed: int = 0) -> dict[str, Any]:
 
 
 def _probe_motion(name: str, seed: int) -> dict[str, Any]:
-    """The quick variant of shipped scenario ``name`` solved, verified densely and
-    certified (:func:`repro.motion.pipeline.run_scenario`): its tidy row (with the closest
-    sphere pair [m] of a 3D motion), the verification tolerances, the drift tolerance."""
+    """The quick variant of shipped scenario ``name`` solved, verified densely and certified.
+
+    Through :func:`repro.motion.pipeline.run_scenario`: its tidy row (with the
+    closest sphere pair [m] of a 3D motion), the verification tolerances, the
+    drift tolerance.
+    """
     from repro.motion import pipeline, scenario
     from repro.verification.verify import TOLERANCES
 
@@ -528,8 +532,7 @@ def _motion(out: Output, key: str) -> Any:
 
 def _motion_violations(out: Output, families=("position", "velocity", "friction",
                                                "unilaterality")) -> dict[str, bool]:
-    """Per family: dense violation <= repro.verification.verify.TOLERANCES (recorded by
-    the probe)."""
+    """Per family: dense violation <= repro.verification.verify.TOLERANCES (from the probe)."""
     row, tol = out.get("row"), out.get("tolerances")
     cols = {"position": "viol_position_rad", "velocity": "viol_velocity_rad_s",
             "friction": "viol_friction_N", "unilaterality": "viol_unilaterality_N",
@@ -880,8 +883,10 @@ def reference_record(results: list[CheckResult], outputs: dict[str, Output],
 
 
 def _tracked(module: str) -> bool:
-    """Whether the package of ``module`` is committed and unmodified (git): references are
-    recorded only for code that CI will run."""
+    """Whether the package of ``module`` is committed and unmodified (git).
+
+    References are recorded only for code that CI will run.
+    """
     import importlib.util
     import subprocess
 
@@ -957,6 +962,13 @@ def main(patterns: list[str] | None = None, reference_path: Path | str | None = 
     """The ``repro check`` command; returns the exit code (0 all pass, 1 a check failed).
 
     Args:
+        patterns: check names or experiments to run (default: all).
+        reference_path: the reference file (default: the committed one).
+        write: record the current values as the reference.
+        out: keep the quick runs here (default: a temporary directory).
+        jobs: worker processes for the quick runs.
+        list_only: list the selected checks without running them.
+        printer: where the report lines go.
         stale_only: only compare the committed results' fingerprints with the tree.
         root: repository root whose committed results are checked for staleness
             (default: this one).

@@ -1,4 +1,5 @@
-"""Command-line face of the suite: ``repro list``, ``repro run NAME``, ``repro verify FILE``,
+"""Command-line face of the suite: ``repro list``, ``repro run NAME``, ``repro verify FILE``, ...
+
 ``repro check`` and the other subcommands of :mod:`repro.app.commands`.
 
 Top-level options (before the subcommand): ``-v`` / ``--verbose`` (debug messages),
@@ -66,8 +67,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def configure_logging(verbose: bool = False, quiet: bool = False,
                       log_file: str | Path | None = None) -> logging.Logger:
-    """Send the ``repro`` logger to stderr (INFO; DEBUG with ``verbose``, WARNING with
-    ``quiet``) and, with ``log_file``, every message to that file too."""
+    """Send the ``repro`` logger to stderr and, with ``log_file``, to that file too.
+
+    stderr gets INFO (DEBUG with ``verbose``, WARNING with ``quiet``); the log
+    file every message.
+    """
     logger = logging.getLogger("repro")
     for h in list(logger.handlers):
         if getattr(h, "_repro_cli", False):
@@ -94,8 +98,10 @@ def configure_logging(verbose: bool = False, quiet: bool = False,
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``repro`` console script (exit code: the command's; 2 for a
-    named error of the suite, e.g. unusable input)."""
+    """Entry point of the ``repro`` console script.
+
+    Exit code: the command's; 2 for a named error of the suite (e.g. unusable input).
+    """
     args = _parser().parse_args(argv)
     try:
         configure_logging(args.verbose, args.quiet, args.log_file)

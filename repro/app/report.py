@@ -60,6 +60,11 @@ class Results:
         self.used: set[str] = set()
 
     def path(self, slug: str, name: str) -> Path:
+        """The file ``paper_results/<slug>/<name>``, recorded as used.
+
+        Raises:
+            Missing: it does not exist.
+        """
         p = self.pr / slug / name
         if not p.exists():
             raise Missing(f"paper_results/{slug}/{name}")
@@ -67,6 +72,7 @@ class Results:
         return p
 
     def run(self, slug: str) -> dict[str, Any]:
+        """The run record (run.json) of experiment directory ``slug``."""
         return json.loads(self.path(slug, "run.json").read_text())
 
     def json(self, relative: str) -> dict[str, Any]:
@@ -75,6 +81,7 @@ class Results:
         return json.loads(self.path(slug, name).read_text())
 
     def extra(self, slug: str, *keys: str) -> Any:
+        """``extra[keys[0]][keys[1]]...`` of the run record of ``slug`` (Missing if absent)."""
         d: Any = self.run(slug).get("extra", {})
         for k in keys:
             if not isinstance(d, dict) or k not in d:
@@ -83,6 +90,7 @@ class Results:
         return d
 
     def csv(self, slug: str, name: str, *columns: str) -> pd.DataFrame:
+        """A results table, which must have ``columns`` (Missing otherwise)."""
         df = pd.read_csv(self.path(slug, name))
         miss = [c for c in columns if c not in df.columns]
         if miss:
@@ -100,6 +108,7 @@ class Results:
         raise Missing(f"paper_results/{slug}/*.csv with columns {list(columns)}")
 
     def checks_value(self, name: str) -> Any:
+        """The committed reference value of the check ``name`` (Missing if absent)."""
         ref = json.loads(self.path("checks", "reference.json").read_text())
         if name not in ref.get("checks", {}):
             raise Missing(f"paper_results/checks/reference.json: {name}")
@@ -110,6 +119,7 @@ class Results:
         return f"../figures/{name}" if (self.figdir / name).exists() else None
 
     def runs(self) -> list[tuple[str, dict[str, Any]]]:
+        """Every committed (non-quick) run record: (directory, record)."""
         out = []
         for f in sorted(self.pr.glob("*/run.json")):
             if f.parent.name.endswith("_quick"):
@@ -138,6 +148,7 @@ def g(x: float, digits: int = 3) -> str:
 
 
 def pct(x: float) -> str:
+    """``x`` (a fraction) as a percentage with :func:`g`'s significant digits."""
     return f"{g(100 * float(x))} %"
 
 
@@ -420,8 +431,11 @@ def _weights(r: Results) -> Evidence:
 
 
 def _flexing_grid(r: Results) -> list[str]:
-    """What the HRP-2 ablation grid (ablations/flexing.csv, make ablations-hrp2) says about
-    the paper's rows on the flexing motion: where the true torque escapes them."""
+    """What the HRP-2 ablation grid says about the paper's rows on the flexing motion.
+
+    From ablations/flexing.csv (make ablations-hrp2): where the true torque
+    escapes them.
+    """
     try:
         d = r.csv("ablations", "flexing.csv", "ablation", "order", "intervals_per_span",
                   "success", "viol_torque_Nm", "certificate")
@@ -796,9 +810,11 @@ def ablation_sections(r: Results) -> list[str]:
 # (issue 19 items 3-4; its own block: repro.studies.replay writes the files it reads)
 
 def physical_validation(r: Results) -> list[str]:
-    """The "physical validation" section: the committed motions replayed in MuJoCo
-    (``paper_results/replay/`` from ``make replay``, else ``replay_nominal/`` from
-    ``make all``); the verdict is what the numbers give."""
+    """The "physical validation" section: the committed motions replayed in MuJoCo.
+
+    From ``paper_results/replay/`` (``make replay``), else ``replay_nominal/``
+    (``make all``); the verdict is what the numbers give.
+    """
     from repro.studies.replay import item4_sentence
 
     slug = next((s for s in ("replay", "replay_nominal")
@@ -973,8 +989,11 @@ def _short_why(why: list[str], n: int = 3) -> str:
 
 
 def build(root: Path | str) -> tuple[str, dict[str, Any]]:
-    """The report text and a summary {claim key: verdict, 'figures': [...], 'missing': {...},
-    'stale': {claim key: {run record: why}}}."""
+    """The report text and a summary.
+
+    The summary is {claim key: verdict, 'figures': [...], 'missing': {...},
+    'stale': {claim key: {run record: why}}}.
+    """
     r = Results(root)
     body: list[str] = []
     table = []

@@ -148,9 +148,11 @@ class Fingerprint:
 
     @property
     def sha256(self) -> str:
+        """The combined hash of the covered files."""
         return combine(self.files)
 
     def to_dict(self) -> dict[str, Any]:
+        """The fingerprint as JSON-ready data (combined hash and per-file hashes)."""
         return {"sha256": self.sha256, "files": dict(self.files)}
 
 

@@ -1,4 +1,4 @@
-"""Progress shown to a person: bars for loops, a live line for long solves.
+r"""Progress shown to a person: bars for loops, a live line for long solves.
 
 Both show on a terminal and stay quiet in CI and in pipes (:func:`interactive`);
 what they would show still reaches the log (``logging``, logger ``repro``), so
@@ -19,7 +19,7 @@ for the IPOPT driver (or any solver with an iteration callback)::
 ``on_iteration`` takes the iteration number, the objective value, the primal and
 dual infeasibilities (IPOPT's ``inf_pr`` / ``inf_du``) and the elapsed wall time
 [s] since the solve started (``None``: measured from :meth:`SolveProgress.start`);
-it rewrites one terminal line (``\\r``) at most :attr:`SolveProgress.min_interval`
+it rewrites one terminal line (``\r``) at most :attr:`SolveProgress.min_interval`
 seconds apart, and logs every :attr:`SolveProgress.log_every`-th iteration at
 DEBUG level.  It never raises on odd values (NaN, None) — a progress display must
 not break a solve.  With CasADi, call it from an ``iteration_callback``

@@ -9,6 +9,7 @@ HELP = "animate a saved motion: self-contained HTML page (meshcat) and/or GIF"
 
 
 def add_arguments(a: argparse.ArgumentParser) -> None:
+    """The arguments of ``repro animate`` (animate a trajectory file)."""
     a.add_argument("file", help="trajectory.json, trajectory.npz or their directory")
     a.add_argument("--html", default=None, help="output HTML page (self-contained)")
     a.add_argument("--gif", default=None, help="output GIF")
@@ -21,6 +22,7 @@ def add_arguments(a: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``repro animate``; returns the exit code."""
     from repro.errors import InputError
     from repro.viz import animate
 

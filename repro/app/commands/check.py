@@ -8,6 +8,7 @@ HELP = "CI accuracy checks: quick runs vs committed references"
 
 
 def add_arguments(c: argparse.ArgumentParser) -> None:
+    """The arguments of ``repro check`` (the accuracy checks)."""
     c.add_argument("only", nargs="*", help="check names / experiments to run (default: all)")
     c.add_argument("--write-reference", action="store_true",
                    help="record the current values as the reference (make check-reference)")
@@ -20,6 +21,7 @@ def add_arguments(c: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``repro check``; returns the exit code."""
     from repro.app import checks
 
     return checks.main(args.only, args.reference, args.write_reference, args.out,

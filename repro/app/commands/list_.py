@@ -12,6 +12,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Print every experiment with its description; returns 0."""
     from repro import studies
 
     for name, desc in studies.describe().items():

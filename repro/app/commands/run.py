@@ -9,6 +9,7 @@ HELP = "run one experiment"
 
 
 def add_arguments(r: argparse.ArgumentParser) -> None:
+    """The arguments of ``repro run`` (run an experiment)."""
     r.add_argument("name", help="experiment name (see `repro list`)")
     r.add_argument("--quick", action="store_true",
                    help="reduced configuration for tests and CI (whole path, small sizes)")
@@ -19,6 +20,7 @@ def add_arguments(r: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``repro run``; returns the exit code."""
     from repro import studies
 
     summary = studies.run(args.name, out=args.out, quick=args.quick, seed=args.seed,

@@ -11,6 +11,7 @@ HELP = ("re-verify a saved motion (trajectory.json / .npz / dir; a qp_forces mot
 
 
 def add_arguments(v: argparse.ArgumentParser) -> None:
+    """The arguments of ``repro verify`` (verify a trajectory file)."""
     v.add_argument("file", help="trajectory.json, trajectory.npz or their directory")
     v.add_argument("--rate", type=float, default=1000.0, help="dense sampling rate [Hz] (>= 1000)")
     v.add_argument("--no-certificate", action="store_true", help="skip the rigorous certificate")
@@ -19,6 +20,7 @@ def add_arguments(v: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``repro verify``; returns the exit code."""
     from repro import trajectory
     from repro.verification import dynamic as report
     from repro.verification import verify
