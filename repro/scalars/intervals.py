@@ -70,7 +70,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -111,8 +111,7 @@ TRANSCENDENTAL_ULPS = 4
 """Outward widening, in ulps of the result, of numpy's transcendental functions."""
 
 _U = 2.0**-53  # unit roundoff of float64
-_PI_LO = np.nextafter(np.pi, 0.0)  # np.pi < true π, so [np.pi, nextafter(np.pi, 4)] ∋ π
-_PI_HI = np.nextafter(np.pi, 4.0)
+_PI_HI = np.nextafter(np.pi, 4.0)  # np.pi < true π < _PI_HI: [np.pi, _PI_HI] ∋ π
 _TWO_PI = 2.0 * np.pi
 _INF = np.inf
 
@@ -157,6 +156,8 @@ class Interval:
     """
 
     __slots__ = ("lo", "hi")
+    lo: np.ndarray
+    hi: np.ndarray
     __array_priority__ = 1000.0  # win over ndarray in binary operators
     __hash__ = None  # type: ignore[assignment]
 
@@ -216,18 +217,22 @@ class Interval:
     # ------------------------------------------------------------- array shape
     @property
     def shape(self) -> tuple[int, ...]:
+        """Shape of the array of intervals (that of ``lo`` and ``hi``)."""
         return self.lo.shape
 
     @property
     def ndim(self) -> int:
+        """Number of dimensions."""
         return self.lo.ndim
 
     @property
     def size(self) -> int:
+        """Number of intervals."""
         return self.lo.size
 
     @property
     def dtype(self) -> np.dtype:
+        """The dtype of the endpoints (always float64)."""
         return self.lo.dtype
 
     def __len__(self) -> int:
@@ -235,7 +240,7 @@ class Interval:
             raise TypeError("len() of a scalar Interval")
         return self.shape[0]
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Interval]:
         if self.ndim == 0:
             raise TypeError("iteration over a scalar Interval")
         for i in range(self.shape[0]):
@@ -250,35 +255,48 @@ class Interval:
         self.hi[key] = v.hi
 
     def reshape(self, *shape: Any) -> Interval:
+        """The same intervals in another shape (like ``ndarray.reshape``)."""
         if len(shape) == 1 and isinstance(shape[0], tuple | list):
             shape = tuple(shape[0])
         return Interval._raw(self.lo.reshape(shape), self.hi.reshape(shape))
 
     def transpose(self, *axes: Any) -> Interval:
+        """Permuted axes (like ``ndarray.transpose``)."""
         if len(axes) == 1 and (axes[0] is None or isinstance(axes[0], tuple | list)):
             axes = () if axes[0] is None else tuple(axes[0])
         return Interval._raw(self.lo.transpose(*axes), self.hi.transpose(*axes))
 
     @property
     def T(self) -> Interval:  # noqa: N802 (numpy name)
+        """Axes reversed (like ``ndarray.T``)."""
         return self.transpose()
 
     def ravel(self) -> Interval:
+        """Flattened (C order)."""
         return Interval._raw(self.lo.ravel(), self.hi.ravel())
 
     def flatten(self) -> Interval:
+        """A flattened copy (C order)."""
         return Interval._raw(self.lo.flatten(), self.hi.flatten())
 
     def squeeze(self, axis: Any = None) -> Interval:
+        """Length-one axes removed (like ``ndarray.squeeze``)."""
         return Interval._raw(self.lo.squeeze(axis), self.hi.squeeze(axis))
 
     def swapaxes(self, a: int, b: int) -> Interval:
+        """Axes ``a`` and ``b`` interchanged."""
         return Interval._raw(self.lo.swapaxes(a, b), self.hi.swapaxes(a, b))
 
     def copy(self) -> Interval:
+        """A copy (new endpoint arrays)."""
         return Interval._raw(self.lo.copy(), self.hi.copy())
 
     def astype(self, dtype: Any, copy: bool = True) -> Interval:
+        """Itself (or a copy) for ``float64``, the only supported dtype.
+
+        Raises:
+            InputError: another dtype.
+        """
         if np.dtype(dtype) != np.float64:
             raise InputError("Interval.astype: only float64 is supported")
         return self.copy() if copy else self
@@ -326,9 +344,11 @@ class Interval:
         return (o.lo <= self.lo) & (self.hi <= o.hi)
 
     def contains_zero(self) -> np.ndarray:
+        """Elementwise: does the interval contain 0?"""
         return (self.lo <= 0) & (self.hi >= 0)
 
     def is_point(self) -> np.ndarray:
+        """Elementwise: is the interval a single number (``lo == hi``)?"""
         return self.lo == self.hi
 
     def certainly_le(self, bound: Any) -> np.ndarray:
@@ -345,13 +365,13 @@ class Interval:
         return f"Interval(shape={self.shape},\n lo={self.lo!r},\n hi={self.hi!r})"
 
     # ----------------------------------------------------------- no comparison
-    def __eq__(self, other: object) -> Any:  # type: ignore[override]
+    def __eq__(self, other: object) -> Any:
         raise TypeError(
             "Interval has no == (an interval comparison is not a boolean); use "
             ".contains(), .subset(), .is_point() or np.array_equal on .lo/.hi"
         )
 
-    def __ne__(self, other: object) -> Any:  # type: ignore[override]
+    def __ne__(self, other: object) -> Any:
         raise TypeError("Interval has no !=; compare .lo and .hi explicitly")
 
     def __bool__(self) -> bool:
@@ -770,8 +790,11 @@ def _rpow(x: Interval, p: np.ndarray) -> Interval:
 
 
 def power(x: Any, p: Any) -> Interval:
-    """``x ** p``: integer exponents (tight even powers), real exponents (x >= 0),
-    or interval exponents (``exp(p · log x)``, x > 0)."""
+    """``x ** p`` of intervals.
+
+    Integer exponents (tight even powers), real exponents (x >= 0), or
+    interval exponents (``exp(p · log x)``, x > 0).
+    """
     if isinstance(p, Interval):
         if p.is_point().all():
             p = p.lo
@@ -855,7 +878,7 @@ def subset(a: Any, b: Any) -> np.ndarray:
 def _normalize_axes(axis: Any, ndim: int) -> tuple[int, ...]:
     if axis is None:
         return tuple(range(ndim))
-    if isinstance(axis, numbers.Integral):
+    if isinstance(axis, (int, np.integer)):
         if not -ndim <= axis < ndim:
             raise InputError(f"axis {axis} out of range for ndim {ndim}")
         return (int(axis) % ndim,)

@@ -1,6 +1,7 @@
-"""Shared part of the 2D motion case studies (``2d-flexing``, ``2d-sit-to-stand``,
-``2d-reach-wall``) and of the ``motion-2d`` comparison: solve a shipped scenario,
-verify it, save its trajectory, draw its figures.
+"""Shared part of the 2D motion case studies and of the ``motion-2d`` comparison.
+
+The case studies are ``2d-flexing``, ``2d-sit-to-stand`` and ``2d-reach-wall``:
+solve a shipped scenario, verify it, save its trajectory, draw its figures.
 """
 
 from __future__ import annotations
@@ -20,8 +21,10 @@ from repro.verification.verify import _stances
 
 
 def case_scenario(name: str, quick: bool) -> scenario.Scenario:
-    """The shipped scenario ``name`` (its ``[quick]`` variant for quick runs; quick runs
-    use the L-BFGS Hessian to stay within test time)."""
+    """The shipped scenario ``name`` (its ``[quick]`` variant for quick runs).
+
+    Quick runs use the L-BFGS Hessian to stay within test time.
+    """
     sc = scenario.shipped(name, quick=quick)
     if quick:
         sc = sc.with_overrides(solver={"hessian": "limited-memory"})
@@ -86,13 +89,15 @@ def _surfaces(tr) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def figure_snapshots(r: pipeline.MotionResult, path: Path, n: int = 7) -> None:
-    """Stick figures of the motion at n instants (side view, x-z plane), each with its own
-    copy of the contact surfaces (tables, walls, armrests).
+    """Stick figures of the motion at n instants (side view, x-z plane).
+
+    Each with its own copy of the contact surfaces (tables, walls, armrests).
 
     The shift between snapshots is the x extent of the robot *and* the surfaces over the
     whole motion plus a margin, so each snapshot's surfaces stay beside its own robot
     (a fixed 0.55 m put each table next to the following robot); dotted lines separate
-    the snapshots."""
+    the snapshots.
+    """
     robot = r.problem.robot
     tr = r.trajectory
     sp = tr.spline()
@@ -172,8 +177,11 @@ def _phase_lines(ax, r) -> None:
 
 
 def figure_torques(r: pipeline.MotionResult, path: Path) -> None:
-    """Torques with limits, the per-interval bounds of the NLP's Taylor polynomials
-    (boxes, the paper's Eq. 5) and the rigorous certificate's enclosures (hatched)."""
+    """Torques with limits, the NLP's per-interval bounds and the certificate's enclosures.
+
+    The bounds of the NLP's Taylor polynomials are boxes (the paper's Eq. 5),
+    the rigorous certificate's enclosures are hatched.
+    """
     from repro.bounds import TaylorBernstein
     from repro.verification.verify import torque_function
 

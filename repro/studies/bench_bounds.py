@@ -84,7 +84,7 @@ def _measure(ev, fns, truths, repeats: int) -> dict:
 def _taylor_model_parts(fns, cfg, repeats) -> list[dict]:
     """Cost of Taylor-model enclosures and certificates relative to Taylor-Bernstein."""
     try:
-        from repro.bounds.taylor_model import TaylorModel, certify
+        from repro.bounds import TaylorModel, certify
     except ImportError:
         return []
     rows = []
@@ -123,6 +123,7 @@ def _taylor_model_parts(fns, cfg, repeats) -> list[dict]:
 
 
 def run(ctx: RunContext) -> dict:
+    """Run the benchmark and write its tables and figure; returns the summary."""
     cfg = config(ctx.quick)
     ctx.config.update(cfg)
     rng = np.random.default_rng(ctx.seed)

@@ -1,5 +1,7 @@
-"""The comparison of §3 on the 2D cases: constraint methods for the torque (and force,
-drift) families, every solution verified by the same independent checks.
+"""The comparison of §3 on the 2D cases: the constraint methods, every solution verified.
+
+Constraint methods for the torque (and force, drift) families, every
+solution verified by the same independent checks.
 
 For each 2D case (experiments/scenarios/2d-*.toml) the scenario is solved with
 
@@ -62,6 +64,7 @@ def configurations(quick: bool) -> list[dict[str, Any]]:
 
 
 def run(ctx) -> dict:
+    """Solve every case with every configuration, verify, write the table and figure."""
     cases = ("2d-flexing",) if ctx.quick else CASES
     confs = configurations(ctx.quick)
     ctx.config.update({"cases": list(cases), "configurations": confs})
@@ -116,10 +119,13 @@ def _label(case: str, method: str, params: str) -> str:
 
 
 def _figure(df: pd.DataFrame, ctx) -> None:
-    """One row per (case, method, parameters), horizontal bars with their values: verified
-    torque and friction violations (symlog: 0 reads "0", nothing is cut) and solve time.
+    """One row per (case, method, parameters): verified violations and solve time.
+
+    Horizontal bars with their values: verified torque and friction violations
+    (symlog: 0 reads "0", nothing is cut) and solve time.
     Colours: the method (legend inside the first panel; the same colours in every figure);
-    hatched: a failed solve."""
+    hatched: a failed solve.
+    """
     cases = list(dict.fromkeys(df["scenario"]))
     n = len(df)
     y = np.arange(n)

@@ -1,5 +1,7 @@
-"""Experiment ``taylor-vs-grid``: the paper's Taylor-Bernstein bounds (Eqs. 2-5) versus
-time-grid sampling, Chebyshev-Bernstein and (when available) rigorous Taylor models.
+"""Experiment ``taylor-vs-grid``: the paper's Taylor-Bernstein bounds versus the others.
+
+The paper's Taylor-Bernstein bounds (Eqs. 2-5) versus time-grid sampling,
+Chebyshev-Bernstein and rigorous Taylor models.
 
 Measured on the same test functions (a polynomial, a sum of sines, a
 Runge-like function, the joint torques of planar 2- and 3-link arms along
@@ -56,7 +58,7 @@ def taylor_model_available() -> bool:
     cls = getattr(rc, "TaylorModel", None)
     if cls is None:
         try:
-            from repro.bounds.taylor_model import TaylorModel as cls
+            from repro.bounds import TaylorModel as cls
         except ImportError:
             return False
     rc.register("taylor_model", cls)
@@ -240,9 +242,13 @@ def _poly_max(a: np.ndarray, h: float) -> float:
 
 
 def _convergence_site(fn: TestFunction, n_dense: int) -> tuple[float, float, int, float]:
-    """(c, h_max, component d, sign): an interior local maximum c of sign * f_d and the
-    longest interval [c - 0.4 h, c + 0.6 h] inside one analytic piece (between knots).
-    Minima are used through sign = -1 when they are farther from the knots."""
+    """An interior extremum and the longest interval around it inside one analytic piece.
+
+    Returns (c, h_max, component d, sign): an interior local maximum c of
+    sign * f_d and the longest interval [c - 0.4 h, c + 0.6 h] inside one
+    analytic piece (between knots).  Minima are used through sign = -1 when
+    they are farther from the knots.
+    """
     t = np.linspace(0.0, fn.duration, n_dense)
     vals = fn.values(t)
     bps = fn.breakpoints if fn.breakpoints is not None else np.array([0.0, fn.duration])
@@ -497,15 +503,18 @@ _FUNCTION_MARKERS = {"sines": "o", "runge": "s", "arm2": "^"}
 
 
 def figure_convergence(df: pd.DataFrame, slopes: pd.DataFrame, ctx: RunContext) -> None:
-    """Measured convergence order (log-log slope of error versus interval length h) against
-    the expected one, one panel per quantity, all test functions and orders n in each.
+    """Measured convergence orders against the expected ones, one panel per quantity.
+
+    The measured order is the log-log slope of the error versus the interval
+    length h; all test functions and orders n in each panel.
 
     A slope that cannot be measured because fewer than three h give an error above the
     floor (1e-9 × the function's scale; the quantity is exact, e.g. the Bernstein bound
     of a degree-1 polynomial, or the error reaches rounding level at the larger h) is
     drawn as a hollow marker near the bottom axis and explained under
     the figure, never as "nan".  The slopes are ``convergence.csv``; the errors at every
-    h they are fitted to, ``convergence_points.csv``."""
+    h they are fitted to, ``convergence_points.csv``.
+    """
     quants = list(dict.fromkeys(df["quantity"]))
     funcs = list(dict.fromkeys(df["function"]))
     cols = 3
@@ -695,6 +704,7 @@ def findings(df: pd.DataFrame, miss: pd.DataFrame, slopes: pd.DataFrame) -> tupl
 # ----------------------------------------------------------------- run
 
 def run(ctx: RunContext) -> dict:
+    """Run every measurement and write the tables and figures; returns the summary."""
     cfg = config(ctx.quick)
     cfg["taylor_model"] = taylor_model_available()
     cfg["under_tol_findings"] = UNDER_TOL
