@@ -16,6 +16,9 @@ velocity by differentiation, no quaternion normalisation, no integration):
 * ``planar`` (3 coordinates): ``q_base = (x, z, pitch θ)``: prismatic along
   world x, prismatic along world z, revolute about y.  Velocity
   ``(ẋ, ż, θ̇)``: world-frame [m/s] and [rad/s].  No singularity.
+* ``fixed`` (0 coordinates): the root body is welded to the world (an arm on a
+  table); ``q`` holds the actuated joints only and the free-flyer twin is the
+  model itself.
 
 Generic code reads the composite through ``model.joints[1].extract()`` (a
 ``JointModelComposite`` whose ``.joints`` are the sub-joints above, in order,
@@ -36,12 +39,16 @@ import pinocchio as pin
 from repro.errors import InputError
 
 #: Base kinds and their number of coordinates.
-BASE_SIZE = {"spatial": 6, "planar": 3, "freeflyer": 7}
+BASE_SIZE = {"spatial": 6, "planar": 3, "fixed": 0, "freeflyer": 7}
+
+#: Base kinds a :class:`repro.models.RobotModel` may have (nq == nv).
+COMPOSITE_KINDS = ("spatial", "planar", "fixed")
 
 #: Names of the base coordinates, in order.
 BASE_COORDINATES = {
     "spatial": ("x", "y", "z", "yaw", "roll", "pitch"),
     "planar": ("x", "z", "pitch"),
+    "fixed": (),
 }
 
 
@@ -63,14 +70,18 @@ def composite_planar() -> pin.JointModelComposite:
 
 
 def root_joint(kind: str):
-    """Root joint model of a base ``kind`` ("spatial", "planar" or "freeflyer")."""
+    """Root joint model of a base ``kind`` ("spatial", "planar", "freeflyer"; "fixed":
+    None, i.e. the URDF root link welded to the world)."""
     if kind == "spatial":
         return composite_spatial()
     if kind == "planar":
         return composite_planar()
     if kind == "freeflyer":
         return pin.JointModelFreeFlyer()
-    raise InputError(f"kind: unknown base kind {kind!r}; use spatial, planar or freeflyer")
+    if kind == "fixed":
+        return None
+    raise InputError(f"kind: unknown base kind {kind!r}; use spatial, planar, fixed or "
+                     f"freeflyer")
 
 
 def _rx(a: float) -> np.ndarray:
@@ -142,8 +153,9 @@ def to_freeflyer(kind: str, q, v=None, a=None):
     """Map a composite-base state to the free-flyer state of the same motion.
 
     Args:
-        kind: "spatial" (q[:6] = x, y, z, yaw, roll, pitch) or "planar"
-            (q[:3] = x, z, pitch); the actuated coordinates follow.
+        kind: "spatial" (q[:6] = x, y, z, yaw, roll, pitch), "planar"
+            (q[:3] = x, z, pitch) or "fixed" (no base: the state is returned
+            unchanged, as copies); the actuated coordinates follow.
         q: configuration [m, rad].
         v: velocity ``q̇`` [m/s, rad/s] (optional).
         a: acceleration ``q̈`` [m/s², rad/s²] (optional).
@@ -156,13 +168,15 @@ def to_freeflyer(kind: str, q, v=None, a=None):
     """
     nb = BASE_SIZE.get(kind)
     if nb is None or kind == "freeflyer":
-        raise InputError(f"kind: expected 'spatial' or 'planar', got {kind!r}")
+        raise InputError(f"kind: expected 'spatial', 'planar' or 'fixed', got {kind!r}")
     q = np.asarray(q, dtype=float)
     v_given, a_given = v is not None, a is not None
     v = np.zeros_like(q) if v is None else np.asarray(v, dtype=float)
     a = np.zeros_like(q) if a is None else np.asarray(a, dtype=float)
     if q.ndim != 1 or q.size < nb or q.shape != v.shape or q.shape != a.shape:
         raise InputError(f"q, v, a: expected equal 1-D shapes of size >= {nb}")
+    if kind == "fixed":
+        return q.copy(), (v.copy() if v_given else None), (a.copy() if a_given else None)
     if kind == "spatial":
         p, dp, ddp = q[:3], v[:3], a[:3]
         yaw, roll, pitch = q[3:6]

@@ -31,7 +31,7 @@ from repro.models.hrp2_tables import (
     public,
     public_source,
 )
-from repro.models.robot import ContactFrame, RobotModel
+from repro.models.robot import ContactFrame, PostureDefaults, RobotModel
 
 MU = public("contact.mu")  # friction coefficient (pinocchio_inv_dyn example_hrp2_config.py)
 
@@ -241,12 +241,14 @@ def load() -> RobotModel:
             f"{s}_sole", f"{s}_sole", model.getFrameId(f"{s}_sole"), _sole_corners(g, s),
             np.array([0.0, 0.0, 1.0]),
             "sole 0.2172 x 0.138 m, ankle at (0.059, 0.0933, 0.105) m in the foot box "
-            "(jrl-walkgen HRP2Specificities.xml; corner convention: see hrp2_geometry.csv)")
+            "(jrl-walkgen HRP2Specificities.xml; corner convention: see hrp2_geometry.csv)",
+            role="foot")
         contacts[f"{s}_hand"] = ContactFrame(
             f"{s}_hand", f"{s}_hand", model.getFrameId(f"{s}_hand"), np.zeros((1, 3)),
             np.array([0.0, 0.0, 1.0]),
             "estimate: one point at the gripper joint (hrp2_geometry.csv rwp_to_hand_contact); "
-            "normal: +z of the hand frame, i.e. world +z when the forearm points down")
+            "normal: +z of the hand frame, i.e. world +z when the forearm points down",
+            role="hand")
     sources = {
         "joint order, names, position limits": "public: " + "sot-torque-control robot_data_test.py",
         "leg/arm lengths, hip/waist offsets, ankle height, foot sole": "public: jrl-walkgen "
@@ -272,4 +274,15 @@ def load() -> RobotModel:
         torque_limit=jt["torque_limit"].to_numpy(float), joint_names=names,
         contact_frames=contacts, collision_spheres=collision_spheres(), sources=sources,
         parameters=parameters_table(jt, lk, geo), mu=MU, collision_pairs=collision_pairs(),
+        references={"half_sitting": q0}, posture_defaults=POSTURE_DEFAULTS,
     )
+
+
+#: Stated choices of the named postures on hrp2 (not public data; the paper gives no
+#: dimensions): a table 0.60 m high with the hand points 0.45 m ahead of the feet, a wall
+#: 0.45 m ahead with the hands at 1.0 m, hands spaced like the shoulder-pitch joints, and
+#: for the wall the arms raised forward (shoulder pitch -1.3 rad, elbow -0.6 rad).
+POSTURE_DEFAULTS = PostureDefaults(
+    table=(0.60, 0.45), wall=(0.45, 1.0), hand_spacing=("rsp", "lsp"),
+    reach_reference={"rsp": -1.3, "lsp": -1.3, "re": -0.6, "le": -0.6},
+    source="stated choices (repro.models.hrp2.POSTURE_DEFAULTS), not public data")

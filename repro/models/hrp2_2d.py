@@ -33,7 +33,7 @@ import pinocchio as pin
 
 from repro.models import base as _base
 from repro.models import hrp2 as _hrp2
-from repro.models.robot import ContactFrame, RobotModel
+from repro.models.robot import ContactFrame, PostureDefaults, RobotModel
 
 #: 2D joint -> (3D joints lumped, 3D joints whose bodies are merged into it)
 GROUPS = {
@@ -152,13 +152,15 @@ def load(hrp2: RobotModel | None = None) -> RobotModel:
         "sole": ContactFrame("sole", "sole", model.getFrameId("sole"),
                              np.array([[heel, 0.0, 0.0], [toe, 0.0, 0.0]]),
                              np.array([0.0, 0.0, 1.0]),
-                             "heel and toe of the 3D sole (hrp2_geometry.csv), both feet lumped"),
+                             "heel and toe of the 3D sole (hrp2_geometry.csv), both feet lumped",
+                             role="foot"),
         "hand": ContactFrame("hand", "hand", model.getFrameId("hand"), np.zeros((1, 3)),
-                             np.array([0.0, 0.0, 1.0]), "3D hand contact point, both hands lumped"),
+                             np.array([0.0, 0.0, 1.0]), "3D hand contact point, both hands lumped",
+                             role="hand"),
         "seat": ContactFrame("seat", "seat", model.getFrameId("seat"), SEAT_POINTS.copy(),
                              np.array([0.0, 0.0, 1.0]),
                              "estimate: pelvis bottom 0.10 m below the hip axis, "
-                             "0.10 m behind / 0.05 m in front"),
+                             "0.10 m behind / 0.05 m in front", role="seat"),
     }
     rows = []
     jt = pd.read_csv(_hrp2.JOINTS_CSV).set_index("joint")
@@ -196,4 +198,15 @@ def load(hrp2: RobotModel | None = None) -> RobotModel:
         velocity_limit=model.velocityLimit[idx], torque_limit=model.effortLimit[idx],
         joint_names=list(JOINTS), contact_frames=contacts,
         collision_spheres=collision_spheres(), sources=sources, parameters=params, mu=_hrp2.MU,
+        references={"half_sitting": q0}, posture_defaults=POSTURE_DEFAULTS,
     )
+
+
+#: The hrp2 choices in the sagittal plane (``hands_on_table``/``hands_on_wall`` as on
+#: hrp2) and the sitting-like reference of ``sitting_on_chair`` (hips and knees
+#: flexed by 1.45 rad); stated choices, not public data.
+POSTURE_DEFAULTS = PostureDefaults(
+    table=_hrp2.POSTURE_DEFAULTS.table, wall=_hrp2.POSTURE_DEFAULTS.wall,
+    reach_reference={"shoulder": -1.3, "elbow": -0.6},
+    sitting_reference={"hip": -1.45, "knee": 1.45},
+    source="stated choices (repro.models.hrp2_2d.POSTURE_DEFAULTS), not public data")

@@ -6,6 +6,13 @@ Index layout of ``q`` (and of ``v = q̇``, ``a = q̈``; nq == nv):
   base position in the world [m] and the angles of ``R = Rz(yaw) Rx(roll)
   Ry(pitch)`` [rad]; ``q[6:]`` the actuated joints in ``joint_names`` order.
 * 2D model (``base == "planar"``): ``q[:3] = (x, z, pitch)``; ``q[3:]`` actuated.
+* fixed-base model (``base == "fixed"``): ``q`` holds the actuated joints only.
+
+Contact frames carry a *role* (``foot``, ``hand``, ``seat`` or ``other``): the named
+postures of :mod:`repro.postures` build their targets from the roles (feet on the
+floor, hands on the table), never from robot names.  Robot-specific stated choices
+those postures need (default table and wall, which joints space the hands, an
+arm-forward reference) are the model's :class:`PostureDefaults`.
 
 ``v`` is exactly ``dq/dt`` (see :mod:`repro.models.base`): the base linear
 velocity is the world-frame velocity of the base origin.
@@ -22,6 +29,9 @@ import pinocchio as pin
 from repro.errors import InputError, NotFoundError
 from repro.models import base as _base
 
+#: Contact roles the named postures of :mod:`repro.postures` understand.
+ROLES = ("foot", "hand", "seat", "other")
+
 
 @dataclass(frozen=True)
 class ContactFrame:
@@ -37,6 +47,7 @@ class ContactFrame:
             on the floor or a hand pressing down on a table, the world +z once
             the frame is in its nominal orientation).
         source: where the points come from.
+        role: "foot", "hand", "seat" or "other" (:data:`ROLES`).
     """
 
     name: str
@@ -44,6 +55,34 @@ class ContactFrame:
     frame_id: int
     points: np.ndarray
     normal: np.ndarray
+    source: str = ""
+    role: str = "other"
+
+
+@dataclass(frozen=True)
+class PostureDefaults:
+    """Robot-specific stated choices the named postures use when a parameter is omitted.
+
+    Attributes:
+        table: (height, distance) [m] of the table of ``hands_on_table`` (surface
+            height above the floor; hand points ahead of the feet's midpoint), or None.
+        wall: (distance, height) [m] of ``hands_on_wall`` (wall plane ahead of the
+            feet's midpoint; hand height), or None.
+        hand_spacing: (right, left) joint names whose y distance at the standing
+            posture is the default distance between the two hand points (hands under
+            the shoulders), or None (then the hands' own y distance is used).
+        reach_reference: joint -> angle [rad] overriding the standing posture in the
+            reference of ``hands_on_wall`` (arms raised forward: a push, not a crouch).
+        sitting_reference: joint -> angle [rad] of the sitting-like reference of
+            ``sitting_on_chair`` (hips and knees flexed).
+        source: why these values (stated choices, not public data).
+    """
+
+    table: tuple[float, float] | None = None
+    wall: tuple[float, float] | None = None
+    hand_spacing: tuple[str, str] | None = None
+    reach_reference: dict[str, float] = field(default_factory=dict)
+    sitting_reference: dict[str, float] = field(default_factory=dict)
     source: str = ""
 
 
@@ -69,6 +108,11 @@ class RobotModel:
         collision_pairs: pairs of ``collision_spheres`` frames whose spheres must
             not intersect (arms against torso and legs), for self-collision
             distances.
+        references: named reference configurations (robot layout) [m, rad], e.g.
+            the SRDF's; ``q0`` is one of them.
+        posture_defaults: the stated choices of the named postures
+            (:class:`PostureDefaults`).
+        urdf: the URDF the model was built from (absolute path), or None.
     """
 
     name: str
@@ -87,6 +131,9 @@ class RobotModel:
     parameters: pd.DataFrame = field(default_factory=pd.DataFrame)
     mu: float | None = None
     collision_pairs: list[tuple[str, str]] = field(default_factory=list)
+    references: dict[str, np.ndarray] = field(default_factory=dict)
+    posture_defaults: PostureDefaults = field(default_factory=PostureDefaults)
+    urdf: str | None = None
 
     def __post_init__(self):
         for a in ("q0", "lower", "upper", "velocity_limit", "torque_limit"):
@@ -105,6 +152,21 @@ class RobotModel:
             for f in (a, b):
                 if f not in self.collision_spheres:
                     raise InputError(f"collision_pairs: {f!r} has no collision spheres")
+        if self.base not in _base.COMPOSITE_KINDS:
+            raise InputError(f"base: {self.base!r}; expected one of "
+                             f"{', '.join(_base.COMPOSITE_KINDS)}")
+        for c in self.contact_frames.values():
+            if c.role not in ROLES:
+                raise InputError(f"contact_frames.{c.name}.role: {c.role!r}; expected one "
+                                 f"of {', '.join(ROLES)}")
+        refs = {}
+        for k, q in self.references.items():
+            arr = np.array(q, dtype=float)
+            if arr.shape != (self.nq,):
+                raise InputError(f"references.{k}: expected shape ({self.nq},)")
+            arr.setflags(write=False)
+            refs[k] = arr
+        self.references = refs
 
     def sphere_centers(self, q) -> list[tuple[str, np.ndarray, float]]:
         """World centres [m] and radii [m] of every collision sphere at q:
@@ -119,9 +181,16 @@ class RobotModel:
         return out
 
     # ------------------------------------------------------------------ sizes
+    def role(self, role: str) -> list[str]:
+        """Names of the contact frames of ``role`` ("foot", "hand", ...), in
+        ``contact_frames`` order."""
+        if role not in ROLES:
+            raise NotFoundError("contact role", role, ROLES)
+        return [n for n, c in self.contact_frames.items() if c.role == role]
+
     @property
     def n_base(self) -> int:
-        """Number of base coordinates (6 spatial, 3 planar)."""
+        """Number of base coordinates (6 spatial, 3 planar, 0 fixed)."""
         return _base.BASE_SIZE[self.base]
 
     @property

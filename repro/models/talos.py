@@ -32,7 +32,7 @@ import pandas as pd
 import pinocchio as pin
 
 from repro.models import base as _base
-from repro.models.robot import ContactFrame, RobotModel
+from repro.models.robot import ContactFrame, PostureDefaults, RobotModel
 
 LOCKED = ("gripper_left_joint", "gripper_right_joint")
 SOLE_HALF = (0.105, 0.065)  # [m] half length / half width of the foot box (talos_reduced_box.urdf)
@@ -138,13 +138,14 @@ def load() -> RobotModel:
         sole = f"{side}_sole_link"
         contacts[f"{s}_sole"] = ContactFrame(
             f"{s}_sole", sole, model.getFrameId(sole), corners.copy(), np.array([0.0, 0.0, 1.0]),
-            "talos_reduced_box.urdf foot collision box 0.21 x 0.13 m, in the URDF sole frame")
+            "talos_reduced_box.urdf foot collision box 0.21 x 0.13 m, in the URDF sole frame",
+            role="foot")
         hand = f"{side}_hand_contact"
         contacts[f"{s}_hand"] = ContactFrame(
             f"{s}_hand", hand, model.getFrameId(hand), np.zeros((1, 3)),
             np.array([0.0, 0.0, 1.0]),
             "centroid of the URDF gripper fingertip frames; normal: frame +z (world +z "
-            "when the forearm points down)")
+            "when the forearm points down)", role="hand")
     src = "public: example-robot-data 5.0.0 talos_reduced.urdf"
     sources = {
         "kinematics, masses, inertias": src,
@@ -177,4 +178,14 @@ def load() -> RobotModel:
         lower=lower, upper=upper, velocity_limit=vel, torque_limit=tau, joint_names=names,
         contact_frames=contacts, collision_spheres=collision_spheres(), sources=sources,
         parameters=params, mu=MU, collision_pairs=collision_pairs(),
+        references={"half_sitting": q0}, posture_defaults=POSTURE_DEFAULTS, urdf=str(urdf_path()),
     )
+
+
+#: Stated choices of the named postures on Talos (not public data): hrp2's table and wall
+#: scaled to Talos's size (table 0.68 m high, hands 0.51 m ahead; wall 0.50 m ahead, hands
+#: at 1.1 m), hands spaced like the arm_*_2 joints, elbows bent to -1.2 rad for the wall.
+POSTURE_DEFAULTS = PostureDefaults(
+    table=(0.68, 0.51), wall=(0.50, 1.1), hand_spacing=("arm_right_2_joint", "arm_left_2_joint"),
+    reach_reference={"arm_right_4_joint": -1.2, "arm_left_4_joint": -1.2},
+    source="stated choices (repro.models.talos.POSTURE_DEFAULTS), not public data")

@@ -22,7 +22,7 @@ from repro.units import GRAVITY
 
 #: Table in front of the robot, relative to the centre of the feet [m]:
 #: distance of the hand points ahead, height, lateral half-distance of the hands.
-#: (ahead and height are repro.postures.TABLE_DEFAULTS; half_width is used by the IK fallback)
+#: (ahead and height are the robots' posture_defaults.table; half_width is used by the IK fallback)
 TABLE = {
 #: touch_com / lean_com: CoM x ahead of the feet centre in the two hands-on-table postures.
     "hrp2": {"ahead": 0.45, "height": 0.60, "half_width": 0.22, "touch_com": 0.09,

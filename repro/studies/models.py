@@ -166,8 +166,10 @@ def run(ctx: RunContext) -> dict:
     robots = ["hrp2", "hrp2_2d"] if ctx.quick else ["hrp2", "hrp2_2d", "talos"]
     key = {r: (KEY_POSTURES[r][:2] if ctx.quick else KEY_POSTURES[r]) for r in robots}
     ctx.config.update({"robots": robots, "postures": key,
-                       "table_defaults": postures.TABLE_DEFAULTS,
-                       "wall_defaults": postures.WALL_DEFAULTS,
+                       "table_defaults": {r: models.load(r).posture_defaults.table
+                                          for r in KEY_POSTURES},
+                       "wall_defaults": {r: models.load(r).posture_defaults.wall
+                                         for r in KEY_POSTURES},
                        "posture_margin_m": 0.02, "collision_clearance_m": 0.005,
                        "posture_limit_margin_rad": postures.LIMIT_MARGIN,
                        "posture_torque_fraction": postures.TORQUE_FRACTION,

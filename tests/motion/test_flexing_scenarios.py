@@ -50,7 +50,7 @@ def test_scenario_states_the_flexing_motion(name, quick):
     assert sc.boundary["rest"] is True
     tables = [kp.params for kp in sc.postures.values() if kp.posture == "hands_on_table"]
     assert tables and all(p == {"height": height, "distance": distance} for p in tables)
-    assert postures.TABLE_DEFAULTS[rname] == (height, distance)
+    assert models.load(rname).posture_defaults.table == (height, distance)
     # the hand key postures sit at the contact switches
     on = sorted(kp.time for kp in sc.postures.values() if kp.posture == "hands_on_table")
     assert on == [sc.phases[1].start, sc.phases[1].end]
