@@ -1,66 +1,49 @@
-"""Robot models: ``hrp2`` (reconstruction), ``hrp2_2d`` (sagittal reduction), ``talos``.
+"""Robot models: the HRP-2 reconstruction, its sagittal reduction, Talos, and robots as data.
 
-``repro.models.load(name)`` returns a cached :class:`RobotModel` (shared
-between callers: do not modify it in place); ``repro.models.names()`` lists the
-registered names.  Every model has a composite floating base with nq == nv
-(see :mod:`repro.models.base` for the exact meaning of the base coordinates
-and velocities) and a quaternion free-flyer twin (``.freeflyer_model``) with
-the mapping ``.to_freeflyer(q, v, a)``.
+``repro.models.load(name)`` returns a cached :class:`RobotModel` (shared between
+callers: do not modify it in place); ``repro.models.names()`` lists the built-in and
+registered names; ``repro.models.register(name, loader)`` adds one, and
+``repro.models.from_table(table)`` builds (and registers) a robot from a URDF and a
+robot table (:mod:`repro.models.spec`, :mod:`repro.models.urdf`).  Every model has a
+composite floating base with nq == nv (see :mod:`repro.models.base` for the exact
+meaning of the base coordinates and velocities; or a fixed base) and a quaternion
+free-flyer twin (``.freeflyer_model``) with the mapping ``.to_freeflyer(q, v, a)``.
 
 Index layout: ``q[:n_base]`` base coordinates (3D: x, y, z, yaw, roll, pitch;
-2D: x, z, pitch), then the actuated joints in ``.joint_names`` order.
+2D: x, z, pitch; fixed: none), then the actuated joints in ``.joint_names`` order.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from functools import cache
+from pathlib import Path
+from typing import Any
 
-from repro.errors import NotFoundError
 from repro.models.base import to_freeflyer
-from repro.models.robot import ContactFrame, RobotModel
+from repro.models.registry import builtins, load, names, register, register_spec, unregister
+from repro.models.robot import ROLES, ContactFrame, PostureDefaults, RobotModel
 
 
-def _hrp2() -> RobotModel:
-    from repro.models import hrp2
+def from_table(table: dict[str, Any], base_dir: str | Path | None = None,
+               register_as: bool = True, where: str = "robot") -> RobotModel:
+    """Build the model of a robot table (the ``[robot]`` table of a scenario).
 
-    return hrp2.load()
-
-
-def _hrp2_2d() -> RobotModel:
-    from repro.models import hrp2_2d
-
-    return hrp2_2d.load()
-
-
-def _talos() -> RobotModel:
-    from repro.models import talos
-
-    return talos.load()
-
-
-_REGISTRY: dict[str, Callable[[], RobotModel]] = {
-    "hrp2": _hrp2,
-    "hrp2_2d": _hrp2_2d,
-    "talos": _talos,
-}
-
-
-def names() -> list[str]:
-    """Names of the available models, sorted."""
-    return sorted(_REGISTRY)
-
-
-@cache
-def load(name: str) -> RobotModel:
-    """The model ``name`` (built once per process, then cached).
+    Args:
+        table: the table (see :mod:`repro.models.spec`).
+        base_dir: directory of relative paths (default: the working directory).
+        register_as: also register it under its name (``load(name)`` then finds it).
+        where: field path prefix of the error messages.
 
     Raises:
-        NotFoundError: unknown name; the message lists the valid ones.
+        ScenarioError: naming the field (bad URDF, unknown frame or joint, ...).
     """
-    if name not in _REGISTRY:
-        raise NotFoundError("model", name, _REGISTRY)
-    return _REGISTRY[name]()
+    from repro.models import spec as _spec
+    from repro.models import urdf as _urdf
+
+    s = _spec.parse(table, base_dir, where)
+    if register_as:
+        return load(register_spec(s, where))
+    return _urdf.build(s, where)
 
 
-__all__ = ["ContactFrame", "RobotModel", "load", "names", "to_freeflyer"]
+__all__ = ["ROLES", "ContactFrame", "PostureDefaults", "RobotModel", "builtins", "from_table",
+           "load", "names", "register", "register_spec", "to_freeflyer", "unregister"]

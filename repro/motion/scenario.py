@@ -8,13 +8,17 @@ marked *required*; defaults in :data:`DEFAULTS`)::
 
     name = "2d-flexing"                  # required
     description = "..."
-    robot = "hrp2_2d"                    # required, a repro.models name
+    robot = "hrp2_2d"                    # required: a repro.models name, or a [robot] table
+                                         # (URDF + contacts, ...: repro.models.spec)
     duration = 3.0                       # required [s]
 
     [spline]       degree = 3; n_ctrl = 12
     [physics]      mu = 0.3; beta = 1.0; alpha = 1.0; fmin = 1.0   # fmin [N]
     [postures.<key>]                     # key postures (repro.postures)
-        posture = "half_sitting"; time = 0.0; params = { ... }
+        posture = "half_sitting"; time = 0.0; params = { ... }  # a named posture, or
+        # a target list (repro.postures.generic): time = 1.0; reference = "<key>" or a
+        # robot reference configuration; targets = [{ contact = "r_hand", position = [...],
+        # normal = [...] }, ...]; joints = { ... }; balance = true; margin = 0.02
     [boundary]     start = "<key>"; end = "<key>"; rest = true
     [contacts.<key>]                     # a contact: robot contact frame + where
         frame = "sole"; posture = "<key>"          # points where the posture puts them
@@ -152,7 +156,9 @@ class Scenario:
 
     Attributes mirror the file; ``settings`` holds the merged tables
     ``spline, physics, boundary, constraints, cost, solver, verify`` (dicts) and
-    ``source`` the file path (or None).
+    ``source`` the file path (or None).  ``robot`` is always a registered model name;
+    when the file gives a ``[robot]`` table, ``robot_table`` holds it (paths resolved)
+    and the model is registered under that name by :func:`from_dict`.
     """
 
     name: str
@@ -165,6 +171,7 @@ class Scenario:
     settings: dict[str, dict[str, Any]] = field(default_factory=dict)
     source: str | None = None
     quick: bool = False
+    robot_table: dict[str, Any] | None = None
 
     @property
     def spline(self) -> dict[str, Any]:
@@ -207,9 +214,13 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """The scenario as a plain dict (the TOML layout, quick overrides applied)."""
+        from repro.postures.params import thaw
+
         d: dict[str, Any] = {"name": self.name, "description": self.description,
-                             "robot": self.robot, "duration": self.duration}
-        d["postures"] = {k: {"posture": p.posture, "time": p.time, "params": dict(p.params)}
+                             "robot": (copy.deepcopy(self.robot_table) if self.robot_table
+                                       is not None else self.robot),
+                             "duration": self.duration}
+        d["postures"] = {k: {"posture": p.posture, "time": p.time, "params": thaw(p.params)}
                          for k, p in self.postures.items()}
         cs = {}
         for k, c in self.contacts.items():
@@ -409,12 +420,9 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
     name = raw["name"]
     if not isinstance(name, str) or not name:
         raise ScenarioError(f"name: expected a non-empty string, got {name!r}")
-    robot = raw["robot"]
     from repro import models
 
-    if robot not in models.names():
-        raise ScenarioError(f"robot: unknown model {robot!r}; available: "
-                            f"{', '.join(models.names())}")
+    robot, robot_table = _robot(raw["robot"], source)
     duration = _num(raw["duration"], "duration", positive=True)
     desc = raw.get("description", "")
     if not isinstance(desc, str):
@@ -422,27 +430,8 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
     settings = _validate_settings(raw, duration)
 
     # key postures
-    from repro import postures as _postures
-
-    post: dict[str, KeyPosture] = {}
-    for k, p in _table(raw, "postures").items():
-        where = f"postures.{k}"
-        if not isinstance(p, dict):
-            raise ScenarioError(f"{where}: expected a table")
-        bad = set(p) - {"posture", "time", "params"}
-        if bad:
-            raise ScenarioError(f"{where}.{sorted(bad)[0]}: unknown field (posture, time, params)")
-        pn = p.get("posture")
-        if pn not in _postures.names():
-            raise ScenarioError(f"{where}.posture: unknown posture {pn!r}; available: "
-                                f"{', '.join(_postures.names())}")
-        t = _num(p.get("time", 0.0), f"{where}.time")
-        if not 0.0 <= t <= duration:
-            raise ScenarioError(f"{where}.time: {t} s outside [0, duration = {duration}]")
-        params = p.get("params", {})
-        if not isinstance(params, dict):
-            raise ScenarioError(f"{where}.params: expected a table")
-        post[k] = KeyPosture(k, pn, t, dict(params))
+    rm = models.load(robot)
+    post = _postures(_table(raw, "postures"), rm, duration)
     b = settings["boundary"]
     for side in ("start", "end"):
         if b[side] is not None and b[side] not in post:
@@ -450,8 +439,7 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
                                 f"defined: {', '.join(post) or '(none)'}")
 
     # contacts
-    dim = 2 if robot.endswith("_2d") else 3
-    rm = models.load(robot)
+    dim = 2 if rm.base == "planar" else 3
     cons: dict[str, ContactSpec] = {}
     for k, c in _table(raw, "contacts").items():
         where = f"contacts.{k}"
@@ -535,7 +523,110 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
         if rm.mu is None:
             raise ScenarioError("physics.mu: required (the robot states no friction coefficient)")
         settings["physics"]["mu"] = float(rm.mu)
-    return Scenario(name, desc, robot, duration, post, cons, phases, settings, source, quick)
+    return Scenario(name, desc, robot, duration, post, cons, phases, settings, source, quick,
+                    robot_table)
+
+
+def _robot(v: Any, source: str | None) -> tuple[str, dict[str, Any] | None]:
+    """The scenario's robot: a registered name, or a ``[robot]`` table (URDF: parsed,
+    registered under its name; relative paths from the scenario file's directory).
+    Returns ``(name, resolved table or None)``."""
+    from repro import models
+    from repro.models import spec as _spec
+
+    if isinstance(v, str):
+        if v not in models.names():
+            raise ScenarioError(f"robot: unknown model {v!r}; available: "
+                                f"{', '.join(models.names())} (or give a [robot] table "
+                                f"with a urdf)")
+        return v, None
+    if not isinstance(v, dict):
+        raise ScenarioError(f"robot: expected a model name or a [robot] table, got {v!r}")
+    base_dir = Path(source).resolve().parent if source else None
+    sp = _spec.parse(v, base_dir, "robot")
+    name = models.register_spec(sp, "robot")
+    try:
+        models.load(name)  # build now: a bad URDF / frame / joint is a load-time error
+    except ScenarioError:
+        models.unregister(name)
+        raise
+    return name, sp.raw
+
+
+def _posture_params(rm, k: str, name: str, params: dict[str, Any], resolve) -> dict[str, Any]:
+    from repro import postures as _postures
+    from repro.errors import InputError, NotFoundError
+    from repro.postures.params import freeze
+
+    where = f"postures.{k}.params" if name != "targets" else f"postures.{k}"
+    try:
+        return freeze(_postures.validate_params(name, params, rm, where=where, resolve=resolve))
+    except NotFoundError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+    except InputError as exc:
+        raise ScenarioError(str(exc)) from None
+
+
+def _postures(tables: dict[str, Any], rm, duration: float) -> dict[str, KeyPosture]:
+    """Validate the ``[postures.*]`` tables: named postures (``posture`` + ``params``,
+    declared parameters) or target lists (``targets``, ``reference``, ``joints``,
+    ``balance``, ``margin``, ``com_x``, ``clearance``: repro.postures.generic).  A
+    ``reference`` naming another key is replaced by that posture's definition."""
+    from repro import postures as _postures
+
+    generic = ("targets", "reference", "joints", "balance", "margin", "com_x", "clearance")
+    raw: dict[str, dict[str, Any]] = {}
+    for k, p in tables.items():
+        where = f"postures.{k}"
+        if not isinstance(p, dict):
+            raise ScenarioError(f"{where}: expected a table")
+        if "targets" in p:
+            bad = set(p) - {"time", "posture", *generic}
+            if bad:
+                raise ScenarioError(f"{where}.{sorted(bad)[0]}: unknown field of a target-list "
+                                    f"posture (time, {', '.join(generic)})")
+            if p.get("posture", "targets") != "targets":
+                raise ScenarioError(f"{where}: give either posture = \"<name>\" with params, "
+                                    f"or targets = [...]")
+            raw[k] = {"posture": "targets", "time": p.get("time", 0.0),
+                      "params": {f: p[f] for f in generic if f in p}}
+        else:
+            bad = set(p) - {"posture", "time", "params"}
+            if bad:
+                raise ScenarioError(f"{where}.{sorted(bad)[0]}: unknown field (posture, time, "
+                                    f"params; or targets, {', '.join(generic[1:])})")
+            pn = p.get("posture")
+            if pn not in _postures.names():
+                raise ScenarioError(f"{where}.posture: unknown posture {pn!r}; available: "
+                                    f"{', '.join(_postures.names())} (or give targets)")
+            params = p.get("params", {})
+            if not isinstance(params, dict):
+                raise ScenarioError(f"{where}.params: expected a table")
+            raw[k] = {"posture": pn, "time": p.get("time", 0.0), "params": dict(params)}
+    done: dict[str, dict[str, Any]] = {}
+
+    def resolve(k: str, chain: tuple[str, ...] = ()) -> dict[str, Any]:
+        if k in done:
+            return {"posture": raw[k]["posture"], "params": done[k]}
+        if k not in raw:
+            raise ScenarioError(f"postures.{chain[-1]}.reference: {k!r} is neither a reference "
+                                f"configuration of {rm.name} ({', '.join(rm.references)}) nor "
+                                f"a posture key ({', '.join(raw)})")
+        if k in chain:
+            raise ScenarioError(f"postures.{k}.reference: circular references "
+                                f"({' -> '.join((*chain, k))})")
+        done[k] = _posture_params(rm, k, raw[k]["posture"], raw[k]["params"],
+                                  lambda r: resolve(r, (*chain, k)))
+        return {"posture": raw[k]["posture"], "params": done[k]}
+
+    post: dict[str, KeyPosture] = {}
+    for k, p in raw.items():
+        resolve(k)
+        t = _num(p["time"], f"postures.{k}.time")
+        if not 0.0 <= t <= duration:
+            raise ScenarioError(f"postures.{k}.time: {t} s outside [0, duration = {duration}]")
+        post[k] = KeyPosture(k, p["posture"], t, done[k])
+    return post
 
 
 def load(path: str | Path, quick: bool = False) -> Scenario:
