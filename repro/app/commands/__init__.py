@@ -17,6 +17,8 @@ COMMANDS: dict[str, str] = {
     "check": "check",
     "verify": "verify",
     "animate": "animate",
+    "solve": "solve",
+    "new-scenario": "new_scenario",
 }
 
 
