@@ -172,8 +172,7 @@ def urdf_table(urdf: Path, out_dir: Path, srdf: Path | None, reference: str | No
         table["reference"] = {"name": "template", "joints": {k: v for k, v in q.items() if v},
                               "source": "repro new-scenario: joint angles closest to zero, "
                                         "0.1 rad inside the limits (edit)"}
-        probe = dict(table, collision={"spheres": [], "pairs": []})
-        sp = _spec.parse(probe, out_dir, "robot")
+    sp = _spec.parse(dict(table, collision={"spheres": [], "pairs": []}), out_dir, "robot")
     robot = _urdf.build(sp)
     leaves = _leaf_frames(robot)
     if not leaves:
