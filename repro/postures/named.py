@@ -110,6 +110,17 @@ def _hands(robot: RobotModel, q: np.ndarray, feet: list[Target], distance: float
         hand_width
 
 
+def _defaults(robot: RobotModel, what: str, names: tuple[str, str],
+              given: tuple[float | None, float | None]) -> tuple[float, float]:
+    """The given values, the omitted ones from ``robot.posture_defaults.<what>``."""
+    dflt = getattr(robot.posture_defaults, what)
+    if dflt is None and None in given:
+        raise InputError(f"{', '.join(names)}: robot {robot.name!r} states no default {what}; "
+                         f"give both")
+    a, b = given
+    return (dflt[0] if a is None else float(a)), (dflt[1] if b is None else float(b))
+
+
 def half_sitting(robot: RobotModel | str, margin: float = 0.02,
                  reference: str | None = None) -> Posture:
     """The reference posture with every foot on the floor (z = 0).
@@ -147,12 +158,7 @@ def hands_on_table(robot: RobotModel | str, height: float | None = None,
         max_tilt: max angle between hand normal and table normal [rad].
     """
     robot = as_robot(robot)
-    dflt = robot.posture_defaults.table
-    if dflt is None and (height is None or distance is None):
-        raise InputError(f"height, distance: robot {robot.name!r} states no default table; "
-                         f"give both")
-    height = dflt[0] if height is None else float(height)
-    distance = dflt[1] if distance is None else float(distance)
+    height, distance = _defaults(robot, "table", ("height", "distance"), (height, distance))
     if not (0.0 < height < 2.0):
         raise InputError(f"height: table height {height} m out of (0, 2)")
     if distance <= 0.0:
@@ -191,12 +197,7 @@ def hands_on_wall(robot: RobotModel | str, distance: float | None = None,
     (arms raised forward: a wall push, not a crouch).
     """
     robot = as_robot(robot)
-    dflt = robot.posture_defaults.wall
-    if dflt is None and (height is None or distance is None):
-        raise InputError(f"distance, height: robot {robot.name!r} states no default wall; "
-                         f"give both")
-    distance = dflt[0] if distance is None else float(distance)
-    height = dflt[1] if height is None else float(height)
+    distance, height = _defaults(robot, "wall", ("distance", "height"), (distance, height))
     if distance <= 0.0 or height <= 0.0:
         raise InputError(f"distance, height: must be > 0, got {distance}, {height}")
     hs = half_sitting(robot)

@@ -11,7 +11,11 @@ from repro import models, postures
 from repro.curves.bspline import BSpline
 from repro.motion import scenario
 
-FILES = {"flexing-hrp2": ("hrp2", 0.60, 0.45), "flexing-talos": ("talos", 0.68, 0.51)}
+FILES = {"flexing-hrp2": ("hrp2", 0.60, 0.45), "flexing-talos": ("talos", 0.68, 0.51),
+         "flexing-g1": ("g1", 0.51, 0.39), "flexing-icub": ("icub", 0.41, 0.30)}
+#: Peak base-wrench departure from static of a quintic 1 s reach, as the files state it.
+DYNAMIC_RATIO = {"flexing-hrp2": 0.10, "flexing-talos": 0.10, "flexing-g1": 0.079,
+                 "flexing-icub": 0.080}
 FEET = ("r_foot", "l_foot")
 HANDS = ("r_hand", "l_hand")
 
@@ -111,9 +115,10 @@ def _quintic_dynamicness(robot, q0, q1, T, n=101) -> float:
 def test_timing_claim_in_the_files(case):
     """The files justify their 1.0 s transitions by a peak base-wrench departure of 10 %
     from static for a quintic reach; recompute it (and that it falls with the duration)."""
-    _, sc, robot, post = case
+    name, sc, robot, post = case
     T = sc.phases[0].end - sc.phases[0].start
     q0, q1 = post[sc.boundary["start"]].q, post["lean_in"].q
     r = _quintic_dynamicness(robot, q0, q1, T)
-    assert abs(r - 0.10) < 0.01
+    stated = DYNAMIC_RATIO[name]
+    assert abs(r - stated) < 0.01
     assert _quintic_dynamicness(robot, q0, q1, 1.5 * T) < 0.5 * r
