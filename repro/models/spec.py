@@ -37,6 +37,11 @@ Layout (every field optional unless marked *required*)::
     [robot.limits.knee]          # override a URDF limit, with its source (required)
     torque = 120.0; velocity = 10.0; lower = 0.0; upper = 2.4; source = "datasheet ..."
 
+    [robot.inertias.r_knee]      # replace the rotational inertia of a joint's body (about
+    mirror = "l_knee"            # its CoM): another body's mirrored in y (Ixy, Iyz negated),
+    # or inertia = [ixx, iyy, izz, ixy, ixz, iyz] [kg m^2]; source required
+    source = "the URDF gives 0 for r_knee; mirrored from l_knee"
+
     [robot.postures]             # the named postures' stated choices (PostureDefaults)
     table = [0.60, 0.45]         # height, distance [m]
     wall = [0.45, 1.0]           # distance, height [m]
@@ -67,12 +72,14 @@ from repro.models.robot import ROLES, PostureDefaults
 
 BASES = ("spatial", "planar", "fixed")
 FIELDS = ("name", "urdf", "srdf", "reference", "base", "mu", "mu_source", "locked",
-          "package_dirs", "contacts", "collision", "limits", "postures", "description",
+          "package_dirs", "contacts", "collision", "limits", "inertias", "postures",
+          "description",
           "sources")
 CONTACT_FIELDS = ("frame", "role", "offset", "rpy", "point", "corners", "length", "width",
                   "normal", "source")
 COLLISION_FIELDS = ("spheres", "capsules", "pairs", "max_spheres", "source")
 LIMIT_FIELDS = ("lower", "upper", "velocity", "torque", "source")
+INERTIA_FIELDS = ("mirror", "inertia", "source")
 POSTURE_FIELDS = ("table", "wall", "hand_spacing", "reach_reference", "sitting_reference",
                   "source")
 #: Prefix of paths inside the installed example-robot-data package.
@@ -110,6 +117,16 @@ class LimitSpec:
     source: str
 
 
+@dataclass(frozen=True)
+class InertiaSpec:
+    """A replacement of one body's rotational inertia (about its CoM), with its source."""
+
+    joint: str
+    mirror: str | None
+    inertia: tuple[float, ...] | None
+    source: str
+
+
 @dataclass
 class RobotSpec:
     """A validated robot table (see the module docstring); paths are absolute."""
@@ -132,6 +149,7 @@ class RobotSpec:
     max_spheres: int = 4
     collision_source: str = ""
     limits: dict[str, LimitSpec] = field(default_factory=dict)
+    inertias: dict[str, InertiaSpec] = field(default_factory=dict)
     postures: PostureDefaults = field(default_factory=PostureDefaults)
     description: str = ""
     sources: dict[str, str] = field(default_factory=dict)
@@ -341,6 +359,23 @@ def _limits(t: Any, where: str) -> dict[str, LimitSpec]:
     return out
 
 
+def _inertias(t: Any, where: str) -> dict[str, InertiaSpec]:
+    out = {}
+    for j, it in _table(t, where).items():
+        w = f"{where}.{j}"
+        it = _table(it, w)
+        _known(it, INERTIA_FIELDS, w)
+        src = it.get("source")
+        if not isinstance(src, str) or not src.strip():
+            raise ScenarioError(f"{w}.source: a replaced inertia needs the source of its value")
+        if ("mirror" in it) == ("inertia" in it):
+            raise ScenarioError(f"{w}: give one of mirror (a joint) or inertia (6 numbers)")
+        mirror = _str(it["mirror"], f"{w}.mirror") if "mirror" in it else None
+        inertia = _vec(it["inertia"], f"{w}.inertia", 6) if "inertia" in it else None
+        out[str(j)] = InertiaSpec(str(j), mirror, inertia, src)
+    return out
+
+
 def _postures(t: Any, where: str) -> PostureDefaults:
     t = _table(t, where)
     _known(t, POSTURE_FIELDS, where)
@@ -429,6 +464,7 @@ def parse(raw: Any, base_dir: str | Path | None = None, where: str = "robot") ->
     if "collision" in t:
         _collision(t["collision"], f"{where}.collision", spec)
     spec.limits = _limits(t.get("limits", {}), f"{where}.limits")
+    spec.inertias = _inertias(t.get("inertias", {}), f"{where}.inertias")
     if "postures" in t:
         spec.postures = _postures(t["postures"], f"{where}.postures")
     spec.description = str(t.get("description", ""))

@@ -272,6 +272,64 @@ def _pairs(spec: RobotSpec, model: pin.Model, spheres, q0, where: str) -> list[t
     return out
 
 
+def _inertia_matrix(v) -> np.ndarray:
+    ixx, iyy, izz, ixy, ixz, iyz = v
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+def _mirrored(m: pin.Model, src: str, dst: str, where: str) -> np.ndarray:
+    """The rotational inertia of joint ``src``'s body reflected through the world x-z plane
+    at the neutral configuration (where the two bodies must be mirror images: their
+    CoMs reflected within 1 mm), expressed in joint ``dst``'s body frame."""
+    d = m.createData()
+    pin.forwardKinematics(m, d, pin.neutral(m))
+    js, jd = m.getJointId(src), m.getJointId(dst)
+    S = np.diag([1.0, -1.0, 1.0])
+    cs = d.oMi[js].act(m.inertias[js].lever)
+    cd = d.oMi[jd].act(m.inertias[jd].lever)
+    if np.linalg.norm(S @ cs - cd) > 1e-3:
+        raise ScenarioError(f"{where}.inertias.{dst}.mirror: the bodies of {src} and {dst} are "
+                            f"not mirror images at the neutral configuration (CoMs "
+                            f"{np.round(cs, 4)}, {np.round(cd, 4)} m)")
+    Rs, Rd = np.asarray(d.oMi[js].rotation), np.asarray(d.oMi[jd].rotation)
+    Iw = S @ Rs @ np.asarray(m.inertias[js].inertia) @ Rs.T @ S
+    return Rd.T @ Iw @ Rd
+
+
+def _replace_inertias(spec: RobotSpec, models: list[pin.Model], names: list[str],
+                      where: str) -> None:
+    """Apply ``robot.inertias``, then require every massive body's rotational inertia to
+    be positive definite (the dynamics build on it)."""
+    m0 = models[0]
+    new = {}
+    for j, it in spec.inertias.items():
+        if j not in names:
+            raise ScenarioError(f"{where}.inertias.{j}: unknown joint; available: "
+                                f"{_listing(names)}")
+        if it.mirror is not None:
+            if it.mirror not in names:
+                raise ScenarioError(f"{where}.inertias.{j}.mirror: unknown joint; available: "
+                                    f"{_listing(names)}")
+            new[j] = _mirrored(m0, it.mirror, j, where)
+        else:
+            new[j] = _inertia_matrix(it.inertia)
+    for m in models:
+        for j, Ic in new.items():
+            jid = m.getJointId(j)
+            I = m.inertias[jid]
+            m.inertias[jid] = pin.Inertia(I.mass, I.lever, Ic)
+    bad = []
+    for jid in range(1, m0.njoints):
+        I = m0.inertias[jid]
+        if I.mass > 0 and np.linalg.eigvalsh(np.asarray(I.inertia)).min() <= 0:
+            bad.append(m0.names[jid])
+    if bad:
+        raise ScenarioError(f"{where}.inertias: the bodies of {_listing(bad)} have mass but a "
+                            f"rotational inertia that is not positive definite in "
+                            f"{spec.urdf.name}; give {where}.inertias.<joint> (mirror or "
+                            f"inertia) with its source")
+
+
 def build(spec: RobotSpec, where: str = "robot") -> RobotModel:
     """The :class:`RobotModel` of a robot table.
 
@@ -285,6 +343,7 @@ def build(spec: RobotSpec, where: str = "robot") -> RobotModel:
     full = (pin.buildModelFromUrdf(str(spec.urdf)) if spec.base == "fixed"
             else pin.buildModelFromUrdf(str(spec.urdf), _base.root_joint(spec.base)))
     names = _check_joints(model, spec.base, where)
+    _replace_inertias(spec, [model, ff], names, where)
     _contact_frames(spec, [model, ff], where)
     contacts = {}
     for c in spec.contacts.values():
@@ -350,6 +409,9 @@ def build(spec: RobotSpec, where: str = "robot") -> RobotModel:
     for jid in range(1, model.njoints):
         rows.append(("link", model.names[jid], "mass", float(model.inertias[jid].mass), "kg",
                      src_urdf))
+    for j, it in spec.inertias.items():
+        rows.append(("link", j, "rotational_inertia", float(np.trace(
+            model.inertias[model.getJointId(j)].inertia)), "kg.m^2 (trace)", it.source))
     params = pd.DataFrame(rows, columns=["kind", "name", "quantity", "value", "unit", "source"])
     sources = {
         "urdf": str(spec.urdf),
@@ -367,6 +429,9 @@ def build(spec: RobotSpec, where: str = "robot") -> RobotModel:
                             else "robot table patterns"),
         "armature": "not included (0)",
     }
+    if spec.inertias:
+        sources["replaced inertias"] = "; ".join(f"{j}: {it.source}"
+                                                 for j, it in spec.inertias.items())
     if spec.locked:
         sources["locked joints"] = ", ".join(f"{j} = {v}" for j, v in spec.locked.items())
     if spec.mu is not None:

@@ -58,6 +58,8 @@ def test_against_a_freeflyer_load_of_the_same_urdf(robot):
     """Mass (XML sum), CoM, contact-frame placements and joint torques equal those of a
     model Pinocchio builds directly from the URDF with its quaternion free-flyer."""
     ref = pin.buildModelFromUrdf(robot.urdf, pin.JointModelFreeFlyer())
+    for j in builtin_spec(robot.name).inertias:  # the table's replacements (tested below)
+        ref.inertias[ref.getJointId(j)] = robot.model.inertias[robot.model.getJointId(j)]
     xml_mass = sum(float(m.get("value")) for m in ET.parse(robot.urdf).getroot().iter("mass"))
     assert robot.total_mass == pytest.approx(xml_mass, rel=1e-12)
     assert list(ref.names)[2:] == robot.joint_names
@@ -306,3 +308,38 @@ def test_builtin_specs_parse_and_declare_sources():
         for c in s.contacts.values():
             assert c.source, (n, c.name)
         assert s.postures.source or n == "go2"
+
+
+def test_icub_right_leg_inertias_mirror_the_left_ones():
+    """icub_reduced.urdf gives zero rotational inertia to five right-leg bodies; the table
+    mirrors the left ones: in the world at the zero configuration the two legs' inertia
+    tensors are reflections of each other, and every massive body is positive definite."""
+    r = models.load("icub")
+    d = r.model.createData()
+    pin.forwardKinematics(r.model, d, r.make_q(np.zeros(r.n_actuated), base=np.zeros(6)))
+    S = np.diag([1.0, -1.0, 1.0])
+    for j in ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch"):
+        a, b = r.model.getJointId("l_" + j), r.model.getJointId("r_" + j)
+        Ia = d.oMi[a].rotation @ r.model.inertias[a].inertia @ d.oMi[a].rotation.T
+        Ib = d.oMi[b].rotation @ r.model.inertias[b].inertia @ d.oMi[b].rotation.T
+        assert np.abs(S @ Ia @ S - Ib).max() < 1e-12 and np.abs(Ib).max() > 1e-4
+    for jid in range(1, r.model.njoints):
+        assert np.linalg.eigvalsh(r.model.inertias[jid].inertia).min() > 0
+    assert "mirrored" in r.parameters.set_index(["name", "quantity"]).loc[
+        ("r_knee", "rotational_inertia"), "source"]
+
+
+def test_degenerate_inertia_is_a_named_error(tmp_path):
+    text = (erd_dir() / "go2_description/urdf/go2.urdf").read_text()
+    i = text.index('name="FL_calf"')
+    j = text.index("<inertia\n", i)      # the tensor (not <inertial>)
+    k = text.index("/>", j)
+    bad = text[:j] + '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0" ' + text[k:]
+    (tmp_path / "robot.urdf").write_text(bad)
+    with pytest.raises(ScenarioError, match=r"^robot\.inertias: the bodies of FL_calf_joint "
+                                            r"have mass but a rotational inertia"):
+        urdf.build(parse(_table(), tmp_path))
+    t = _table(inertias={"FL_calf_joint": {"mirror": "FR_calf_joint", "source": "test"}})
+    r = urdf.build(parse(t, tmp_path))
+    assert np.linalg.eigvalsh(r.model.inertias[r.model.getJointId("FL_calf_joint")].inertia
+                              ).min() > 0
