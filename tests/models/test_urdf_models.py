@@ -331,10 +331,12 @@ def test_icub_right_leg_inertias_mirror_the_left_ones():
 
 def test_degenerate_inertia_is_a_named_error(tmp_path):
     text = (erd_dir() / "go2_description/urdf/go2.urdf").read_text()
-    i = text.index('name="FL_calf"')
-    j = text.index("<inertia\n", i)      # the tensor (not <inertial>)
-    k = text.index("/>", j)
-    bad = text[:j] + '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0" ' + text[k:]
+    bad = text
+    for link in ("FL_calf", "FL_foot"):  # the calf joint's body: calf + foot (a fixed link)
+        i = bad.index(f'name="{link}"')
+        j = bad.index("<inertia\n", i)   # the tensor (not <inertial>)
+        k = bad.index("/>", j)
+        bad = bad[:j] + '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0" ' + bad[k:]
     (tmp_path / "robot.urdf").write_text(bad)
     with pytest.raises(ScenarioError, match=r"^robot\.inertias: the bodies of FL_calf_joint "
                                             r"have mass but a rotational inertia"):
