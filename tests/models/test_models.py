@@ -28,7 +28,8 @@ def robot(request):
 
 
 def test_names_and_unknown_model():
-    assert models.names() == ["hrp2", "hrp2_2d", "talos"]
+    assert models.builtins() == ["g1", "go2", "hrp2", "hrp2_2d", "icub", "talos"]
+    assert set(models.builtins()) <= set(models.names())
     with pytest.raises(NotFoundError) as e:
         models.load("hrp3")
     for n in models.names():
