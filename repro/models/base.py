@@ -1,4 +1,6 @@
-"""Floating bases a B-spline can parameterise directly (nq == nv), and the
+"""Floating bases with nq == nv, and their mapping to Pinocchio's free-flyer.
+
+Floating bases a B-spline can parameterise directly (nq == nv), and the
 mapping to Pinocchio's quaternion free-flyer used as a cross-check.
 
 Two base joints, both ``pinocchio.JointModelComposite`` whose velocity is the
@@ -70,8 +72,11 @@ def composite_planar() -> pin.JointModelComposite:
 
 
 def root_joint(kind: str):
-    """Root joint model of a base ``kind`` ("spatial", "planar", "freeflyer"; "fixed":
-    None, i.e. the URDF root link welded to the world)."""
+    """Root joint model of a base kind.
+
+    Root joint model of a base ``kind`` ("spatial", "planar", "freeflyer"; "fixed":
+    None, i.e. the URDF root link welded to the world).
+    """
     if kind == "spatial":
         return composite_spatial()
     if kind == "planar":

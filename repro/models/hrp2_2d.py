@@ -112,9 +112,12 @@ def build_model(root: str = "planar", hrp2_model: pin.Model | None = None) -> pi
 
 
 def collision_spheres() -> dict[str, list[tuple[np.ndarray, float]]]:
-    """The 3D model's spheres [m] of the trunk and right limbs, moved to the planar
+    """Collision spheres of the planar model (a drawing aid).
+
+    The 3D model's spheres [m] of the trunk and right limbs, moved to the planar
     bodies that carry them (y set to 0): a drawing aid; in the plane the lumped
-    arms overlap the trunk, so no self-collision pairs are defined in 2D."""
+    arms overlap the trunk, so no self-collision pairs are defined in 2D.
+    """
     s3 = _hrp2.collision_spheres()
     m3 = _hrp2.build_model("spatial")
     d3 = m3.createData()

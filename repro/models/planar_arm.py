@@ -64,8 +64,10 @@ class PlanarArm:
         """Joint torques τ [N·m] from q [rad], qd [rad/s] and qdd [rad/s²] (RNEA in the plane).
 
         Args:
-            q, qd, qdd: arrays or jets with the joints on the last axis
+            q: positions [rad], an array or jets with the joints on the last axis
                 (shape ``(..., n_joints)``).
+            qd: velocities [rad/s], same layout.
+            qdd: accelerations [rad/s²], same layout.
 
         Returns:
             τ with the shape of ``q`` (joints on the last axis) [N·m].

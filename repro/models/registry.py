@@ -134,7 +134,9 @@ def register(name: str, loader: Callable[[], RobotModel], *, definition: str | N
 
 
 def register_spec(spec, where: str = "robot") -> str:
-    """Register the model of a robot table under ``spec.name`` (built lazily); the same
+    """Register the model of a robot table under its name.
+
+    Register the model of a robot table under ``spec.name`` (built lazily); the same
     definition registered again is a no-op.  Returns the name.
 
     Raises:

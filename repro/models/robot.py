@@ -169,8 +169,11 @@ class RobotModel:
         self.references = refs
 
     def sphere_centers(self, q) -> list[tuple[str, np.ndarray, float]]:
-        """World centres [m] and radii [m] of every collision sphere at q:
-        a list of (frame, center, radius)."""
+        """World centres and radii of every collision sphere at q.
+
+        World centres [m] and radii [m] of every collision sphere at q:
+        a list of (frame, center, radius).
+        """
         data = self.model.createData()
         pin.framesForwardKinematics(self.model, data, self._check_q(q, "q"))
         out = []
@@ -182,8 +185,11 @@ class RobotModel:
 
     # ------------------------------------------------------------------ sizes
     def role(self, role: str) -> list[str]:
-        """Names of the contact frames of ``role`` ("foot", "hand", ...), in
-        ``contact_frames`` order."""
+        """Names of the contact frames of a role.
+
+        Names of the contact frames of ``role`` ("foot", "hand", ...), in
+        ``contact_frames`` order.
+        """
         if role not in ROLES:
             raise NotFoundError("contact role", role, ROLES)
         return [n for n, c in self.contact_frames.items() if c.role == role]
@@ -302,8 +308,11 @@ class RobotModel:
 
     # ------------------------------------------------------------ free-flyer
     def to_freeflyer(self, q, v=None, a=None):
-        """Map ``(q, v, a)`` of this model to :attr:`freeflyer_model` (see
-        :func:`repro.models.base.to_freeflyer`)."""
+        """Map a state of this model to its free-flyer twin.
+
+        Map ``(q, v, a)`` of this model to :attr:`freeflyer_model` (see
+        :func:`repro.models.base.to_freeflyer`).
+        """
         q = self._check_q(q, "q")
         return _base.to_freeflyer(self.base, q, v, a)
 

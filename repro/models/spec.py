@@ -156,8 +156,11 @@ class RobotSpec:
     raw: dict[str, Any] = field(default_factory=dict)
 
     def definition(self) -> str:
-        """A digest of the definition: the table (paths resolved) and the bytes of the
-        URDF and SRDF.  Two specs with equal digests build the same model."""
+        """A digest of the definition.
+
+        A digest of the definition: the table (paths resolved) and the bytes of the
+        URDF and SRDF.  Two specs with equal digests build the same model.
+        """
         h = hashlib.sha256(json.dumps(_plain(self.raw), sort_keys=True).encode())
         for p in (self.urdf, self.srdf):
             if p is not None and p.is_file():
@@ -227,8 +230,11 @@ def erd_dir() -> Path:
 
 
 def resolve_path(v: Any, where: str, base_dir: Path | None) -> Path:
-    """A file path of the robot table: ``example-robot-data:<path>`` inside the installed
-    package, relative paths from ``base_dir`` (the scenario file's directory)."""
+    """Resolve a file path of the robot table.
+
+    A file path of the robot table: ``example-robot-data:<path>`` inside the installed
+    package, relative paths from ``base_dir`` (the scenario file's directory).
+    """
     s = _str(v, where)
     if s.startswith(ERD):
         p = erd_dir() / s[len(ERD):]
@@ -401,7 +407,9 @@ def _postures(t: Any, where: str) -> PostureDefaults:
 
 
 def parse(raw: Any, base_dir: str | Path | None = None, where: str = "robot") -> RobotSpec:
-    """Validate a robot table into a :class:`RobotSpec` (URDF-dependent checks are
+    """Validate a robot table into a :class:`RobotSpec`.
+
+    Validate a robot table into a :class:`RobotSpec` (URDF-dependent checks are
     :func:`repro.models.urdf.build`'s).
 
     Args:

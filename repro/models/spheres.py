@@ -50,8 +50,11 @@ def _ball(points: np.ndarray) -> tuple[np.ndarray, float]:
 
 def hull_spheres(points: np.ndarray, max_spheres: int = MAX_SPHERES
                  ) -> list[tuple[np.ndarray, float]]:
-    """Spheres enclosing the convex hull of ``points`` (n, 3) [m] (the slab rule of the
-    module docstring); [(center (3,), radius)]."""
+    """Spheres enclosing the convex hull of a point set.
+
+    Spheres enclosing the convex hull of ``points`` (n, 3) [m] (the slab rule of the
+    module docstring); [(center (3,), radius)].
+    """
     P = np.asarray(points, dtype=float).reshape(-1, 3)
     if len(P) == 0:
         return []
@@ -111,8 +114,11 @@ def capsule_spheres(a, b, radius: float, max_spheres: int = MAX_SPHERES
 
 
 def cylinder_points(radius: float, half_length: float, n: int = 16) -> np.ndarray:
-    """Vertices (2n, 3) of a prism about z whose hull contains the cylinder (circumscribed
-    n-gons at z = ±half_length) [m]."""
+    """Vertices of a prism whose hull contains a cylinder.
+
+    Vertices (2n, 3) of a prism about z whose hull contains the cylinder (circumscribed
+    n-gons at z = ±half_length) [m].
+    """
     R = radius / math.cos(math.pi / n)
     ang = 2 * math.pi * np.arange(n) / n
     ring = np.column_stack([R * np.cos(ang), R * np.sin(ang)])
@@ -128,7 +134,9 @@ def box_points(half: np.ndarray) -> np.ndarray:
 
 
 def collada_axes(path: str | Path) -> np.ndarray:
-    """The rotation that takes a COLLADA file's vertices to Z-up (identity for other
+    """The rotation that takes a COLLADA file's vertices to Z-up.
+
+    The rotation that takes a COLLADA file's vertices to Z-up (identity for other
     files or ``Z_UP``).
 
     Raises:
@@ -152,7 +160,9 @@ def collada_axes(path: str | Path) -> np.ndarray:
 
 def geometry_spheres(geometry, placement, max_spheres: int = MAX_SPHERES,
                      mesh_path: str | None = None) -> list[tuple[np.ndarray, float]]:
-    """Enclosing spheres of one coal/hpp-fcl collision geometry, in the coordinates
+    """Enclosing spheres of one collision geometry.
+
+    Enclosing spheres of one coal/hpp-fcl collision geometry, in the coordinates
     ``placement`` maps it to (a ``pin.SE3``: geometry frame -> link frame);
     ``mesh_path``: the mesh file (for the COLLADA axes of :func:`collada_axes`).
 

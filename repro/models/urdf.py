@@ -229,10 +229,13 @@ def _collision_spheres(spec: RobotSpec, full: pin.Model, model: pin.Model, where
 
 def auto_pairs(model: pin.Model, spheres: dict[str, list[tuple[np.ndarray, float]]],
                q: np.ndarray, clearance: float = 0.0) -> list[tuple[str, str]]:
-    """The ``auto`` pair rule: every two sphere-carrying frames whose parent joints are
+    """The ``auto`` rule for self-collision pairs.
+
+    The ``auto`` pair rule: every two sphere-carrying frames whose parent joints are
     neither the same nor parent and child (adjacent bodies touch at their joint), and
     whose spheres are all apart by more than ``clearance`` [m] at the reference q (a
-    pair in contact there is in contact by design)."""
+    pair in contact there is in contact by design).
+    """
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
     frames = sorted(spheres, key=lambda f: model.getFrameId(f))
@@ -278,9 +281,12 @@ def _inertia_matrix(v) -> np.ndarray:
 
 
 def _mirrored(m: pin.Model, src: str, dst: str, where: str) -> np.ndarray:
-    """The rotational inertia of joint ``src``'s body reflected through the world x-z plane
+    """A body's rotational inertia mirrored from another body.
+
+    The rotational inertia of joint ``src``'s body reflected through the world x-z plane
     at the neutral configuration (where the two bodies must be mirror images: their
-    CoMs reflected within 1 mm), expressed in joint ``dst``'s body frame."""
+    CoMs reflected within 1 mm), expressed in joint ``dst``'s body frame.
+    """
     d = m.createData()
     pin.forwardKinematics(m, d, pin.neutral(m))
     js, jd = m.getJointId(src), m.getJointId(dst)
@@ -298,8 +304,11 @@ def _mirrored(m: pin.Model, src: str, dst: str, where: str) -> np.ndarray:
 
 def _replace_inertias(spec: RobotSpec, models: list[pin.Model], names: list[str],
                       where: str) -> None:
-    """Apply ``robot.inertias``, then require every massive body's rotational inertia to
-    be positive definite (the dynamics build on it)."""
+    """Apply the table's inertias and check every massive body's.
+
+    Apply ``robot.inertias``, then require every massive body's rotational inertia to
+    be positive definite (the dynamics build on it).
+    """
     m0 = models[0]
     new = {}
     for j, it in spec.inertias.items():

@@ -61,8 +61,11 @@ def balance_lp(points: np.ndarray, normals: np.ndarray, com: np.ndarray, mass: f
     means inside the exact Coulomb cone); s <= m g.
 
     Args:
-        points: (k, 3) contact points [m]; normals: (k, 3) unit surface normals.
-        com: (3,) [m]; mass: [kg]; mu: friction coefficient.
+        points: (k, 3) contact points [m].
+        normals: (k, 3) unit surface normals.
+        com: (3,) centre of mass [m].
+        mass: [kg].
+        mu: friction coefficient [-].
         planar: sagittal problem (forces and moments in the x-z plane).
 
     Returns:

@@ -171,8 +171,11 @@ def _q_ref(robot: RobotModel, reference, joints) -> np.ndarray:
 
 
 def build_targets(robot: RobotModel, targets, q_ref: np.ndarray) -> list[Target]:
-    """:class:`Target` objects of validated target tables (positions omitted: taken
-    from ``q_ref``)."""
+    """Targets of validated target tables.
+
+    :class:`Target` objects of validated target tables (positions omitted: taken
+    from ``q_ref``).
+    """
     out = []
     for t in targets:
         name = t["contact"]
@@ -205,8 +208,9 @@ def from_targets(robot: RobotModel | str, targets, reference=None, joints=None,
             ``{posture, params}`` of another posture whose solution is the reference.
         joints: joint -> angle [rad] overriding the reference.
         balance: require static balance (see :func:`repro.postures.solve`).
-        margin: CoM margin [m]; com_x: optional CoM x [m]; clearance: sphere
-            clearance [m].
+        margin: CoM margin [m].
+        com_x: optional imposed CoM x [m].
+        clearance: collision-sphere clearance [m].
     """
     robot = as_robot(robot)
     p = check(robot, {"targets": targets, "reference": reference, "joints": joints or {}},

@@ -51,8 +51,11 @@ TORQUE_FRACTION = 0.8    # static torques of key postures within this fraction o
 
 
 class PostureError(SolverError):
-    """A posture is inadmissible; ``causes`` lists why (IK residual, static balance
-    margin, limits, torques, clearances), each with its number."""
+    """A posture is inadmissible.
+
+    A posture is inadmissible; ``causes`` lists why (IK residual, static balance
+    margin, limits, torques, clearances), each with its number.
+    """
 
     def __init__(self, name: str, robot: str, causes: list[str], status: str | None = None):
         self.posture = name
@@ -417,7 +420,8 @@ def solve(robot: RobotModel | str, targets: list[Target], q_ref=None, weights=No
         torque_fraction: with the closed-form forces, require the static joint
             torques within this fraction of the torque limits (headroom for the
             motion's dynamics); None: not required (always reported).
-        name, params: recorded in the result.
+        name: recorded in the result.
+        params: recorded in the result.
         maxiter: SLSQP iteration limit.
         balance: require static balance (CoM margin, closed-form cones, torques and
             the LP check); False: only place the contacts (balance still reported).

@@ -49,9 +49,12 @@ def reference_q(robot: RobotModel, name: str | None) -> np.ndarray:
 
 
 def feet_targets(robot: RobotModel, q: np.ndarray) -> list[Target]:
-    """Every foot on the floor (z = 0) where it is in ``q`` (x, y and heading kept):
+    """Every foot on the floor where it is in q.
+
+    Every foot on the floor (z = 0) where it is in ``q`` (x, y and heading kept):
     placements for multi-point feet (soles), point targets with a free normal for
-    single-point feet (a quadruped's)."""
+    single-point feet (a quadruped's).
+    """
     out = []
     for name in _role(robot, "foot", "the feet targets"):
         p, yaw = where_in(robot, q, name)
@@ -67,8 +70,11 @@ def _feet_center(targets: list[Target]) -> np.ndarray:
 
 
 def _hand_width(robot: RobotModel, q: np.ndarray, hands: list[str]) -> float:
-    """Default distance between the two hand points [m]: the y distance of the robot's
-    ``hand_spacing`` joints at q (hands under the shoulders), else of the hands."""
+    """Default distance between the two hand points [m].
+
+    Default distance between the two hand points [m]: the y distance of the robot's
+    ``hand_spacing`` joints at q (hands under the shoulders), else of the hands.
+    """
     js = robot.posture_defaults.hand_spacing
     if js is None:
         y = sorted(where_in(robot, q, h)[0][1] for h in hands)
@@ -85,8 +91,11 @@ def _hand_width(robot: RobotModel, q: np.ndarray, hands: list[str]) -> float:
 def _hands(robot: RobotModel, q: np.ndarray, feet: list[Target], distance: float,
            height: float, hand_width: float | None, normal: np.ndarray, max_tilt: float,
            posture: str) -> tuple[list[Target], float | None]:
-    """The hand targets at ``distance`` ahead of the feet's midpoint, ``height`` high,
-    ``hand_width`` apart (each hand on its own side of the feet's midpoint in q)."""
+    """The hand targets of a table or wall posture.
+
+    The hand targets at ``distance`` ahead of the feet's midpoint, ``height`` high,
+    ``hand_width`` apart (each hand on its own side of the feet's midpoint in q).
+    """
     hands = _role(robot, "hand", posture)
     c = _feet_center(feet)
     if _planar(robot) or len(hands) == 1:
@@ -180,6 +189,7 @@ def hands_on_wall(robot: RobotModel | str, distance: float | None = None,
     """Feet at their half-sitting places, the hands on a vertical wall in front.
 
     Args:
+        robot: RobotModel or name.
         distance: wall plane x from the midpoint of the feet [m] (default: the
             robot's ``posture_defaults.wall``).
         height: hand contact height [m] (default: the robot's).
@@ -187,6 +197,7 @@ def hands_on_wall(robot: RobotModel | str, distance: float | None = None,
             distance between the ``hand_spacing`` joints).
         margin: CoM margin inside the feet polygon [m] (the robot can stand
             without pushing; the wall forces are checked by the balance LP).
+        max_tilt: max angle between hand normal and wall normal [rad].
         closed_form_cones: default False: with β = α = 1 the paper's
             closed form loads the wall contacts with a share of the weight that
             is tangential to the wall, outside μ = 0.3 cones for every CoM

@@ -40,8 +40,11 @@ class Param:
 
 
 class Frozen(dict):
-    """A hashable dict: nested posture parameters key the posture caches (treat it as
-    read-only: its hash follows its items)."""
+    """A hashable dict.
+
+    A hashable dict: nested posture parameters key the posture caches (treat it as
+    read-only: its hash follows its items).
+    """
 
     def __hash__(self) -> int:  # type: ignore[override]
         return hash(tuple(sorted(self.items())))

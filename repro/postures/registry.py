@@ -98,7 +98,9 @@ def kind(name: str) -> PostureKind:
 
 def validate_params(name: str, params: dict[str, Any], robot: RobotModel | str | None = None,
                     where: str = "params", resolve=None) -> dict[str, Any]:
-    """Check the parameters of posture ``name`` (see :mod:`repro.postures.params`);
+    """Check the parameters of a posture.
+
+    Check the parameters of posture ``name`` (see :mod:`repro.postures.params`);
     the target list of ``targets`` is checked against ``robot`` (required then).
 
     Returns:
@@ -119,8 +121,11 @@ def validate_params(name: str, params: dict[str, Any], robot: RobotModel | str |
 
 
 def get(name: str, robot: RobotModel | str, **params) -> Posture:
-    """Posture ``name`` for ``robot`` with ``params`` (validated first); NotFoundError
-    lists the valid names."""
+    """Posture ``name`` for ``robot`` with ``params`` (validated first).
+
+    Raises:
+        NotFoundError: unknown name (the message lists the valid ones).
+    """
     k = kind(name)
     p = validate_params(name, params, robot)
     return k.build(robot, **p)

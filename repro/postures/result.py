@@ -84,9 +84,11 @@ class Posture:
 
 def evaluate(robot: RobotModel, prob: IKProblem, q: np.ndarray, name: str, params: dict,
              nit: int, status: str) -> Posture:
-    """Every check of a configuration q for the problem ``prob`` (see :class:`Posture`):
-    reached points, CoM margin, the balance LP and the closed-form forces on the
-    supporting contacts, closest sphere pair, static torques."""
+    """Every check of a configuration q for the problem ``prob`` (see :class:`Posture`).
+
+    Reached points, CoM margin, the balance LP and the closed-form forces on the
+    supporting contacts, closest sphere pair, static torques.
+    """
     targets, reached, normals = {}, {}, {}
     for t in prob.targets:
         c = robot.contact(t.contact)

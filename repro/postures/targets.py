@@ -98,10 +98,13 @@ def on_surface(robot: RobotModel, contact: str, point: np.ndarray,
     to π/4 for hands and π (free) otherwise.
 
     Args:
-        robot: the model; contact: one of ``robot.contact_frames``.
-        point: (3,) world point of the surface [m]; normal: (3,) surface normal
-            into the robot (normalised here).
-        yaw: [rad]; max_tilt: [rad] (point targets); support: see :class:`Target`.
+        robot: the model.
+        contact: one of ``robot.contact_frames``.
+        point: (3,) world point of the surface [m].
+        normal: (3,) surface normal into the robot (normalised here).
+        yaw: heading about the normal [rad].
+        max_tilt: [rad] (point targets).
+        support: see :class:`Target`.
     """
     c = robot.contact(contact)
     n = np.asarray(normal, dtype=float)
@@ -126,8 +129,11 @@ def on_surface(robot: RobotModel, contact: str, point: np.ndarray,
 
 
 def where_in(robot: RobotModel, q: np.ndarray, contact: str) -> tuple[np.ndarray, float]:
-    """(point, yaw) of ``contact`` at configuration q: the contact point (single-point
-    contacts) or the frame origin (multi-point), and the frame's heading [rad]."""
+    """(point, yaw) of ``contact`` at configuration q.
+
+    The point is the contact point (single-point
+    contacts) or the frame origin (multi-point), and the frame's heading [rad].
+    """
     c = robot.contact(contact)
     M = robot.frame_placement(q, c.frame)
     if len(c.points) == 1:
@@ -136,9 +142,11 @@ def where_in(robot: RobotModel, q: np.ndarray, contact: str) -> tuple[np.ndarray
 
 
 def targets_of(robot: RobotModel | str, posture) -> list[Target]:
-    """The contact targets a :class:`repro.postures.Posture` reached (placements of
-    multi-point contacts, positions of single-point ones), e.g. to rebuild its stance;
-    contacts that were only put in place keep ``support = False``."""
+    """The contact targets a :class:`repro.postures.Posture` reached.
+
+    Placements of multi-point contacts, positions of single-point ones), e.g. to rebuild its stance;
+    contacts that were only put in place keep ``support = False``.
+    """
     robot = load(robot) if isinstance(robot, str) else robot
     out = []
     sup = set(posture.supports) if posture.supports else set(posture.targets)

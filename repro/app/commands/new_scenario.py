@@ -34,6 +34,7 @@ HELP = "write a commented template scenario for a robot (model name or URDF path
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The command's options."""
     p.add_argument("robot", help="model name (repro.models.names()) or a URDF file")
     p.add_argument("--out", default=None,
                    help="scenario file to write (default: ./<robot>-<motion>.toml)")
@@ -92,8 +93,11 @@ def _leaf_frames(robot) -> list[tuple[str, float]]:
 
 
 def _footprint(spec, frame: str):
-    """Sole rectangle of the collision geometry of ``frame``'s body: (offset, corners)
-    in the frame, or None when the body has no collision geometry."""
+    """Sole rectangle under a foot frame, from its collision geometry.
+
+    Sole rectangle of the collision geometry of ``frame``'s body: (offset, corners)
+    in the frame, or None when the body has no collision geometry.
+    """
     import pinocchio as pin
 
     from repro.models.spec import erd_dir
@@ -140,8 +144,11 @@ def _footprint(spec, frame: str):
 
 def urdf_table(urdf: Path, out_dir: Path, srdf: Path | None, reference: str | None
                ) -> tuple[dict, list[str], list[str]]:
-    """The ``[robot]`` table of a URDF (feet inferred), its comment lines, and the foot
-    contact names."""
+    """The ``[robot]`` table of a URDF, with the feet inferred.
+
+    The ``[robot]`` table of a URDF (feet inferred), its comment lines, and the foot
+    contact names.
+    """
     from repro.models import spec as _spec
     from repro.models import urdf as _urdf
 
@@ -353,8 +360,11 @@ def weight_shift_text(robot, name: str, table: dict | None, notes: list[str],
 
 def template(robot_arg: str, out: Path, srdf: str | None = None,
              reference: str | None = None) -> str:
-    """The template text for ``robot_arg`` (a model name or a URDF path), to be written
-    at ``out`` (relative paths are written from its directory)."""
+    """The template text for a model name or a URDF path.
+
+    The template text for ``robot_arg`` (a model name or a URDF path), to be written
+    at ``out`` (relative paths are written from its directory).
+    """
     from repro import models
 
     p = Path(robot_arg)
@@ -380,6 +390,7 @@ def template(robot_arg: str, out: Path, srdf: str | None = None,
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command; returns its exit code."""
     from repro.app.commands.solve import read_scenario
 
     stem = Path(args.robot).stem if args.robot.lower().endswith(".urdf") else args.robot

@@ -30,6 +30,7 @@ HELP = "solve one scenario file: build, solve (IPOPT progress), save, verify, re
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The command's options."""
     p.add_argument("scenario", help="scenario TOML file (see `repro new-scenario`)")
     p.add_argument("--quick", action="store_true",
                    help="apply the scenario's [quick] overrides (coarse, for a first try)")
@@ -75,8 +76,11 @@ def out_dir(arg: str | None, name: str, quick: bool) -> Path:
 
 
 def check_postures(sc) -> dict[str, Any]:
-    """Solve the key postures before the motion (the motion's own memoised solver), so
-    that an inadmissible one is reported by its key with its cause."""
+    """Solve the key postures before the motion.
+
+    Solve the key postures before the motion (the motion's own memoised solver), so
+    that an inadmissible one is reported by its key with its cause.
+    """
     from repro.errors import SolverError
     from repro.motion.problem import solve_posture
 
@@ -94,8 +98,11 @@ def check_postures(sc) -> dict[str, Any]:
 
 
 def verdict(result) -> tuple[bool, list[str]]:
-    """Interim verdict: IPOPT succeeded, every family within its tolerance, certificate
-    not violated.  Returns (passes, failing families as text)."""
+    """Interim verdict of a solved and verified motion.
+
+    Interim verdict: IPOPT succeeded, every family within its tolerance, certificate
+    not violated.  Returns (passes, failing families as text).
+    """
     from repro.verification.verify import TOLERANCES
 
     fails = []
@@ -114,8 +121,11 @@ def verdict(result) -> tuple[bool, list[str]]:
 def solve_file(path: str | Path, quick: bool = False, out: str | Path | None = None,
                certificate: bool = True, seed: int = 0, show_progress: bool = True
                ) -> tuple[Any, dict[str, Any], Path]:
-    """Load, check, solve and verify a scenario file (the adapter around
-    :func:`repro.motion.pipeline.run_scenario`).  Returns (MotionResult, report, out dir)."""
+    """Load, check, solve and verify a scenario file.
+
+    Load, check, solve and verify a scenario file (the adapter around
+    :func:`repro.motion.pipeline.run_scenario`).  Returns (MotionResult, report, out dir).
+    """
     from repro.motion.pipeline import run_scenario
 
     sc = read_scenario(path, quick)
@@ -148,6 +158,7 @@ def solve_file(path: str | Path, quick: bool = False, out: str | Path | None = N
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command; returns its exit code."""
     res, rep, d = solve_file(args.scenario, quick=args.quick, out=args.out,
                              certificate=not args.no_certificate, seed=args.seed)
     v = rep["verification"]
