@@ -174,8 +174,7 @@ def _joint_kind(jm) -> tuple[str, tuple[float, float, float]]:
 
 def _body_frame(model: pin.Model, jid: int) -> int | None:
     """The BODY frame of joint ``jid`` at its origin (the link Pinocchio's URDF parser
-    or the suite's builders attach to the joint), or None.
-    """
+    or the suite's builders attach to the joint), or None."""
     for fid, f in enumerate(model.frames):
         if f.type == _FT.BODY and f.parentJoint == jid and \
                 np.allclose(f.placement.homogeneous, np.eye(4), atol=1e-15):
@@ -321,8 +320,7 @@ def root_link(robot: RobotModel) -> str:
 
 def load_exported(urdf: str | Path, base: str) -> pin.Model:
     """Pinocchio model of an exported URDF (text or path) with the root joint of ``base``
-    ("spatial", "planar" or "freeflyer"; :func:`repro.models.base.root_joint`).
-    """
+    ("spatial", "planar" or "freeflyer"; :func:`repro.models.base.root_joint`)."""
     from repro.models.base import root_joint
 
     text = Path(urdf).read_text() if isinstance(urdf, Path) else str(urdf)
