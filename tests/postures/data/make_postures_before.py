@@ -2,9 +2,9 @@
 ``repro/postures.py`` of commit e8b79ab solved them (before postures became target
 lists built from contact roles).  Run against that commit's whole ``repro`` package:
 
-    mkdir -p /tmp/old && git archive e8b79ab repro | tar -x -C /tmp/old
-    PYTHONPATH=/tmp/old .venv/bin/python tests/postures/data/make_postures_before.py \
-        /tmp/old/repro/postures.py
+    OLD=$(mktemp -d) && git archive e8b79ab repro | tar -x -C "$OLD"
+    PYTHONPATH="$OLD" .venv/bin/python tests/postures/data/make_postures_before.py \
+        "$OLD/repro/postures.py"
 
 The file is a regression reference of the committed motions' starting points
 (``tests/postures/test_generic_postures.py`` compares today's postures with it); it is
