@@ -74,3 +74,11 @@ class OverdeterminedError(ScenarioError):
 
     The message gives the counts and the rank.
     """
+
+
+class GraphTooLargeError(ReproError):
+    """A symbolic graph would exceed a size limit; it is refused before it is built.
+
+    E.g. an exact Hessian of the whole-body dynamics.  The message gives the estimate,
+    the limit and the argument that raises it.
+    """

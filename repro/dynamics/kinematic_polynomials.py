@@ -169,4 +169,36 @@ class ConfigurationPolynomials:
         return np.einsum("mk,mkr->mr", pw, C[i])
 
 
+    def curvature(self, P, mu, jet) -> np.ndarray:
+        """Exact curvature of the interpolants: per interval ∇²_{P_w} Σ_{k,r} μ[i, k, r]
+        C[i, k, r] = Σ_j B_jᵀ ∇²_q(ν_j · y)(q_j) B_j, ν_j = Σ_k μ_k W_kj, with the node
+        Hessians ∇²_q from ``jet`` (compiled; no per-node Python loop).
+
+        Args:
+            P: control points; mu: (N, order + 1, n_out) weights of the coefficients.
+            jet: an order-0 :class:`repro.dynamics.jet_functions.JetFunction` of y (input q
+                only), e.g. :func:`repro.dynamics.jet_graphs.distances` (robot, 0, pairs) or
+                :func:`repro.dynamics.jet_graphs.configuration_map` of the pose residuals.
+
+        Returns:
+            (N, (degree + 1) nq, (degree + 1) nq), index ``c nq + j``.
+        """
+        from repro.dynamics.jet_graphs import window_hessian
+
+        mu = np.asarray(mu, dtype=float)
+        N, n1 = self.n_intervals, self._W.shape[1]
+        if mu.shape != (N, n1, self.n_out) or not np.all(np.isfinite(mu)):
+            raise InputError(f"mu: expected finite weights of shape {(N, n1, self.n_out)}, "
+                             f"got {mu.shape}")
+        if jet.order != 0 or jet.n_out != self.n_out or jet.n_in != self.nq:
+            raise InputError(f"jet: expected an order-0 graph of q ({self.nq}) with "
+                             f"{self.n_out} outputs")
+        Q = self.node_configurations(P).reshape(-1, self.nq)
+        nu = np.einsum("ikr,ikj->ijr", mu, self._W).reshape(-1, 1, self.n_out)
+        H = jet.hessians(Q, nu)[:, None]  # (N n1, 1, nq, nq)
+        a = self._B.reshape(-1, 1, self._B.shape[-1])
+        out = window_hessian(a, a, H)
+        return out.reshape(N, n1, *out.shape[1:]).sum(axis=1)
+
+
 __all__ = ["ConfigurationPolynomials", "Evaluator"]

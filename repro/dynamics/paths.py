@@ -72,6 +72,8 @@ POLYNOMIALS = ("taylor", "chebyshev")
 #: derivatives at the nodes) has no Taylor coefficients of order > 2; CasADi gives both.
 PATH_POLYNOMIALS = {"numpy": ("taylor",), "casadi": ("taylor", "chebyshev"),
                     "chebyshev": ("chebyshev",)}
+#: Evaluation of the ``"casadi"`` path's Taylor polynomials (see :class:`TorquePolynomials`).
+CASADI_BACKENDS = ("vm", "jets", "compiled")
 
 
 # ----------------------------------------------------------------------------
@@ -347,6 +349,15 @@ class TorquePolynomials:
         casadi_jacobian: ``"symbolic"`` (SX jacobian of one interval, mapped) or
             ``"lazy"`` (CasADi's own Jacobian of the mapped MX function, built by
             its AD on demand).
+        casadi_backend: Taylor polynomials of the ``"casadi"`` path (:data:`CASADI_BACKENDS`):
+            ``"vm"`` (one graph per contact phase and its Jacobian with respect to the
+            window, in CasADi's virtual machine: the path as measured in issue 20),
+            ``"jets"`` (the jet graphs of :mod:`repro.dynamics.jet_graphs` — free
+            dynamics once, the contact term once per contact joint, Jacobians from
+            their top coefficient rows — in the virtual machine) or ``"compiled"``
+            (the same graphs compiled to C and cached on disk,
+            :mod:`repro.dynamics.codegen`; the virtual machine with a logged warning
+            when no C compiler works).  Same numbers to rounding on every backend.
 
     Attributes:
         build_time: seconds spent in the constructor [s].
@@ -358,7 +369,8 @@ class TorquePolynomials:
     def __init__(self, robot, spline, edges, order: int = 4, path: str = "chebyshev",
                  phases: Sequence[ContactPhase] | None = None,
                  casadi_parallel: str = "serial", casadi_jacobian: str = "symbolic",
-                 polynomial: str | None = None, expansion: str = "start"):
+                 polynomial: str | None = None, expansion: str = "start",
+                 casadi_backend: str = "vm"):
         t0 = time.perf_counter()
         if path not in PATHS:
             raise NotFoundError("derivative path", path, PATHS)
@@ -378,6 +390,11 @@ class TorquePolynomials:
                              "derivatives; the numpy path is values-only Taylor jets)")
         if not isinstance(order, (int, np.integer)) or isinstance(order, bool) or order < 0:
             raise InputError(f"order: expected an integer >= 0, got {order!r}")
+        if casadi_backend not in CASADI_BACKENDS:
+            raise NotFoundError("casadi backend", casadi_backend, CASADI_BACKENDS)
+        if casadi_backend != "vm" and (path != "casadi" or polynomial != "taylor"):
+            raise InputError(f"casadi_backend {casadi_backend!r}: for the Taylor polynomials "
+                             "of the 'casadi' path only")
         self.robot = robot
         self.c = compiled(robot)
         if self.c.nq != self.c.nv:
@@ -388,6 +405,7 @@ class TorquePolynomials:
         self.polynomial = polynomial
         self.expansion = expansion
         self.casadi_parallel = casadi_parallel
+        self.casadi_backend = casadi_backend
         self.edges, self.first_ctrl, self.taylor_maps = interval_taylor_maps(
             spline, edges, self.order, expansion)
         # mid expansion: the coefficients are computed about the midpoint and returned
@@ -413,6 +431,8 @@ class TorquePolynomials:
             self._init_chebyshev()
         elif path == "casadi" and polynomial == "chebyshev":
             self._init_casadi_nodes(casadi_parallel)
+        elif path == "casadi" and casadi_backend != "vm":
+            self._init_jets("compiled" if casadi_backend == "compiled" else "vm")
         elif path == "casadi":
             self._init_casadi(casadi_parallel, casadi_jacobian)
         if path != "numpy":  # sparsity pattern of the Jacobian, once
@@ -464,8 +484,9 @@ class TorquePolynomials:
         if self.path == "numpy":
             return self._values_numpy(P)
         if self.path == "casadi":
-            return (self._values_casadi_nodes(P) if self.polynomial == "chebyshev"
-                    else self._values_casadi(P))
+            if self.polynomial == "chebyshev":
+                return self._values_casadi_nodes(P)
+            return self._values_casadi(P) if self.casadi_backend == "vm" else self._values_jets(P)
         return self._values_chebyshev(P)
 
     def jacobian_blocks(self, P) -> tuple[PolyValues, np.ndarray]:
@@ -474,14 +495,70 @@ class TorquePolynomials:
         if self.path == "numpy":
             raise InputError("path: 'numpy' gives values only; use 'chebyshev' or 'casadi'")
         if self.path == "casadi":
-            return (self._jacobian_casadi_nodes(P) if self.polynomial == "chebyshev"
-                    else self._jacobian_casadi(P))
+            if self.polynomial == "chebyshev":
+                return self._jacobian_casadi_nodes(P)
+            return (self._jacobian_casadi(P) if self.casadi_backend == "vm"
+                    else self._jacobian_jets(P))
         return self._jacobian_chebyshev(P)
 
     def jacobian(self, P) -> tuple[PolyValues, sps.csr_array]:
         """Values and the sparse Jacobian (N (n+1) n_out, n_ctrl nq) (layout: module doc)."""
         vals, blocks = self.jacobian_blocks(P)
         return vals, self.blocks_to_csr(blocks)
+
+    def curvature(self, P, mu, backend: str | None = None) -> np.ndarray:
+        """Exact curvature of the coefficients: per interval the Hessian
+        ∇²_{P_w} Σ_{k,r} μ[i, k, r] C[i, k, r] over its window P_w of control points.
+
+        For the Taylor polynomials (paths ``"numpy"``, ``"casadi"``) through the order-n
+        jet graphs; for the Chebyshev interpolant (C = W · y(nodes), W constant) through
+        the order-0 graphs at the nodes: Σ_j (Σ_k μ_k W_kj) · y(q_j, q̇_j, q̈_j).  Contact
+        phases included (:mod:`repro.dynamics.torque_jets`).
+
+        Args:
+            P: control points (n_ctrl, nq) or flattened.
+            mu: (N, order + 1, n_act + 6) weights of the coefficients [1 / unit].
+            backend: ``"compiled"`` or ``"vm"`` for the Hessian graphs (default: that of
+                the jet graphs in use, else ``"compiled"``).
+
+        Returns:
+            (N, (degree + 1) nq, (degree + 1) nq), index ``c nq + j`` for
+            P[first_ctrl[i] + c, j].
+
+        Raises:
+            GraphTooLargeError: a Hessian graph would exceed its size limit
+                (:data:`repro.dynamics.jet_functions.MAX_CURVATURE_INSTRUCTIONS`; whole-body
+                Hessians of the 3D humanoids).
+        """
+        from repro.dynamics.torque_jets import TorqueJets
+
+        P = self._check_P(P)
+        mu = np.asarray(mu, dtype=float)
+        N, n1 = self.n_intervals, self.order + 1
+        if mu.shape != (N, n1, self.n_out) or not np.all(np.isfinite(mu)):
+            raise InputError(f"mu: expected finite weights of shape {(N, n1, self.n_out)}, "
+                             f"got {mu.shape}")
+        if backend is None:
+            backend = getattr(self, "jet_backend", "compiled")
+        cheb = self.polynomial == "chebyshev"
+        key = (backend, cheb)
+        cache = self.__dict__.setdefault("_curvature_jets", {})
+        if key not in cache:
+            own = getattr(self, "jets", None)
+            cache[key] = (own if own is not None and not cheb and own.backend == backend
+                          else TorqueJets(self.robot, 0 if cheb else self.order, self.phases,
+                                          backend))
+        jets = cache[key]
+        if not cheb:
+            X, a = self._jet_inputs(P)
+            if self._shift is not None:  # Σ μ·(S C_mid) = Σ (Sᵀ μ)·C_mid
+                mu = np.matmul(np.swapaxes(self._shift, 1, 2), mu)
+            return jets.curvature(X, a, self.interval_phase, mu)
+        X = np.concatenate(self._cheb_states(P), axis=1)  # (N n1, 3 nq) node states
+        a = np.stack([B.reshape(N * n1, -1) for B in self.cheb_B], axis=1)[:, :, None]
+        nu = np.einsum("ikr,ikj->ijr", mu, self.cheb_W).reshape(N * n1, 1, self.n_out)
+        H = jets.curvature(X, a, np.repeat(self.interval_phase, n1), nu)
+        return H.reshape(N, n1, *H.shape[1:]).sum(axis=1)
 
     def blocks_to_csr(self, blocks: np.ndarray) -> sps.csr_array:
         """Scatter dense blocks into the sparse Jacobian (pattern computed once)."""
@@ -904,6 +981,37 @@ class TorquePolynomials:
         return (PolyValues(self._to_start(C), self.n_act),
                 self._to_start(blocks.reshape(N, n1, r, d1, nq)))
 
+    # ------------------------------------------------------------------ jets
+    def _init_jets(self, backend: str) -> None:
+        """The jet graphs (:class:`repro.dynamics.torque_jets.TorqueJets`), loaded from the
+        compiled-code cache or built."""
+        from repro.dynamics.torque_jets import TorqueJets
+
+        self.jets = TorqueJets(self.robot, self.order, self.phases, backend)
+        self.jets.set_threads(_map_args(self.casadi_parallel)[-1]
+                              if self.casadi_parallel == "thread" else 1)
+        self.jet_backend = self.jets.backend
+        info = self.jets.free.info
+        self.casadi_nodes = int(info["values_instructions"])
+        self.casadi_jac_nodes = int(info["jacobian_instructions"])
+        libs = [f.library for f in self.jets.functions()]
+        self.casadi_graph_time = sum(lib.build_s for lib in libs)
+        self.casadi_function_time = sum(lib.compile_s for lib in libs if lib.source == "built")
+
+    def _jet_inputs(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from repro.dynamics.jet_graphs import spline_inputs
+
+        return spline_inputs(self.taylor_maps, self._windows(P), self.order)
+
+    def _values_jets(self, P: np.ndarray) -> PolyValues:
+        X, _ = self._jet_inputs(P)
+        return PolyValues(self._to_start(self.jets.values(X, self.interval_phase)), self.n_act)
+
+    def _jacobian_jets(self, P: np.ndarray) -> tuple[PolyValues, np.ndarray]:
+        X, a = self._jet_inputs(P)
+        C, B = self.jets.jacobian(X, a, self.interval_phase)
+        return PolyValues(self._to_start(C), self.n_act), self._to_start(B)
+
     def _to_start(self, C: np.ndarray) -> np.ndarray:
         """Coefficients (N, n + 1, ...) about the expansion point -> about the interval
         start (values, or Jacobian blocks: the shift is linear in the coefficients)."""
@@ -955,6 +1063,7 @@ def order_factorials(order: int) -> np.ndarray:
     return np.array([math.factorial(k) for k in range(order + 1)], dtype=float)
 
 
-__all__ = ["EXPANSIONS", "PATHS", "PATH_POLYNOMIALS", "POLYNOMIALS", "ContactPhase", "PolyValues",
-           "TorquePolynomials", "check_edges", "closed_form_phase", "interval_taylor_maps",
-           "shift_to_start", "spline_jets", "world_force_map"]
+__all__ = ["CASADI_BACKENDS", "EXPANSIONS", "PATHS", "PATH_POLYNOMIALS", "POLYNOMIALS",
+           "ContactPhase", "PolyValues", "TorquePolynomials", "check_edges",
+           "closed_form_phase", "interval_taylor_maps", "shift_to_start", "spline_jets",
+           "world_force_map"]
