@@ -81,4 +81,13 @@ class GraphTooLargeError(ReproError):
 
     E.g. an exact Hessian of the whole-body dynamics.  The message gives the estimate,
     the limit and the argument that raises it.
+
+    Attributes:
+        estimate: estimated size (e.g. SX operations).
+        limit: the limit.
     """
+
+    def __init__(self, message: str, estimate: int | None = None, limit: int | None = None):
+        self.estimate = estimate
+        self.limit = limit
+        super().__init__(message)

@@ -15,6 +15,14 @@ Along a B-spline (``repro.dynamics.paths``): :func:`spline_jets`,
 :class:`ContactPhase`, :func:`closed_form_phase`, :func:`world_force_map`,
 :class:`PolyValues`.
 
+Taylor-jet graphs at compiled speed: :mod:`repro.dynamics.codegen` (CasADi functions
+compiled to C, cached on disk, virtual-machine fallback), :mod:`repro.dynamics.jet_functions`
+(values, Jacobian and curvature of a jet map from its top coefficient row),
+:mod:`repro.dynamics.jet_graphs` (the graphs of the free dynamics, contact terms and
+configuration maps), :mod:`repro.dynamics.torque_jets` (TorquePolynomials'
+``casadi_backend="jets"/"compiled"`` and its ``curvature``) and
+:mod:`repro.dynamics.kinematic_taylor` (Taylor polynomials of pose residuals and distances).
+
 :func:`expanded_model` gives the composite-free twin of a model on which
 Pinocchio's derivative algorithms are correct (they are not with
 ``JointModelComposite`` in Pinocchio 4.1).

@@ -226,7 +226,8 @@ class JetFunction:
             raise GraphTooLargeError(
                 f"{self.name}: the curvature graph would have ~{est:,} SX operations "
                 f"(gradient {g_instr:,} x {self.n_in} inputs / 2), above the limit "
-                f"{self.max_curvature_instructions:,} (max_curvature_instructions): not built")
+                f"{self.max_curvature_instructions:,} (max_curvature_instructions): not built",
+                estimate=est, limit=self.max_curvature_instructions)
         H = ca.tril(ca.jacobian(grad, x0))
         full = int(ca.Function("h", [x, nu], [H]).n_instructions())
         # output blocks of bounded size (rows of the lower triangle; each block's graph is
@@ -315,7 +316,8 @@ class JetFunction:
         return Y, D.reshape(N, self.order + 1, self.n_out, self.n_in)
 
     def hessians(self, X, nu) -> np.ndarray:
-        """H (N, n_in, n_in) = ∇²_{x0} Σ_{k,r} ν[i, k, r] y_{k,r} at each instance.
+        """H (N, n_in, n_in) = ∇²_{x0} Σ_{k,r} ν[i, k, r] y_{k,r} at each instance
+        (instances whose weights are all zero are not evaluated: their H is zero).
 
         Args:
             X: (N, n_x) instances; nu: (N, n + 1, n_out) weights.
@@ -327,12 +329,16 @@ class JetFunction:
         if nu.shape[1] != (self.order + 1) * self.n_out:
             raise InputError(f"{self.name}: nu must be (N, {self.order + 1}, {self.n_out})")
         H = np.zeros((N, self.n_in, self.n_in))
+        live = np.flatnonzero(np.any(nu != 0.0, axis=1))  # zero weights: zero Hessian
+        if live.size == 0:
+            return H
+        Xl, nul = X[live], nu[live]
         for b, (f, hr, hc) in enumerate(self._hess):
             if hr.size:
-                vals, = self._call(f"hess{b}", f, [X, nu], [hr.size])
-                H[:, hr, hc] = vals
+                vals, = self._call(f"hess{b}", f, [Xl, nul], [hr.size])
+                H[live[:, None], hr[None, :], hc[None, :]] = vals
                 off = hr != hc
-                H[:, hc[off], hr[off]] = vals[:, off]
+                H[live[:, None], hc[off][None, :], hr[off][None, :]] = vals[:, off]
         return H
 
     def shifted_hessians(self, X, mu) -> np.ndarray:

@@ -280,26 +280,37 @@ def spline_inputs(T: np.ndarray, W: np.ndarray, order: int, kinds: int = 3
     return X, a
 
 
-def window_hessian(a1: np.ndarray, a2: np.ndarray, H: np.ndarray) -> np.ndarray:
-    """∇²_{P_w} contribution of two jets of the coordinates, each linear in the window.
+def window_hessian(a: np.ndarray, H: np.ndarray, per: int = 1) -> np.ndarray:
+    """∇²_{P_w} of a function of jets x_s (s = 1..S) of nq entries each, every jet linear
+    in the window entry by entry: x_{s, m, j} = Σ_c a[i, s, m, c] P_w[c, j].
 
     Args:
-        a1, a2: (N, n + 1, d + 1): x_m = Σ_c a[i, m, c] P_w[c] (every coordinate alike).
-        H: (N, n + 1, nq, nq): H_s, the Hessian blocks of the coefficient pairs (m, m'),
-            m + m' = s (:meth:`repro.dynamics.jet_functions.JetFunction.shifted_hessians`),
-            rows the entries of x1, columns those of x2.
+        a: (N, S, n + 1, d + 1) the jets' maps (:func:`spline_inputs`).
+        H: (N, n + 1, S nq, S nq): H_σ, the Hessian blocks of the coefficient pairs
+            (m, m'), m + m' = σ, with respect to the jets' entries (input by input)
+            (:meth:`repro.dynamics.jet_functions.JetFunction.shifted_hessians`).
+        per: consecutive instances summed into one output (e.g. the Chebyshev nodes of
+            an interval); N must be a multiple.
 
     Returns:
-        (N, (d + 1) nq, (d + 1) nq), index ``c nq + j``:
-        Σ_{m + m' <= n} a1[m, c] a2[m', c'] H_{m+m'}[j, j'].
+        (N / per, (d + 1) nq, (d + 1) nq), index ``c nq + j``:
+        Σ_{σ, s, s'} Σ_{m + m' = σ} a[s, m, c] a[s', m', c'] H_σ[(s, j), (s', j')] summed
+        over each group of ``per`` instances — one batched matrix product over
+        (instance, σ, s, s').
     """
-    N, n1, d1 = a1.shape
-    nq = H.shape[-1]
-    M = np.zeros((N, n1, d1, d1))
+    N, S, n1, d1 = a.shape
+    nq = H.shape[-1] // S
+    G = N // per
+    coef = np.zeros((N, d1, d1, n1, S, S))
     for m in range(n1):
         for m2 in range(n1 - m):
-            M[:, m + m2] += a1[:, m, :, None] * a2[:, m2, None, :]
-    return np.einsum("iscd,isab->icadb", M, H).reshape(N, d1 * nq, d1 * nq)
+            coef[:, :, :, m + m2] += np.einsum("isc,itd->icdst", a[:, :, m], a[:, :, m2])
+    coef = coef.reshape(G, per, d1 * d1, n1 * S * S).transpose(0, 2, 1, 3).reshape(
+        G, d1 * d1, per * n1 * S * S)
+    Hs = H.reshape(N, n1, S, nq, S, nq).transpose(0, 1, 2, 4, 3, 5).reshape(
+        G, per * n1 * S * S, nq * nq)
+    out = np.matmul(coef, Hs)
+    return out.reshape(G, d1, d1, nq, nq).transpose(0, 1, 3, 2, 4).reshape(G, d1 * nq, d1 * nq)
 
 
 __all__ = ["configuration_map", "contact_term", "distances", "flat_points", "free_dynamics",

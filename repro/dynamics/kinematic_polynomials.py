@@ -196,9 +196,8 @@ class ConfigurationPolynomials:
         Q = self.node_configurations(P).reshape(-1, self.nq)
         nu = np.einsum("ikr,ikj->ijr", mu, self._W).reshape(-1, 1, self.n_out)
         H = jet.hessians(Q, nu)[:, None]  # (N n1, 1, nq, nq)
-        a = self._B.reshape(-1, 1, self._B.shape[-1])
-        out = window_hessian(a, a, H)
-        return out.reshape(N, n1, *out.shape[1:]).sum(axis=1)
+        return window_hessian(self._B.reshape(-1, 1, 1, self._B.shape[-1]), H,
+                              per=self._B.shape[1])
 
 
 __all__ = ["ConfigurationPolynomials", "Evaluator"]

@@ -179,7 +179,7 @@ class KinematicTaylorPolynomials:
         if self._shift is not None:  # Σ μ·(S C_mid) = Σ (Sᵀ μ)·C_mid
             mu = np.matmul(np.swapaxes(self._shift, 1, 2), mu)
         H = self.jet.shifted_hessians(X, mu)  # (N, n + 1, nq, nq)
-        return jg.window_hessian(a[:, 0], a[:, 0], H)
+        return jg.window_hessian(a, H)
 
     def _check_mu(self, mu) -> np.ndarray:
         mu = np.asarray(mu, dtype=float)

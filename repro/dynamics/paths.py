@@ -557,8 +557,7 @@ class TorquePolynomials:
         X = np.concatenate(self._cheb_states(P), axis=1)  # (N n1, 3 nq) node states
         a = np.stack([B.reshape(N * n1, -1) for B in self.cheb_B], axis=1)[:, :, None]
         nu = np.einsum("ikr,ikj->ijr", mu, self.cheb_W).reshape(N * n1, 1, self.n_out)
-        H = jets.curvature(X, a, np.repeat(self.interval_phase, n1), nu)
-        return H.reshape(N, n1, *H.shape[1:]).sum(axis=1)
+        return jets.curvature(X, a, np.repeat(self.interval_phase, n1), nu, per=n1)
 
     def blocks_to_csr(self, blocks: np.ndarray) -> sps.csr_array:
         """Scatter dense blocks into the sparse Jacobian (pattern computed once)."""

@@ -79,8 +79,13 @@ class TorqueJets:
         self.load_time = time.perf_counter() - t0
 
     def functions(self) -> list[Any]:
-        """Every JetFunction (free dynamics first)."""
-        return [self.free] + [f for t in self.contacts for f, _ in t]
+        """Every distinct JetFunction (free dynamics first; a contact joint shared by
+        several phases has one)."""
+        out: dict[int, Any] = {id(self.free): self.free}
+        for t in self.contacts:
+            for f, _ in t:
+                out.setdefault(id(f), f)
+        return list(out.values())
 
     def set_threads(self, threads: int) -> None:
         """Threads of CasADi's map over instances (1: serial; same numbers either way)."""
@@ -129,10 +134,11 @@ class TorqueJets:
             B[idx, :, :na] -= dG.reshape(idx.size, n1, na, d1, nq)
         return C, B
 
-    def curvature(self, X: np.ndarray, a: np.ndarray, phase: np.ndarray, mu: np.ndarray
-                  ) -> np.ndarray:
-        """∇²_{P_w} Σ_{k,r} μ[i, k, r] y[i, k, r] per instance (M, (d+1) nq, (d+1) nq)
-        (module docstring; index ``c nq + j``).
+    def curvature(self, X: np.ndarray, a: np.ndarray, phase: np.ndarray, mu: np.ndarray,
+                  per: int = 1) -> np.ndarray:
+        """∇²_{P_w} Σ_{k,r} μ[i, k, r] y[i, k, r] summed over each group of ``per``
+        consecutive instances (the nodes of an interval; the groups must not straddle a
+        phase change): (M / per, (d+1) nq, (d+1) nq) (module docstring; index ``c nq + j``).
 
         Raises:
             GraphTooLargeError: a Hessian graph would exceed its size limit.
@@ -146,8 +152,7 @@ class TorqueJets:
         Y, D = self.free.derivatives(X)
         B = jg.spline_chain(D, a)
         nu = np.array(mu, dtype=float)
-        out = np.zeros((M, W, W))
-        eye = np.eye(nq)
+        out = np.zeros((M // per, W, W))
         for p, terms in enumerate(self.contacts):
             idx = np.flatnonzero(phase == p)
             if idx.size == 0:
@@ -155,7 +160,6 @@ class TorqueJets:
             m = idx.size
             dD2 = B[idx, :, na:].reshape(m, n1, 6, W)
             muG = nu[idx, :, :na].copy()
-            Zq = np.einsum("imc,jk->imjck", a[idx, 0], eye).reshape(m, n1, nq, W)
             for f, K in terms:
                 F = np.matmul(Y[idx, :, na:], K.T)
                 Xg = self._contact_inputs(X, idx, F)
@@ -166,26 +170,32 @@ class TorqueJets:
                         gF[:, j] += np.einsum("ir,irf->if", muG[:, j + l], DE[:, l, :, nq:])
                 nu[idx, :, na:] -= np.matmul(gF, K)
                 HE = f.shifted_hessians(Xg, muG)  # (m, n + 1, nq + 3k, nq + 3k)
-                Z = np.concatenate([Zq, np.matmul(K[None, None], dD2)], axis=2)
-                out[idx] -= _dense_window_hessian(Z, HE)
-        HF = self.free.shifted_hessians(X, nu)  # (M, n + 1, 3 nq, 3 nq)
-        S = a.shape[1]
-        for s in range(S):
-            for s2 in range(S):
-                out += jg.window_hessian(a[:, s], a[:, s2],
-                                           HF[:, :, s * nq:(s + 1) * nq, s2 * nq:(s2 + 1) * nq])
+                out[idx[::per] // per] -= _contact_hessian(
+                    a[idx, :1], np.matmul(K[None, None], dD2), HE, nq, per)
+        out += jg.window_hessian(a, self.free.shifted_hessians(X, nu), per)
         return out
 
 
-def _dense_window_hessian(Z: np.ndarray, H: np.ndarray) -> np.ndarray:
-    """Σ_{m + m' <= n} Z_mᵀ H_{m+m'} Z_{m'} for Z (N, n + 1, m, W), H (N, n + 1, m, m)."""
-    N, n1, _, W = Z.shape
-    out = np.zeros((N, W, W))
+def _contact_hessian(aq: np.ndarray, ZF: np.ndarray, H: np.ndarray, nq: int, per: int
+                     ) -> np.ndarray:
+    """Zᵀ ∇²_z Φ Z for z = (q, F), summed over groups of ``per`` instances: q jets linear
+    in the window entry by entry (``aq`` (N, 1, n + 1, d + 1)), F jets dense in it (``ZF``
+    (N, n + 1, 3k, W)); H the shifted Hessians (N, n + 1, nq + 3k, nq + 3k).
+    Σ_{m + m' <= n} over the blocks qq (structured), qF + Fq and FF (dense, small)."""
+    N, n1, k3, W = ZF.shape
+    d1 = aq.shape[-1]
+    G = N // per
+    out = jg.window_hessian(aq, H[:, :, :nq, :nq], per)
+    cross = np.zeros((G, d1, nq, W))  # Σ_{m,m'} a[m, c] (H_qF,m+m' ZF_m')[j, w]
     for m in range(n1):
-        ZT = np.swapaxes(Z[:, m], 1, 2)
+        ZT = np.swapaxes(ZF[:, m].reshape(G, per * k3, W), 1, 2)  # (G, W, per 3k)
+        am = aq[:, 0, m].reshape(G, per, d1)
         for m2 in range(n1 - m):
-            out += ZT @ (H[:, m + m2] @ Z[:, m2])
-    return out
+            Xm = (H[:, m + m2, :nq, nq:] @ ZF[:, m2]).reshape(G, per, nq * W)
+            cross += np.matmul(np.swapaxes(am, 1, 2), Xm).reshape(G, d1, nq, W)
+            out += ZT @ (H[:, m + m2, nq:, nq:] @ ZF[:, m2]).reshape(G, per * k3, W)
+    cross = cross.reshape(G, d1 * nq, W)
+    return out + cross + np.swapaxes(cross, 1, 2)
 
 
 __all__ = ["TorqueJets"]

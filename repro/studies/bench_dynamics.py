@@ -16,6 +16,10 @@ Measured in one run on the machine it runs on (medians of repeated calls):
 4. Accuracy: agreement of the CasADi and numpy jets, and the error of the
    order-n Taylor polynomial (the paper's) and of the Chebyshev interpolant
    against the true dynamics at dense times.
+5. The jet graphs (:mod:`repro.studies.bench_jets`): the Taylor rows compiled to C
+   (cold compile, warm load, values, Jacobian, ratio to today's VM path in the same run),
+   the exact curvature of the torque rows (or its refusal) and the Taylor kinematic rows,
+   per robot at a motion's resolution.
 
 Targets (issue 6): values + Jacobian < 20 ms per evaluation, build < 2 min,
 peak memory < 4 GB (hrp2, 50 intervals, order 4).
@@ -192,7 +196,20 @@ def run(ctx) -> dict:
         "repeat": 3 if quick else 7,
         "casadi_variants": ([("symbolic", "serial")] if quick else
                             [("symbolic", "serial"), ("symbolic", "thread"), ("lazy", "serial")]),
-        "casadi_compiled": "no (VM only; no C code generated)",
+        "casadi_compiled": ("sections rnea/jet-rnea/paths: no (VM); section jets: the jet "
+                            "graphs compiled to C (gcc -O0) in a temporary cache"),
+        # section jets (repro.studies.bench_jets): robot, spline (control points, spans,
+        # intervals per span), order, contact phases; torques and/or kinematic rows
+        "jet_cases": ([dict(robot="hrp2_2d", n_ctrl=15, per_span=3, order=4, torques=True,
+                            kinematics=False, pairs=0),
+                       dict(robot="hrp2", n_ctrl=6, per_span=2, order=2, torques=False,
+                            kinematics=True, pairs=10)] if quick else
+                      [dict(robot="hrp2_2d", n_ctrl=15, per_span=3, order=4, torques=True,
+                            kinematics=False, pairs=0),
+                       dict(robot="hrp2", n_ctrl=18, per_span=2, order=4, torques=True,
+                            kinematics=True, pairs=0),
+                       dict(robot="talos", n_ctrl=18, per_span=2, order=4, torques=True,
+                            kinematics=True, pairs=0)]),
         "seed": ctx.seed,
         "threads": "OMP_NUM_THREADS=1 in the subprocesses",
     }
@@ -306,6 +323,14 @@ def run(ctx) -> dict:
     summary["taylor_rel_error"] = errs["numpy (Taylor)"] / mag
     summary["chebyshev_rel_error"] = errs["chebyshev"] / mag
 
+    # 5. jet graphs: compiled Taylor rows and curvature vs today's VM path (same run) -----
+    from repro.studies import bench_jets
+
+    for case in cfg["jet_cases"]:
+        res = bench_jets.run_robot({**case, "duration": cfg["duration"], "amp": cfg["amp_rad"],
+                                    "seed": ctx.seed, "repeat": cfg["repeat"]})
+        summary.update(bench_jets.rows(case["robot"], res, add))
+
     load_end = os.getloadavg()[0]
     summary["load_average_1min_start"] = load_start
     summary["load_average_1min_end"] = load_end
@@ -318,9 +343,14 @@ def run(ctx) -> dict:
                       f"{cfg['order']}, cubic B-spline with {cfg['n_ctrl']} control points "
                       f"over {cfg['duration']} s; medians of {cfg['repeat']} calls; targets: "
                       "values + Jacobian < 20 ms, build < 120 s, peak memory < 4096 MB. "
-                      "CasADi in its VM (no C compilation). 'chebyshev + contacts': three "
-                      "flexing-like contact phases (feet / feet + hands / feet) with the "
-                      "closed-form force map; Γ includes the contact forces."))
+                      "Sections rnea/jet-rnea/paths: CasADi in its VM (no C compilation). "
+                      "'chebyshev + contacts': three flexing-like contact phases (feet / "
+                      "feet + hands / feet) with the closed-form force map; Γ includes the "
+                      "contact forces. Sections jets/curvature/kinematics "
+                      "(repro.studies.bench_jets): the jet graphs at each case's own "
+                      "resolution (config jet_cases), with the same three phases, compiled "
+                      "in a fresh temporary cache (cold process) then loaded (warm process); "
+                      "times are CPU medians; ratios against today's path in the same run."))
 
     # figure -------------------------------------------------------------------------------
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
