@@ -34,3 +34,15 @@ def test_bench_dynamics_quick(tmp_path):
     # rows: 10 intervals x 4 coefficients x 36 outputs; columns: 8 control points x 36
     assert all("[1440, 288]" in n for n in jac.note)
     assert summary["chebyshev_peak_mb"] > 50
+    # the jet graphs (section jets): the same numbers as today's CasADi path, in every
+    # backend; curvature and the kinematic Taylor rows measured
+    assert summary["jets_hrp2_2d_rel_diff"] < 1e-12
+    jets = df[df.section == "jets"]
+    assert {"today (casadi vm)", "jets (vm)", "compiled (cold)", "compiled (warm)"} <= set(
+        jets.path)
+    diff = jets[jets.metric.str.startswith("max relative difference")].value
+    assert len(diff) >= 2 and (diff < 1e-12).all()
+    curv = df[(df.section == "curvature") & (df.metric == "SX operations")]
+    assert set(curv.path) == {"torque curvature (chebyshev)", "torque curvature (taylor)"}
+    kin = df[df.section == "kinematics"]
+    assert {"pose (18 rows)", "distances (10 rows)"} <= set(kin.path)
