@@ -67,8 +67,10 @@ _COMPILER_CACHE: dict[str, tuple[str, str] | None] = {}
 
 
 def cache_dir() -> Path:
-    """The cache root: ``$REPRO_CACHE``, else ``$XDG_CACHE_HOME/repro``, else
-    ``~/.cache/repro``."""
+    """The cache root.
+
+    ``$REPRO_CACHE``, else ``$XDG_CACHE_HOME/repro``, else ``~/.cache/repro``.
+    """
     env = os.environ.get("REPRO_CACHE")
     if env:
         return Path(env).expanduser()
@@ -88,7 +90,8 @@ def find_compiler() -> tuple[str, str] | None:
     """(path, version line) of a working C compiler, or None.
 
     Tries ``$REPRO_CC``, ``$CC``, ``gcc``, ``cc``, ``clang`` in that order and keeps the
-    first that compiles a one-line shared library (checked once per process)."""
+    first that compiles a one-line shared library (checked once per process).
+    """
     cands = [os.environ.get("REPRO_CC"), os.environ.get("CC"), "gcc", "cc", "clang"]
     key = "|".join(c or "" for c in cands)
     if key in _COMPILER_CACHE:
@@ -114,8 +117,10 @@ def find_compiler() -> tuple[str, str] | None:
 
 
 def source_fingerprint(objects: Iterable[Any]) -> str:
-    """sha256 of the source text of ``objects`` (modules, classes or functions), in the
-    given order: the "source of the graph" part of a cache key."""
+    """sha256 of the source text of ``objects`` (modules, classes or functions).
+
+    In the given order: the "source of the graph" part of a cache key.
+    """
     import inspect
 
     h = hashlib.sha256()
@@ -175,8 +180,12 @@ Builder = Callable[[], tuple[dict[str, Any], dict[str, np.ndarray], dict[str, An
 
 
 def library_key(description: dict[str, Any], compiler: tuple[str, str] | None = None) -> str:
-    """The cache key of a library described by ``description`` (JSON-able; see the module
-    docstring: what determines the graph), for the given compiler."""
+    """The cache key of a library described by ``description``, for a compiler.
+
+    Args:
+        description: JSON-able, what determines the graphs (module docstring).
+        compiler: (path, version line) of :func:`find_compiler`, or None (the VM).
+    """
     import casadi as ca
 
     doc = {"description": description, "casadi": ca.__version__, "layout": CACHE_LAYOUT,
@@ -290,7 +299,8 @@ def _compile(funcs, meta, info, description, key, root: Path, final: Path, cc: s
              jobs: int | None) -> tuple[float, float, int]:
     """Generate, compile and link into a temporary directory, then rename it to ``final``.
 
-    Returns (wall time [s], compiler CPU time [s], bytes of C)."""
+    Returns (wall time [s], compiler CPU time [s], bytes of C).
+    """
     import casadi as ca
 
     if jobs is None:

@@ -124,8 +124,9 @@ class JetFunction:
             self.enable_curvature()
 
     def enable_curvature(self) -> None:
-        """Load (warm) or build the Hessian function H_s (a library of its own, so that
-        the values and Jacobian never wait for it).
+        """Load (warm) or build the Hessian function H_s.
+
+        A library of its own, so that the values and Jacobian never wait for it.
 
         Raises:
             GraphTooLargeError: its estimated size exceeds ``max_curvature_instructions``
@@ -250,15 +251,19 @@ class JetFunction:
         return funcs, meta, info
 
     def curvature_estimate(self, gradient_instructions: int) -> int:
-        """Estimated SX operations of H = ∂(∇_{x0} L)/∂x0 from the gradient's count:
-        forward mode, one sweep per input entry, discounted by half for the sparsity
+        """Estimated SX operations of H = ∂(∇_{x0} L)/∂x0 from the gradient's count.
+
+        Forward mode, one sweep per input entry, discounted by half for the sparsity
         (measured: the true count is 0.3 - 0.7 of this estimate on the torques of hrp2_2d
-        and hrp2 and on HRP-2's sphere distances; ``make bench-dynamics``)."""
+        and hrp2 and on HRP-2's sphere distances; ``make bench-dynamics``).
+        """
         return int(gradient_instructions * max(1, self.n_in) // 2)
 
     def _targets(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        """Flat positions in D (n + 1, n_out, n_in) of top-row Jacobian entries
-        ∂y_{n, r}/∂x[col]: coefficient j = n - l of value entry g."""
+        """Flat positions in D (n + 1, n_out, n_in) of top-row Jacobian entries.
+
+        Entry ∂y_{n, r}/∂x[col] goes to lag l = n - j for coefficient j of value entry g.
+        """
         n1 = self.order + 1
         j = np.empty(cols.size, dtype=int)
         g = np.empty(cols.size, dtype=int)
@@ -272,9 +277,12 @@ class JetFunction:
 
     # ------------------------------------------------------------------ evaluate
     def _call(self, key: str, f, args: list[np.ndarray], n_res: list[int]) -> list[np.ndarray]:
-        """Evaluate ``f`` mapped over the N rows of every argument (each (N, m), C order =
-        CasADi's column-major (m, N)), writing the results straight into new numpy arrays
-        (CasADi's zero-copy buffer: no DM conversion)."""
+        """Evaluate ``f`` mapped over the N rows of every argument.
+
+        Each argument is (N, m) in C order = CasADi's column-major (m, N); the results
+        are written straight into new numpy arrays (CasADi's zero-copy buffer: no DM
+        conversion).
+        """
         N = args[0].shape[0]
         k = (key, N)
         if k not in self._maps:
@@ -304,8 +312,12 @@ class JetFunction:
         return Y.reshape(X.shape[0], self.order + 1, self.n_out)
 
     def derivatives(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """(Y (N, n + 1, n_out), D (N, n + 1, n_out, n_in)): values and the jets of the
-        first derivatives, D[i, l, r, g] = [∂f_r/∂x_g]_l = ∂y_{k,r}/∂x_{k-l, g}."""
+        """Values and the jets of the first derivatives of N instances X (N, n_x).
+
+        Returns:
+            (Y (N, n + 1, n_out), D (N, n + 1, n_out, n_in)) with
+            D[i, l, r, g] = [∂f_r/∂x_g]_l = ∂y_{k,r}/∂x_{k-l, g}.
+        """
         X = self._check_X(X)
         N = X.shape[0]
         Y = self.values(X)
@@ -316,11 +328,13 @@ class JetFunction:
         return Y, D.reshape(N, self.order + 1, self.n_out, self.n_in)
 
     def hessians(self, X, nu) -> np.ndarray:
-        """H (N, n_in, n_in) = ∇²_{x0} Σ_{k,r} ν[i, k, r] y_{k,r} at each instance
-        (instances whose weights are all zero are not evaluated: their H is zero).
+        """H (N, n_in, n_in) = ∇²_{x0} Σ_{k,r} ν[i, k, r] y_{k,r} at each instance.
+
+        Instances whose weights are all zero are not evaluated (their H is zero).
 
         Args:
-            X: (N, n_x) instances; nu: (N, n + 1, n_out) weights.
+            X: (N, n_x) instances.
+            nu: (N, n + 1, n_out) weights.
         """
         self.enable_curvature()
         X = self._check_X(X)
@@ -342,8 +356,15 @@ class JetFunction:
         return H
 
     def shifted_hessians(self, X, mu) -> np.ndarray:
-        """H_s (N, n + 1, n_in, n_in) = ∇²_{x0} Σ_l μ[i, l + s] · y_l for s = 0..n: the
-        Hessian blocks of Σ_k μ_k · y_k with respect to (x_i, x_j), i + j = s."""
+        """The Hessian blocks of Σ_k μ_k · y_k with respect to (x_i, x_j), i + j = s.
+
+        Args:
+            X: (N, n_x) instances.
+            mu: (N, n + 1, n_out) weights of the output coefficients.
+
+        Returns:
+            H_s (N, n + 1, n_in, n_in) = ∇²_{x0} Σ_l μ[i, l + s] · y_l for s = 0..n.
+        """
         mu = np.asarray(mu, dtype=float)
         N, n1 = mu.shape[0], self.order + 1
         nus = np.zeros((N, n1, n1, self.n_out))

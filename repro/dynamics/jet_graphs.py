@@ -1,5 +1,6 @@
-"""The Taylor-jet graphs of the motion's quantities, as :class:`JetFunction` objects keyed
-for the compiled-code cache.
+"""The Taylor-jet graphs of the motion's quantities, keyed for the compiled-code cache.
+
+Each is a :class:`~repro.dynamics.jet_functions.JetFunction`:
 
 * :func:`free_dynamics`: [Γ_free ; D2] = :func:`repro.dynamics.split` of jets (q, q̇, q̈)
   (n_act + 6 outputs; Eq. 7 without contact forces and the free-dynamics wrench of Eq. 9);
@@ -33,19 +34,23 @@ _LOADED: dict[str, JetFunction] = {}
 
 
 def graph_sources() -> list[Any]:
-    """The modules and functions whose source builds the jet graphs (part of every cache
-    key): the generic scalars and recursions, and the graph builders of this module and of
-    :class:`~repro.dynamics.jet_functions.JetFunction` (not their evaluation code)."""
+    """The modules and functions whose source builds the jet graphs.
+
+    Part of every cache key: the generic scalars and recursions, and the graph builders of
+    this module and of :class:`~repro.dynamics.jet_functions.JetFunction` (not their
+    evaluation code).
+    """
     import repro.dynamics._backend
     import repro.dynamics.compiled
     import repro.dynamics.kinematics
     import repro.dynamics.rnea
     import repro.dynamics.spatial
     import repro.dynamics.torques
-    import repro.scalars.taylor
     from repro.dynamics import collision
+    from repro.scalars import arithmetic, arrays, coefficients, elementary, jet, linalg, taylor
 
-    return [repro.scalars.taylor, repro.dynamics._backend, repro.dynamics.spatial,
+    return [coefficients, jet, arrays, arithmetic, elementary, linalg, taylor,
+            repro.dynamics._backend, repro.dynamics.spatial,
             repro.dynamics.compiled, repro.dynamics.rnea, repro.dynamics.kinematics,
             repro.dynamics.torques, collision.distances, collision._unique_spheres,
             collision._check_pairs, JetFunction._symbols, JetFunction._outputs,
@@ -67,9 +72,11 @@ def source_fingerprint() -> str:
 
 
 def model_fingerprint(robot) -> str:
-    """sha256 of everything the generic recursions read from a model: the elementary
-    joints (kind, axis, parent, placement, index ranges, mass, centre of mass, inertia),
-    the gravity and the sizes."""
+    """sha256 of everything the generic recursions read from a model.
+
+    The elementary joints (kind, axis, parent, placement, index ranges, mass, centre of
+    mass, inertia), the gravity and the sizes.
+    """
     c = compiled(robot)
     h = hashlib.sha256()
     h.update(json.dumps([c.nq, c.nv, c.n_base]).encode())
@@ -108,6 +115,8 @@ def free_dynamics(robot, order: int, backend: str = "compiled",
         robot: ``RobotModel`` or ``pinocchio.Model`` with nq == nv (composite base).
         order: jet order n.
         backend: ``"compiled"`` or ``"vm"`` (:mod:`repro.dynamics.codegen`).
+        chunk_instructions: largest SX operation count of one compiled block
+            (:data:`repro.dynamics.jet_functions.CHUNK_INSTRUCTIONS`).
     """
     from repro.dynamics.rnea import split
 
@@ -130,8 +139,11 @@ def free_dynamics(robot, order: int, backend: str = "compiled",
 
 
 def flat_points(points) -> list[Any]:
-    """Contact points one by one: a ``repro.models`` ``ContactFrame`` becomes one
-    :class:`~repro.dynamics.ContactPoint` per point, in order; anything else is kept."""
+    """Contact points one by one.
+
+    A ``repro.models`` ``ContactFrame`` becomes one :class:`~repro.dynamics.ContactPoint`
+    per point, in order; anything else is kept.
+    """
     from repro.dynamics.kinematics import ContactPoint
 
     out = []
@@ -145,8 +157,12 @@ def flat_points(points) -> list[Any]:
 
 
 def point_groups(robot, points) -> list[tuple[int, list[int], list[Any]]]:
-    """The points grouped by the elementary joint carrying them: (joint, indices into
-    ``flat_points(points)``, the points), in order of first appearance."""
+    """The points grouped by the elementary joint carrying them.
+
+    Returns:
+        (joint, indices into ``flat_points(points)``, the points) per joint, in order of
+        first appearance.
+    """
     from repro.dynamics.kinematics import _as_points
 
     c = compiled(robot)
@@ -164,12 +180,19 @@ def point_groups(robot, points) -> list[tuple[int, list[int], list[Any]]]:
 
 def contact_term(robot, order: int, points: Sequence[Any], backend: str = "compiled",
                  chunk_instructions: int = CHUNK_INSTRUCTIONS) -> JetFunction:
-    """Σ_p J_p(q)ᵀ F_p (actuated rows, n_act outputs) from jets of q (input ``q``) and of
-    the world forces at the k points (input ``F``, 3 k entries: point-major, x y z).
+    """Σ_p J_p(q)ᵀ F_p (actuated rows, n_act outputs) on jets.
+
+    Inputs: jets of q (``q``) and of the world forces at the k points (``F``, 3 k
+    entries: point-major, x y z).
 
     Args:
+        robot: ``RobotModel`` or ``pinocchio.Model`` with nq == nv.
+        order: jet order n.
         points: contact points (:class:`~repro.dynamics.ContactPoint` or
             ``(frame, point)``), all carried by one joint (see :func:`point_groups`).
+        backend: ``"compiled"`` or ``"vm"``.
+        chunk_instructions: largest SX operation count of one compiled block
+            (:data:`repro.dynamics.jet_functions.CHUNK_INSTRUCTIONS`).
     """
     from repro.dynamics._backend import stack
     from repro.dynamics.kinematics import _as_points
@@ -205,9 +228,16 @@ def configuration_map(robot, order: int, name: str, fn: Callable[[Any], Any], n_
     """A function of q alone on jets (input ``q``), e.g. pose residuals.
 
     Args:
+        robot: ``RobotModel`` or ``pinocchio.Model`` with nq == nv.
+        order: jet order n.
+        name: label of the graph.
         fn: q jet (nq,) -> jet (n_out,).
+        n_out: number of outputs.
         description: JSON-able, what besides the model determines ``fn`` (targets, rows,
             pairs); the model fingerprint and the source fingerprint are added.
+        backend: ``"compiled"`` or ``"vm"``.
+        chunk_instructions: largest SX operation count of one compiled block
+            (:data:`repro.dynamics.jet_functions.CHUNK_INSTRUCTIONS`).
     """
     c = compiled(robot)
     desc = {"graph": name, "model": model_fingerprint(robot), "fn": description,
@@ -232,8 +262,9 @@ def distances(robot, order: int, pairs, backend: str = "compiled",
 
 
 def spline_chain(D: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """Jacobian blocks w.r.t. a window of B-spline control points of outputs whose inputs
-    are jets of q and its derivatives.
+    """Jacobian blocks w.r.t. a window of B-spline control points.
+
+    For outputs whose inputs are jets of q and its derivatives.
 
     Args:
         D: (N, n + 1, n_out, S nq): jets of the first derivatives (lag l) with respect to
@@ -266,6 +297,7 @@ def spline_inputs(T: np.ndarray, W: np.ndarray, order: int, kinds: int = 3
         T: (N, n + 3, d + 1) interval Taylor maps
             (:func:`repro.dynamics.paths.interval_taylor_maps`).
         W: (N, d + 1, nq) control-point windows.
+        order: jet order n.
         kinds: 1 (q) or 3 (q, q̇, q̈).
 
     Returns:
@@ -281,8 +313,10 @@ def spline_inputs(T: np.ndarray, W: np.ndarray, order: int, kinds: int = 3
 
 
 def window_hessian(a: np.ndarray, H: np.ndarray, per: int = 1) -> np.ndarray:
-    """∇²_{P_w} of a function of jets x_s (s = 1..S) of nq entries each, every jet linear
-    in the window entry by entry: x_{s, m, j} = Σ_c a[i, s, m, c] P_w[c, j].
+    """∇²_{P_w} of a function of jets x_s (s = 1..S) of nq entries each.
+
+    Every jet is linear in the window entry by entry: x_{s, m, j} = Σ_c a[i, s, m, c]
+    P_w[c, j].
 
     Args:
         a: (N, S, n + 1, d + 1) the jets' maps (:func:`spline_inputs`).

@@ -170,12 +170,15 @@ class ConfigurationPolynomials:
 
 
     def curvature(self, P, mu, jet) -> np.ndarray:
-        """Exact curvature of the interpolants: per interval ∇²_{P_w} Σ_{k,r} μ[i, k, r]
-        C[i, k, r] = Σ_j B_jᵀ ∇²_q(ν_j · y)(q_j) B_j, ν_j = Σ_k μ_k W_kj, with the node
-        Hessians ∇²_q from ``jet`` (compiled; no per-node Python loop).
+        """Exact curvature of the interpolants, per interval.
+
+        ∇²_{P_w} Σ_{k,r} μ[i, k, r] C[i, k, r] = Σ_j B_jᵀ ∇²_q(ν_j · y)(q_j) B_j with
+        ν_j = Σ_k μ_k W_kj, the node Hessians ∇²_q from ``jet`` (compiled; no per-node
+        Python loop).
 
         Args:
-            P: control points; mu: (N, order + 1, n_out) weights of the coefficients.
+            P: control points (n_ctrl, nq) or flattened.
+            mu: (N, order + 1, n_out) weights of the coefficients.
             jet: an order-0 :class:`repro.dynamics.jet_functions.JetFunction` of y (input q
                 only), e.g. :func:`repro.dynamics.jet_graphs.distances` (robot, 0, pairs) or
                 :func:`repro.dynamics.jet_graphs.configuration_map` of the pose residuals.

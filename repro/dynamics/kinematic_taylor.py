@@ -1,5 +1,7 @@
-"""Taylor polynomials of a configuration function y(q(t)) per interval (the paper's
-approximation, Eq. 2, for the kinematic rows), with Jacobian blocks and exact curvature.
+"""Taylor polynomials of a configuration function y(q(t)) per interval.
+
+The paper's approximation (Eq. 2) for the kinematic rows, with Jacobian blocks and exact
+curvature.
 
 Setting of :mod:`repro.dynamics.kinematic_polynomials`: every coordinate of q is a
 B-spline, ``edges`` refine the knot spans; on interval i = [e_i, e_{i+1}]
@@ -104,8 +106,18 @@ class KinematicTaylorPolynomials:
     def for_distances(cls, robot, spline, edges, order: int = 4, pairs=None,
                       backend: str = "compiled", expansion: str = "start"
                       ) -> KinematicTaylorPolynomials:
-        """Sphere-pair distances (:class:`repro.dynamics.collision.DistancePolynomials`'
-        outputs and support, default pairs ``robot.collision_pairs``)."""
+        """Sphere-pair distances (outputs and support of :class:`DistancePolynomials`).
+
+        Args:
+            robot: ``RobotModel`` with collision spheres.
+            spline: the B-spline of all coordinates.
+            edges: interval edges refining the knot spans [s].
+            order: polynomial order n.
+            pairs: :class:`repro.dynamics.collision.SpherePair` list (default: every pair
+                of ``robot.collision_pairs``).
+            backend: ``"compiled"`` or ``"vm"``.
+            expansion: ``"start"`` or ``"mid"``.
+        """
         from repro.dynamics.collision import _NumericKinematics, distances, sphere_pairs
 
         pairs = list(sphere_pairs(robot) if pairs is None else pairs)
@@ -171,8 +183,9 @@ class KinematicTaylorPolynomials:
         """∇²_{P_w} Σ_{k,r} μ[i, k, r] C[i, k, r] per interval (N, (d+1) nq, (d+1) nq).
 
         Args:
-            P: control points; mu: (N, order + 1, n_out) weights of the coefficients
-                (e.g. the transcription's multipliers mapped to the coefficients).
+            P: control points (n_ctrl, nq) or flattened.
+            mu: (N, order + 1, n_out) weights of the coefficients (e.g. the
+                transcription's multipliers mapped to the coefficients).
         """
         mu = self._check_mu(mu)
         X, a = self._inputs(P)

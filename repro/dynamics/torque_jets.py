@@ -1,5 +1,6 @@
-"""[Γ ; D2] on Taylor jets with contact phases, from the jet graphs of
-:mod:`repro.dynamics.jet_graphs`: values, Jacobian blocks and exact curvature.
+"""[Γ ; D2] on Taylor jets with contact phases: values, Jacobian blocks, exact curvature.
+
+From the jet graphs of :mod:`repro.dynamics.jet_graphs`.
 
 On an instance (an interval of a Taylor polynomial, or a Chebyshev node: order 0) the
 outputs are
@@ -79,8 +80,10 @@ class TorqueJets:
         self.load_time = time.perf_counter() - t0
 
     def functions(self) -> list[Any]:
-        """Every distinct JetFunction (free dynamics first; a contact joint shared by
-        several phases has one)."""
+        """Every distinct JetFunction.
+
+        Free dynamics first; a contact joint shared by several phases has one.
+        """
         out: dict[int, Any] = {id(self.free): self.free}
         for t in self.contacts:
             for f, _ in t:
@@ -97,8 +100,12 @@ class TorqueJets:
         return np.concatenate([X[idx, :nq1], F.reshape(idx.size, -1)], axis=1)
 
     def values(self, X: np.ndarray, phase: np.ndarray) -> np.ndarray:
-        """Coefficients (M, n + 1, n_out) at M instances X (M, 3 (n + 1) nq) of phases
-        ``phase`` (M,) (-1: no contact)."""
+        """Coefficients (M, n + 1, n_out) at M instances.
+
+        Args:
+            X: (M, 3 (n + 1) nq) jets of q, q̇, q̈ per instance.
+            phase: (M,) phase of each instance (-1: no contact).
+        """
         Y = self.free.values(X)
         na = self.n_act
         for p, terms in enumerate(self.contacts):
@@ -112,8 +119,13 @@ class TorqueJets:
 
     def jacobian(self, X: np.ndarray, a: np.ndarray, phase: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
-        """Coefficients and Jacobian blocks (M, n + 1, n_out, d + 1, nq) w.r.t. the window
-        (``a`` (M, 3, n + 1, d + 1): the jets' map from it)."""
+        """Coefficients and Jacobian blocks (M, n + 1, n_out, d + 1, nq) w.r.t. the window.
+
+        Args:
+            X: (M, 3 (n + 1) nq) jets of q, q̇, q̈ per instance.
+            a: (M, 3, n + 1, d + 1) the jets' map from the window.
+            phase: (M,) phase of each instance (-1: no contact).
+        """
         Y, D = self.free.derivatives(X)
         B = jg.spline_chain(D, a)
         na, nq, n1 = self.n_act, self.nq, self.order + 1
@@ -136,9 +148,18 @@ class TorqueJets:
 
     def curvature(self, X: np.ndarray, a: np.ndarray, phase: np.ndarray, mu: np.ndarray,
                   per: int = 1) -> np.ndarray:
-        """∇²_{P_w} Σ_{k,r} μ[i, k, r] y[i, k, r] summed over each group of ``per``
-        consecutive instances (the nodes of an interval; the groups must not straddle a
-        phase change): (M / per, (d+1) nq, (d+1) nq) (module docstring; index ``c nq + j``).
+        """∇²_{P_w} Σ_{k,r} μ[i, k, r] y[i, k, r] summed over groups of instances.
+
+        Args:
+            X: (M, 3 (n + 1) nq) jets of q, q̇, q̈ per instance.
+            a: (M, 3, n + 1, d + 1) the jets' map from the window.
+            phase: (M,) phase of each instance (-1: no contact).
+            mu: (M, n + 1, n_out) weights of the output coefficients.
+            per: instances per group (the nodes of an interval; a group must not
+                straddle a phase change).
+
+        Returns:
+            (M / per, (d+1) nq, (d+1) nq) (module docstring; index ``c nq + j``).
 
         Raises:
             GraphTooLargeError: a Hessian graph would exceed its size limit.
@@ -178,10 +199,13 @@ class TorqueJets:
 
 def _contact_hessian(aq: np.ndarray, ZF: np.ndarray, H: np.ndarray, nq: int, per: int
                      ) -> np.ndarray:
-    """Zᵀ ∇²_z Φ Z for z = (q, F), summed over groups of ``per`` instances: q jets linear
-    in the window entry by entry (``aq`` (N, 1, n + 1, d + 1)), F jets dense in it (``ZF``
-    (N, n + 1, 3k, W)); H the shifted Hessians (N, n + 1, nq + 3k, nq + 3k).
-    Σ_{m + m' <= n} over the blocks qq (structured), qF + Fq and FF (dense, small)."""
+    """Zᵀ ∇²_z Φ Z for z = (q, F), summed over groups of ``per`` instances.
+
+    q jets are linear in the window entry by entry (``aq`` (N, 1, n + 1, d + 1)), F jets
+    dense in it (``ZF`` (N, n + 1, 3k, W)); H the shifted Hessians (N, n + 1, nq + 3k,
+    nq + 3k).  Σ_{m + m' <= n} over the blocks qq (structured), qF + Fq and FF (dense,
+    small).
+    """
     N, n1, k3, W = ZF.shape
     d1 = aq.shape[-1]
     G = N // per

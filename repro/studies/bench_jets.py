@@ -1,6 +1,7 @@
-"""The jet-graph derivative paths in ``make bench-dynamics`` (section ``jets``): compiled
-Taylor rows and exact curvature against today's CasADi virtual-machine path, measured in
-the same run.
+"""The jet-graph derivative paths in ``make bench-dynamics`` (section ``jets``).
+
+Compiled Taylor rows and exact curvature against today's CasADi virtual-machine path,
+measured in the same run.
 
 Per robot (planar hrp2_2d, HRP-2, TALOS) at a motion's resolution, with three
 flexing-like contact phases, in subprocesses with a fresh temporary compiled-code cache
@@ -47,9 +48,11 @@ def _median(f, repeat: int) -> float:
 
 
 def _phase(robot, q, names, intervals):
-    """The closed-form phase (Eqs. 9-15, μ = 0.3) of a 3D robot; for a planar robot (two
-    points per sole: Ω of the 3D closed form is singular) the minimum-norm world force map
-    F = -pinv(G) D2 of the same points."""
+    """The closed-form phase (Eqs. 9-15, μ = 0.3) of a 3D robot.
+
+    For a planar robot (two points per sole: Ω of the 3D closed form is singular) the
+    minimum-norm world force map F = -pinv(G) D2 of the same points.
+    """
     from repro.dynamics.kinematics import contact_point_positions
     from repro.dynamics.paths import ContactPhase, closed_form_phase
 
@@ -245,8 +248,13 @@ def run_robot(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 def rows(robot: str, res: dict[str, Any], add) -> dict[str, float]:
-    """Table rows of one robot's results (``add(section, robot, path, metric, value, unit,
-    note=...)``) and the summary numbers."""
+    """Table rows of one robot's results and the summary numbers.
+
+    Args:
+        robot: the robot's name.
+        res: :func:`run_robot`'s result.
+        add: ``add(section, robot, path, metric, value, unit, note=...)`` appends a row.
+    """
     cold, warm = res["cold"], res["warm"]
     summ: dict[str, float] = {}
     if "torques/vm" in cold:

@@ -13,7 +13,6 @@ import logging
 import numpy as np
 import pytest
 
-from repro import models
 from repro.dynamics import codegen
 from repro.dynamics import jet_graphs as jg
 from repro.dynamics.collision import DistancePolynomials, sphere_pairs
@@ -25,13 +24,9 @@ from tests.dynamics.test_dynamics_jets import _phase_for, _setup
 
 
 @pytest.fixture(scope="module")
-def planar():
-    return models.load("hrp2_2d")
-
-
-@pytest.fixture(scope="module")
-def hrp2():
-    return models.load("hrp2")
+def planar(hrp2_2d):
+    """The planar HRP-2 (conftest's session fixture)."""
+    return hrp2_2d
 
 
 def _planar_case(robot, order=4, expansion="start", per_span=2):
