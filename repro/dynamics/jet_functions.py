@@ -389,11 +389,13 @@ def toeplitz_chain(D: np.ndarray, A: np.ndarray) -> np.ndarray:
     """
     N, n1, no, m = D.shape
     W = A.shape[-1]
-    out = np.zeros((N, n1, no, W))
+    # one batched product with the block lower-triangular Toeplitz matrix [k, j] = D[k - j]
+    Dt = np.zeros((N, n1, no, n1, m))
     for k in range(n1):
         for j in range(k + 1):
-            out[:, k] += np.matmul(D[:, k - j], A[:, j])
-    return out
+            Dt[:, k, :, j] = D[:, k - j]
+    return np.matmul(Dt.reshape(N, n1 * no, n1 * m), A.reshape(N, n1 * m, W)).reshape(
+        N, n1, no, W)
 
 
 __all__ = ["CHUNK_INSTRUCTIONS", "MAX_CURVATURE_INSTRUCTIONS", "JetFunction", "toeplitz_chain"]

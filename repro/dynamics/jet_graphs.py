@@ -280,13 +280,15 @@ def spline_chain(D: np.ndarray, a: np.ndarray) -> np.ndarray:
     S = a.shape[1]
     nq = snq // S
     d1 = a.shape[-1]
-    Dp = D.reshape(N, n1, no, S, nq).transpose(0, 1, 2, 4, 3).reshape(N, n1, no * nq, S)
-    out = np.empty((N, n1, no * nq, d1))
+    # one batched product with the block-Toeplitz map At[k, l] = a[k - l] (l <= k)
+    At = np.zeros((N, n1, n1, S, d1))
     for k in range(n1):
-        Dk = np.concatenate([Dp[:, k - m] for m in range(k + 1)], axis=-1)  # (N, no nq, S(k+1))
-        ak = a[:, :, :k + 1].transpose(0, 2, 1, 3).reshape(N, (k + 1) * S, d1)
-        out[:, k] = np.matmul(Dk, ak)
-    return out.reshape(N, n1, no, nq, d1).transpose(0, 1, 2, 4, 3)
+        for lag in range(k + 1):
+            At[:, k, lag] = a[:, :, k - lag]
+    Dr = D.reshape(N, n1, no, S, nq).transpose(0, 2, 4, 1, 3).reshape(N, no * nq, n1 * S)
+    Ar = At.reshape(N, n1, n1 * S, d1).transpose(0, 2, 1, 3).reshape(N, n1 * S, n1 * d1)
+    out = np.matmul(Dr, Ar).reshape(N, no, nq, n1, d1).transpose(0, 3, 1, 4, 2)
+    return np.ascontiguousarray(out)
 
 
 def spline_inputs(T: np.ndarray, W: np.ndarray, order: int, kinds: int = 3
