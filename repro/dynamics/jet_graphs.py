@@ -55,8 +55,8 @@ def graph_sources() -> list[Any]:
             repro.dynamics.torques, collision.distances, collision._unique_spheres,
             collision._check_pairs, JetFunction._symbols, JetFunction._outputs,
             JetFunction._build, JetFunction._build_curvature, JetFunction._targets,
-            JetFunction.curvature_estimate, _concat, free_dynamics, flat_points, point_groups,
-            contact_term, configuration_map, distances]
+            JetFunction.curvature_estimate, _concat, free_dynamics, point_groups, contact_term,
+            configuration_map, distances]
 
 
 _SOURCE: list[str] = []
@@ -138,32 +138,14 @@ def free_dynamics(robot, order: int, backend: str = "compiled",
                                        chunk_instructions=chunk_instructions))
 
 
-def flat_points(points) -> list[Any]:
-    """Contact points one by one.
-
-    A ``repro.models`` ``ContactFrame`` becomes one :class:`~repro.dynamics.ContactPoint`
-    per point, in order; anything else is kept.
-    """
-    from repro.dynamics.kinematics import ContactPoint
-
-    out = []
-    for pt in points:
-        if hasattr(pt, "frame") and hasattr(pt, "points"):  # a RobotModel ContactFrame
-            out.extend(ContactPoint(pt.frame, np.asarray(x, dtype=float))
-                       for x in np.atleast_2d(pt.points))
-        else:
-            out.append(pt)
-    return out
-
-
 def point_groups(robot, points) -> list[tuple[int, list[int], list[Any]]]:
     """The points grouped by the elementary joint carrying them.
 
     Returns:
-        (joint, indices into ``flat_points(points)``, the points) per joint, in order of
-        first appearance.
+        (joint, indices into :func:`repro.dynamics.kinematics.flat_points` of the points,
+        the points) per joint, in order of first appearance.
     """
-    from repro.dynamics.kinematics import _as_points
+    from repro.dynamics.kinematics import _as_points, flat_points
 
     c = compiled(robot)
     flat = flat_points(points)
@@ -349,6 +331,6 @@ def window_hessian(a: np.ndarray, H: np.ndarray, per: int = 1) -> np.ndarray:
     return out.reshape(G, d1, d1, nq, nq).transpose(0, 1, 3, 2, 4).reshape(G, d1 * nq, d1 * nq)
 
 
-__all__ = ["configuration_map", "contact_term", "distances", "flat_points", "free_dynamics",
+__all__ = ["configuration_map", "contact_term", "distances", "free_dynamics",
            "graph_sources", "model_fingerprint", "point_groups", "source_fingerprint",
            "spline_chain", "spline_inputs", "window_hessian"]

@@ -31,18 +31,24 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sps
 
 from repro.dynamics import jet_graphs as jg
+from repro.dynamics.kinematic_polynomials import ConfigurationPolynomials
 from repro.errors import InputError
 
 
-class KinematicTaylorPolynomials:
+class KinematicTaylorPolynomials(ConfigurationPolynomials):
     """Order-n Taylor polynomials of y(q(t)) per interval and their derivatives.
+
+    The layout (windows, support, sparse pattern, :meth:`jacobian`, :meth:`evaluate`,
+    :meth:`check_P`) is that of the Chebyshev evaluator it derives from; values, blocks and
+    curvature come from the jet graph.
 
     Args:
         robot: ``RobotModel`` (or ``pinocchio.Model``) with nq == nv.
-        spline, edges, order: as :class:`repro.dynamics.TorquePolynomials`.
+        spline: the B-spline of all coordinates.
+        edges: interval edges refining the knot spans [s].
+        order: polynomial order n.
         function: q jet (nq,) -> jet (n_out,), written with :mod:`repro.scalars.taylor`
             and the generic kinematics (e.g. ``lambda q: pose_residuals(robot, q, t)``).
         n_out: number of outputs.
@@ -55,8 +61,8 @@ class KinematicTaylorPolynomials:
         expansion: ``"start"`` or ``"mid"`` (:data:`repro.dynamics.paths.EXPANSIONS`).
 
     Attributes:
-        jet: the :class:`~repro.dynamics.jet_functions.JetFunction`; edges, first_ctrl
-        (N,), n_intervals, n_params, shape (sparse Jacobian), support, build_time [s].
+        jet: the :class:`~repro.dynamics.jet_functions.JetFunction`; taylor_maps
+        (N, n + 3, d + 1); expansion; and those of the Chebyshev evaluator.
     """
 
     def __init__(self, robot, spline, edges, order: int, function: Callable[[Any], Any],
@@ -67,39 +73,16 @@ class KinematicTaylorPolynomials:
         from repro.dynamics.paths import interval_taylor_maps, shift_to_start
 
         t0 = time.perf_counter()
-        if not isinstance(order, (int, np.integer)) or isinstance(order, bool) or order < 0:
-            raise InputError(f"order: expected an integer >= 0, got {order!r}")
         c = compiled(robot)
         if c.nq != c.nv:
             raise InputError("robot: the spline paths need nq == nv (composite base)")
-        self.robot, self.spline, self.order = robot, spline, int(order)
-        self.nq, self.n_out, self.degree = c.nq, int(n_out), spline.degree
-        self.expansion = expansion
-        self.edges, self.first_ctrl, T = interval_taylor_maps(spline, edges, self.order,
-                                                              expansion)
-        self.taylor_maps = T
+        super().__init__(spline, edges, order, c.nq, n_out, _no_numeric, support)
+        self.robot, self.expansion = robot, expansion
+        _, _, self.taylor_maps = interval_taylor_maps(spline, edges, self.order, expansion)
         self._shift = None if expansion == "start" else shift_to_start(np.diff(self.edges),
                                                                        self.order)
-        self.n_intervals = len(self.edges) - 1
-        self.n_params = spline.n_ctrl * self.nq
-        support = np.asarray(support, dtype=bool)
-        if support.shape != (self.n_out, self.nq):
-            raise InputError(f"support: expected shape ({self.n_out}, {self.nq}), "
-                             f"got {support.shape}")
-        self.support = support
-        self._sr, self._sq = np.nonzero(support)
         self.jet = jg.configuration_map(robot, self.order, name, function, self.n_out,
                                         description, backend)
-        n1, d1 = self.order + 1, self.degree + 1
-        ii, kk, mm, cc = np.meshgrid(np.arange(self.n_intervals), np.arange(n1),
-                                     np.arange(self._sr.size), np.arange(d1), indexing="ij")
-        rows = ((ii * n1 + kk) * self.n_out + self._sr[mm]).ravel()
-        cols = ((self.first_ctrl[ii] + cc) * self.nq + self._sq[mm]).ravel()
-        self.shape = (self.n_intervals * n1 * self.n_out, self.n_params)
-        self._perm = np.lexsort((cols, rows))
-        self._indices = cols[self._perm].astype(np.int32)
-        self._indptr = np.searchsorted(rows[self._perm], np.arange(self.shape[0] + 1)).astype(
-            np.int32)
         self.build_time = time.perf_counter() - t0
 
     @classmethod
@@ -130,19 +113,6 @@ class KinematicTaylorPolynomials:
         obj.n_pairs = len(pairs)
         return obj
 
-    # ------------------------------------------------------------------ common
-    def check_P(self, P) -> np.ndarray:
-        """Control points as (n_ctrl, nq) floats (accepts the flattened vector)."""
-        P = np.asarray(P, dtype=float)
-        if P.shape == (self.n_params,):
-            P = P.reshape(self.spline.n_ctrl, self.nq)
-        if P.shape != (self.spline.n_ctrl, self.nq):
-            raise InputError(f"P: expected shape ({self.spline.n_ctrl}, {self.nq}) or "
-                             f"({self.n_params},), got {P.shape}")
-        if not np.all(np.isfinite(P)):
-            raise InputError("P: contains NaN or infinite values")
-        return P
-
     def _inputs(self, P) -> tuple[np.ndarray, np.ndarray]:
         P = self.check_P(P)
         W = P[self.first_ctrl[:, None] + np.arange(self.degree + 1)[None, :]]
@@ -153,12 +123,6 @@ class KinematicTaylorPolynomials:
             return C
         return np.matmul(self._shift, C.reshape(C.shape[0], C.shape[1], -1)).reshape(C.shape)
 
-    @property
-    def support_entries(self) -> tuple[np.ndarray, np.ndarray]:
-        """(output, coordinate) index pairs of the ``support`` mask (the blocks' S axis)."""
-        return self._sr, self._sq
-
-    # ------------------------------------------------------------------ evaluate
     def values(self, P) -> np.ndarray:
         """Coefficients (N, order + 1, n_out) [unit / s^k]."""
         X, _ = self._inputs(P)
@@ -173,41 +137,29 @@ class KinematicTaylorPolynomials:
         blocks = np.ascontiguousarray(np.moveaxis(blocks, 0, 2))
         return self._to_start(Y), self._to_start(blocks)
 
-    def jacobian(self, P) -> tuple[np.ndarray, sps.csr_array]:
-        """Coefficients and their sparse Jacobian w.r.t. the flattened control points."""
-        C, blocks = self.jacobian_blocks(P)
-        return C, sps.csr_array((blocks.ravel()[self._perm], self._indices, self._indptr),
-                                shape=self.shape)
-
-    def curvature(self, P, mu) -> np.ndarray:
+    def curvature(self, P, mu, jet=None) -> np.ndarray:
         """∇²_{P_w} Σ_{k,r} μ[i, k, r] C[i, k, r] per interval (N, (d+1) nq, (d+1) nq).
 
         Args:
             P: control points (n_ctrl, nq) or flattened.
             mu: (N, order + 1, n_out) weights of the coefficients (e.g. the
                 transcription's multipliers mapped to the coefficients).
+            jet: unused (the Taylor polynomials' own graph gives the curvature; the
+                argument keeps the signature of the Chebyshev evaluator's method).
         """
-        mu = self._check_mu(mu)
-        X, a = self._inputs(P)
-        if self._shift is not None:  # Σ μ·(S C_mid) = Σ (Sᵀ μ)·C_mid
-            mu = np.matmul(np.swapaxes(self._shift, 1, 2), mu)
-        H = self.jet.shifted_hessians(X, mu)  # (N, n + 1, nq, nq)
-        return jg.window_hessian(a, H)
-
-    def _check_mu(self, mu) -> np.ndarray:
         mu = np.asarray(mu, dtype=float)
         want = (self.n_intervals, self.order + 1, self.n_out)
         if mu.shape != want or not np.all(np.isfinite(mu)):
             raise InputError(f"mu: expected finite weights of shape {want}, got {mu.shape}")
-        return mu
+        X, a = self._inputs(P)
+        if self._shift is not None:  # Σ μ·(S C_mid) = Σ (Sᵀ μ)·C_mid
+            mu = np.matmul(np.swapaxes(self._shift, 1, 2), mu)
+        return jg.window_hessian(a, self.jet.shifted_hessians(X, mu))
 
-    def evaluate(self, C: np.ndarray, t) -> np.ndarray:
-        """Polynomials ``C`` at times t (M,) [s] -> (M, n_out)."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        i = np.clip(np.searchsorted(self.edges, t, side="right") - 1, 0, self.n_intervals - 1)
-        tau = t - self.edges[i]
-        pw = tau[:, None] ** np.arange(C.shape[1])[None, :]
-        return np.einsum("mk,mkr->mr", pw, C[i])
+
+def _no_numeric(q, jacobian):
+    raise InputError("KinematicTaylorPolynomials: values come from the jet graph "
+                     "(no numeric node evaluator)")
 
 
 __all__ = ["KinematicTaylorPolynomials"]

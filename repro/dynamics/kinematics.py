@@ -48,9 +48,12 @@ def frame_id(c: Compiled, frame: str | int) -> int:
     raise NotFoundError("frame", str(frame), [f.name for f in m.frames])
 
 
-def _as_points(c: Compiled, points) -> list[tuple[int, int, np.ndarray]]:
-    """Normalise contact points to (frame id, joint elem, point in joint frame)."""
-    out = []
+def flat_points(points) -> list[Any]:
+    """Contact points one by one.
+
+    A ``repro.models`` ``ContactFrame`` becomes one :class:`ContactPoint` per point, in
+    order; a single point becomes a list of one; anything else is kept.
+    """
     if isinstance(points, (ContactPoint, str, int)):
         points = [points]
     flat = []
@@ -60,7 +63,13 @@ def _as_points(c: Compiled, points) -> list[tuple[int, int, np.ndarray]]:
                         for x in np.atleast_2d(pt.points))
         else:
             flat.append(pt)
-    for pt in flat:
+    return flat
+
+
+def _as_points(c: Compiled, points) -> list[tuple[int, int, np.ndarray]]:
+    """Normalise contact points to (frame id, joint elem, point in joint frame)."""
+    out = []
+    for pt in flat_points(points):
         if isinstance(pt, ContactPoint):
             fr, off = pt.frame, np.asarray(pt.point, dtype=float)
         elif isinstance(pt, (str, int)):

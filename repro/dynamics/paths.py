@@ -425,6 +425,9 @@ class TorquePolynomials:
                         for p in range(-1, len(self.phases))]
         self._groups = [(ph, idx) for ph, idx in self._groups if idx.size]
         self._csr_pattern: tuple[Any, np.ndarray] | None = None
+        self.jets: Any = None  # the jet graphs (casadi_backend "jets" / "compiled")
+        self.jet_backend: str | None = None
+        self._curvature_jets: dict[tuple[str, bool], Any] = {}
         if polynomial == "chebyshev":
             self._init_cheb_nodes()
         if path == "chebyshev":
@@ -539,16 +542,15 @@ class TorquePolynomials:
             raise InputError(f"mu: expected finite weights of shape {(N, n1, self.n_out)}, "
                              f"got {mu.shape}")
         if backend is None:
-            backend = getattr(self, "jet_backend", "compiled")
+            backend = self.jet_backend or "compiled"
         cheb = self.polynomial == "chebyshev"
         key = (backend, cheb)
-        cache = self.__dict__.setdefault("_curvature_jets", {})
-        if key not in cache:
-            own = getattr(self, "jets", None)
-            cache[key] = (own if own is not None and not cheb and own.backend == backend
-                          else TorqueJets(self.robot, 0 if cheb else self.order, self.phases,
-                                          backend))
-        jets = cache[key]
+        if key not in self._curvature_jets:
+            own = self.jets
+            self._curvature_jets[key] = (
+                own if own is not None and not cheb and own.backend == backend
+                else TorqueJets(self.robot, 0 if cheb else self.order, self.phases, backend))
+        jets = self._curvature_jets[key]
         if not cheb:
             X, a = self._jet_inputs(P)
             if self._shift is not None:  # Σ μ·(S C_mid) = Σ (Sᵀ μ)·C_mid
