@@ -28,7 +28,7 @@ super-linear in its size (52,000 operations: 31 s at ``-O1`` against 2.2 s at ``
 override; both are part of the key.
 
 Cache directory: ``$REPRO_CACHE`` if set, else ``$XDG_CACHE_HOME/repro``, else
-``~/.cache/repro`` (never inside the repository); one sub-directory per key under
+``$HOME/.cache/repro`` (never inside the repository); one sub-directory per key under
 ``codegen/``.  Deleting it is always safe (the next use rebuilds).
 """
 
@@ -69,7 +69,7 @@ _COMPILER_CACHE: dict[str, tuple[str, str] | None] = {}
 def cache_dir() -> Path:
     """The cache root.
 
-    ``$REPRO_CACHE``, else ``$XDG_CACHE_HOME/repro``, else ``~/.cache/repro``.
+    ``$REPRO_CACHE``, else ``$XDG_CACHE_HOME/repro``, else ``$HOME/.cache/repro``.
     """
     env = os.environ.get("REPRO_CACHE")
     if env:
