@@ -74,3 +74,20 @@ class OverdeterminedError(ScenarioError):
 
     The message gives the counts and the rank.
     """
+
+
+class GraphTooLargeError(ReproError):
+    """A symbolic graph would exceed a size limit; it is refused before it is built.
+
+    E.g. an exact Hessian of the whole-body dynamics.  The message gives the estimate,
+    the limit and the argument that raises it.
+
+    Attributes:
+        estimate: estimated size (e.g. SX operations).
+        limit: the limit.
+    """
+
+    def __init__(self, message: str, estimate: int | None = None, limit: int | None = None):
+        self.estimate = estimate
+        self.limit = limit
+        super().__init__(message)
