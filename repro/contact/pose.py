@@ -79,12 +79,10 @@ def targets_at(robot, q, contacts: Sequence[str]) -> list[PoseTarget]:
     with one point (a hand) a point target.
 
     Args:
-        robot: a 3D ``RobotModel``.
+        robot: a ``RobotModel`` (any base; a planar robot's targets lie in its plane).
         q: configuration (nq,) [m, rad].
         contacts: contact names, e.g. ``["r_sole", "l_sole", "r_hand"]``.
     """
-    if getattr(robot, "base", None) != "spatial":
-        raise InputError("robot: targets_at needs a 3D RobotModel (base 'spatial')")
     out = []
     for name in contacts:
         cf = robot.contact(name)
@@ -99,6 +97,49 @@ def targets_at(robot, q, contacts: Sequence[str]) -> list[PoseTarget]:
                                   tuple(float(x) for x in M.act(lp)), None,
                                   tuple(float(x) for x in lp)))
     return out
+
+
+def target_from_points(robot, contact: str, world) -> PoseTarget:
+    """The target of contact ``contact`` whose points must sit at ``world`` (k, 3) [m].
+
+    A contact with several points gets the placement that maps its local points onto
+    ``world`` in the least-squares sense (Kabsch; for two points, e.g. the heel and toe
+    of a planar sole, the rotation about the axis normal to both the points' line and
+    world y); a one-point contact gets that point.
+
+    Raises:
+        InputError: ``world`` of the wrong shape, or points whose distances differ from
+            the contact's own (a rigid contact cannot reach them) by more than 1 mm.
+    """
+    cf = robot.contact(contact)
+    local = np.atleast_2d(np.asarray(cf.points, dtype=float))
+    W = np.atleast_2d(np.asarray(world, dtype=float))
+    if W.shape != local.shape or not np.all(np.isfinite(W)):
+        raise InputError(f"points of {contact!r}: expected {local.shape[0]} finite world "
+                         f"points (k, 3), got shape {W.shape}")
+    if len(local) == 1:
+        return PoseTarget(contact, cf.frame, "point", tuple(float(x) for x in W[0]), None,
+                          tuple(float(x) for x in local[0]))
+    dl = np.linalg.norm(local[:, None] - local[None], axis=-1)
+    dw = np.linalg.norm(W[:, None] - W[None], axis=-1)
+    if np.abs(dl - dw).max() > 1e-3:
+        raise InputError(f"points of {contact!r}: their distances differ from the contact's "
+                         f"by {np.abs(dl - dw).max():.3g} m (a rigid contact cannot reach them)")
+    lc, wc = local.mean(0), W.mean(0)
+    Lc, Wc = local - lc, W - wc
+    if len(local) == 2:  # rotation about y taking the local segment onto the world one
+        a, b = Lc[1] - Lc[0], Wc[1] - Wc[0]
+        th = np.arctan2(a[2], a[0]) - np.arctan2(b[2], b[0])
+        c, s = np.cos(th), np.sin(th)
+        R = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    else:
+        U, _, Vt = np.linalg.svd(Wc.T @ Lc)
+        D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
+        R = U @ D @ Vt
+    # frame placement: world = R_f local + p_f with the contact's points given in the frame
+    p = wc - R @ lc
+    return PoseTarget(contact, cf.frame, "placement", tuple(float(x) for x in p),
+                      tuple(tuple(float(x) for x in r) for r in R))
 
 
 def _check_targets(targets) -> list[PoseTarget]:
@@ -200,6 +241,54 @@ class _NumericPose:
         return y, J
 
 
+    def evaluate_batch(self, Q: np.ndarray, jacobian: bool
+                       ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Residuals (M, n_rows) and Jacobians (M, n_rows, nv) at M configurations: the
+        Pinocchio calls per configuration, the residual algebra vectorised."""
+        m, d = self.m, self.d
+        M = Q.shape[0]
+        jids = sorted({it[1] for it in self.items})
+        col = {j: a for a, j in enumerate(jids)}
+        Rj = np.empty((M, len(jids), 3, 3))
+        pj = np.empty((M, len(jids), 3))
+        J6 = np.empty((M, len(jids), 6, m.nv)) if jacobian else None
+        for s in range(M):
+            if jacobian:
+                pin.computeJointJacobians(m, d, Q[s])
+            else:
+                pin.forwardKinematics(m, d, Q[s])
+            for j, a in col.items():
+                Mi = d.oMi[j]
+                Rj[s, a] = Mi.rotation
+                pj[s, a] = Mi.translation
+                if jacobian:
+                    J6[s, a] = pin.getJointJacobian(m, d, j, _LWA)
+        Y = np.empty((M, self.n_rows))
+        J = np.zeros((M, self.n_rows, m.nv)) if jacobian else None
+        for t, jid, Rjf, pl, Rs, r0 in self.items:
+            a = col[jid]
+            R = Rj[:, a]
+            r = R @ pl  # (M, 3): the point from the joint origin
+            p = r + pj[:, a]
+            Y[:, r0:r0 + 3] = p - np.asarray(t.position)
+            if t.kind == "placement":
+                A = Rs.T[None] @ (R @ Rjf)
+                Y[:, r0 + 3] = 0.5 * (A[:, 2, 1] - A[:, 1, 2])
+                Y[:, r0 + 4] = 0.5 * (A[:, 0, 2] - A[:, 2, 0])
+                Y[:, r0 + 5] = 0.5 * (A[:, 1, 0] - A[:, 0, 1])
+            if jacobian:
+                Jl, Ja = J6[:, a, :3], J6[:, a, 3:]
+                # v_point = v_origin + ω × r = J_lin - [r]x J_ang
+                rx = np.zeros((M, 3, 3))
+                rx[:, 0, 1], rx[:, 0, 2], rx[:, 1, 2] = -r[:, 2], r[:, 1], -r[:, 0]
+                rx[:, 1, 0], rx[:, 2, 0], rx[:, 2, 1] = r[:, 2], -r[:, 1], r[:, 0]
+                J[:, r0:r0 + 3] = Jl - rx @ Ja
+                if t.kind == "placement":
+                    tr = np.trace(A, axis1=1, axis2=2)[:, None, None]
+                    J[:, r0 + 3:r0 + 6] = 0.5 * ((tr * np.eye(3) - A) @ Rs.T[None]) @ Ja
+        return Y, J
+
+
 def pose_jacobian(model, q, targets: Sequence[PoseTarget]) -> tuple[np.ndarray, np.ndarray]:
     """Residuals (Σ n_rows,) and their Jacobian (Σ n_rows, nq) from Pinocchio."""
     kin = _NumericPose(model, targets)
@@ -213,24 +302,59 @@ class PosePolynomials:
     """Chebyshev polynomials of the pose residuals per interval.
 
     Layout of :class:`repro.dynamics.kinematic_polynomials.ConfigurationPolynomials`,
-    for Bernstein |drift| <= ε rows or edge equalities in a 3D transcription.
+    for Bernstein |drift| <= ε rows or edge equalities in a transcription.
 
     Args:
         robot: ``RobotModel``; spline, edges, order: as in
             :class:`repro.dynamics.TorquePolynomials`; targets: from :func:`targets_at`.
+        rows: indices of the residual rows kept (default: all, in target order; a
+            planar robot keeps the rows that vary in its plane,
+            :meth:`repro.contact.models.ContactModel.pose_rows`).
+
+    Attributes:
+        rows: the kept rows (indices into the rows of :func:`pose_residuals`).
     """
 
-    def __init__(self, robot, spline, edges, order: int, targets: Sequence[PoseTarget]):
+    def __init__(self, robot, spline, edges, order: int, targets: Sequence[PoseTarget],
+                 rows: Sequence[int] | None = None):
         from repro.dynamics.kinematic_polynomials import ConfigurationPolynomials
 
         self.kin = _NumericPose(robot, targets)
         self.targets = self.kin.targets
-        self.support = self.kin.support
+        self.rows = (np.arange(self.kin.n_rows) if rows is None
+                     else np.asarray(rows, dtype=int))
+        if self.rows.size == 0 or self.rows.min() < 0 or self.rows.max() >= self.kin.n_rows:
+            raise InputError(f"rows: indices in [0, {self.kin.n_rows}) expected")
+        self.support = self.kin.support[self.rows]
+        sel = self.rows
+
+        def fn(q, jacobian):
+            y, J = self.kin.evaluate(q, jacobian)
+            return y[sel], (None if J is None else J[sel])
+
+        def batch(Q, jacobian):
+            Y, J = self.kin.evaluate_batch(Q, jacobian)
+            return Y[:, sel], (None if J is None else J[:, sel])
+
+        fn.batch = batch
+
         self.cheb = ConfigurationPolynomials(spline, edges, order, self.kin.c.nq,
-                                             self.kin.n_rows, self.kin.evaluate, self.support)
+                                             int(sel.size), fn, self.support)
+
+    @property
+    def n_out(self) -> int:
+        """Number of kept rows."""
+        return int(self.rows.size)
+
+    def residuals(self, model, q):
+        """The kept rows of :func:`pose_residuals` at q (floats or jets)."""
+        r = pose_residuals(model, q, self.targets)
+        if taylor.is_jet(r):
+            return r[..., self.rows]
+        return np.asarray(r)[..., self.rows]
 
     def values(self, P) -> np.ndarray:
-        """(N, order + 1, Σ n_rows) [m / s^k, 1 / s^k]."""
+        """(N, order + 1, n_rows) [m / s^k, 1 / s^k]."""
         return self.cheb.values(P)
 
     def jacobian(self, P) -> tuple[np.ndarray, sps.csr_array]:
@@ -256,4 +380,5 @@ class PosePolynomials:
         return self.cheb.first_ctrl
 
 
-__all__ = ["PosePolynomials", "PoseTarget", "pose_jacobian", "pose_residuals", "targets_at"]
+__all__ = ["PosePolynomials", "PoseTarget", "pose_jacobian", "pose_residuals", "target_from_points",
+           "targets_at"]

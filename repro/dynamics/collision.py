@@ -222,6 +222,46 @@ class _NumericKinematics:
         return dist, J
 
 
+    def evaluate_batch(self, Q: np.ndarray, jacobian: bool
+                       ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Distances (M, n_pairs) and Jacobians (M, n_pairs, nv) at M configurations:
+        Pinocchio per configuration, the distance algebra vectorised."""
+        m, d = self.m, self.d
+        M = Q.shape[0]
+        jids = np.unique(self.jid)
+        col = {int(j): a for a, j in enumerate(jids)}
+        sj = np.array([col[int(j)] for j in self.jid])
+        Rj = np.empty((M, jids.size, 3, 3))
+        pj = np.empty((M, jids.size, 3))
+        J6 = np.empty((M, jids.size, 6, m.nv)) if jacobian else None
+        for s in range(M):
+            if jacobian:
+                pin.computeJointJacobians(m, d, Q[s])
+            else:
+                pin.forwardKinematics(m, d, Q[s])
+            for j, a in col.items():
+                Mi = d.oMi[j]
+                Rj[s, a] = Mi.rotation
+                pj[s, a] = Mi.translation
+                if jacobian:
+                    J6[s, a] = pin.getJointJacobian(m, d, j, _LWA)
+        r = np.einsum("msab,sb->msa", Rj[:, sj], self.local)  # (M, n_spheres, 3)
+        C = r + pj[:, sj]
+        diff = C[:, self.ia] - C[:, self.ib]
+        nrm = np.linalg.norm(diff, axis=-1)
+        dist = nrm - self.rsum
+        if not jacobian:
+            return dist, None
+        if np.any(nrm < 1e-12):
+            raise InputError("q: two sphere centres coincide; the distance is not smooth there")
+        Jl, Ja = J6[:, sj, :3], J6[:, sj, 3:]
+        # v_point = v_origin + ω × r = J_lin - [r]x J_ang  (r × ω = -ω × r)
+        Jc = Jl + np.cross(Ja, r[..., None], axis=2)
+        u = diff / nrm[..., None]
+        Jd = np.einsum("mpa,mpav->mpv", u, Jc[:, self.ia] - Jc[:, self.ib])
+        return dist, Jd
+
+
 def distance_jacobian(model, q, pairs: Sequence[SpherePair]) -> tuple[np.ndarray, np.ndarray]:
     """Signed distances and their Jacobian ∂d/∂q from Pinocchio.
 
@@ -282,8 +322,13 @@ class DistancePolynomials:
         self.kin = _NumericKinematics(robot, self.pairs)
         self.nq = self.kin.c.nq
         self.support = self.kin.support
+
+        def ev(q, jacobian, _k=self.kin):
+            return _k.evaluate(q, jacobian)
+
+        ev.batch = self.kin.evaluate_batch
         self._cheb = ConfigurationPolynomials(spline, edges, order, self.nq, self.n_pairs,
-                                              self.kin.evaluate, self.support)
+                                              ev, self.support)
         self.spline, self.order = spline, self._cheb.order
         self.edges, self.first_ctrl = self._cheb.edges, self._cheb.first_ctrl
         self.n_intervals, self.n_params = self._cheb.n_intervals, self._cheb.n_params

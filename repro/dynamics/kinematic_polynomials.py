@@ -120,11 +120,28 @@ class ConfigurationPolynomials:
         W = P[self.first_ctrl[:, None] + np.arange(self.degree + 1)[None, :]]
         return np.einsum("ijc,icq->ijq", self._B, W)
 
+    def _nodes(self, Q: np.ndarray, jacobian: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """(Y (N, k, n_out), JY (N, k, n_out, nq) or None) at the node configurations Q:
+        the evaluator's batched form ``fn.batch(Q (M, nq), jacobian)`` when it has one."""
+        S, k = Q.shape[:2]
+        batch = getattr(self.fn, "batch", None)
+        if batch is not None:
+            Y, J = batch(Q.reshape(-1, self.nq), jacobian)
+            return (Y.reshape(S, k, self.n_out),
+                    None if J is None else J.reshape(S, k, self.n_out, self.nq))
+        Y = np.empty((S, k, self.n_out))
+        JY = np.empty((S, k, self.n_out, self.nq)) if jacobian else None
+        for i in range(S):
+            for j in range(k):
+                y, J = self.fn(Q[i, j], jacobian)
+                Y[i, j] = y
+                if jacobian:
+                    JY[i, j] = J
+        return Y, JY
+
     def values(self, P) -> np.ndarray:
         """Coefficients (N, order + 1, n_out) [unit / s^k]."""
-        Q = self.node_configurations(P)
-        Y = np.array([[self.fn(Q[i, j], False)[0] for j in range(self.order + 1)]
-                      for i in range(self.n_intervals)])
+        Y, _ = self._nodes(self.node_configurations(P), False)
         return np.einsum("ikj,ijr->ikr", self._W, Y)
 
     @property
@@ -141,14 +158,7 @@ class ConfigurationPolynomials:
         Entry ``[i, k, s, c]`` is d C[i, k, r_s] / d P[first_ctrl[i] + c, j_s] with
         ``(r_s, j_s) = support_entries[s]``; every other entry is structurally zero.
         """
-        Q = self.node_configurations(P)
-        n1 = self.order + 1
-        Y = np.empty((self.n_intervals, n1, self.n_out))
-        JY = np.empty((self.n_intervals, n1, self.n_out, self.nq))
-        for i in range(self.n_intervals):
-            for j in range(n1):
-                y, J = self.fn(Q[i, j], True)
-                Y[i, j], JY[i, j] = y, J
+        Y, JY = self._nodes(self.node_configurations(P), True)
         C = np.einsum("ikj,ijr->ikr", self._W, Y)
         blocks = np.einsum("ikj,ijm,ijc->ikmc", self._W, JY[:, :, self._sr, self._sq], self._B)
         return C, blocks

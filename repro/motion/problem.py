@@ -1,53 +1,65 @@
-"""Build the motion problem (Eq. 1) of a scenario: an inspectable :class:`Problem`.
+"""Build the motion problem (Eq. 1) of a scenario: one inspectable :class:`Problem` for
+planar, spatial and fixed-base robots.
 
-``build(scenario)`` resolves everything the NLP needs, once:
+``build(scenario)`` resolves, once, everything the transcription needs:
 
-* the robot (``repro.models``) and the key postures (``repro.postures``);
-* ONE set of breakpoints: the clamped uniform B-spline knots, each knot span
-  split into ``intervals_per_span`` equal intervals; the intervals of the
-  continuous evaluators and of the contact phases are these intervals, and
-  every contact switch must be an interval edge (else ScenarioError naming the
-  phase);
-* the variables: control points ``P`` (n_ctrl, nq) of every coordinate,
-  floating base included (not actuated: its motion is whatever the contacts
-  allow); start/end key postures with rest (q̇ = q̈ = 0) fix the first/last
-  three control points (``fixed``);
-* the contacts of each phase: world target points (where the key posture puts
-  them, or explicit), planar :class:`repro.contact.Contact2D` and the constant
-  closed-form map K (F = K·D2, Eqs. 9-15, :func:`repro.contact.closed_form_map_2d`)
-  of each phase, padded to the robot's full list of contact points;
-* the constraint families with their row counts (:attr:`Problem.families`)
-  and the equality count / rank check against the degrees of freedom: an
-  over-determined or redundant set of equalities raises
-  :class:`repro.errors.OverdeterminedError` at build time, with the numbers.
+* the robot (``repro.models``) and its **contact model** (:mod:`repro.contact.models`,
+  chosen by ``robot.base``): the wrench subspace, the force components per contact
+  point, the cone rows and the pose rows — the only place where the dimension enters;
+* the key postures (``repro.postures``), each checked for static balance;
+* ONE set of breakpoints: the clamped uniform B-spline knots, each knot span split into
+  ``intervals_per_span`` equal intervals; every contact switch must be an interval edge
+  (else ScenarioError naming the phase);
+* the variables: control points ``P`` (n_ctrl, nq) of every coordinate, floating base
+  included (not actuated: its motion is whatever the contacts allow); joint position
+  limits are bounds on the control points (convex hull, paper §1); start/end key
+  postures fix the first/last control point (three with rest, q̇ = q̈ = 0); the initial
+  guess interpolates the key postures and holds a posture over a phase that starts and
+  ends with it;
+* the contacts: world targets (where a key posture puts the contact, or explicit
+  points), the minimal-coordinate pose target (:mod:`repro.contact.pose`) and, per
+  interval, the closed-form stance map of the active contacts (Eqs. 9-15, β ramps of
+  :mod:`repro.motion.weights` included): ``F_world = K_world · D2``;
+* the per-interval polynomial evaluators the transcription differentiates (their
+  derivative path is chosen by the constraint method, :data:`METHOD_PATHS`, unless
+  ``constraints.derivative_path`` names one):
 
-Contact equalities (``constraints.contact``), on the contact's *minimal
-coordinates* (``contact_coordinates = "pose"``: frame origin (x, z) and sin of
-its pitch for a flat multi-point contact, the point (x, z) for a point
-contact) or on every contact point (``"points"``, rank-deficient for a flat
-contact: its points move rigidly):
+  - torques and D2: :class:`repro.dynamics.TorquePolynomials` with the interval force
+    maps (Γ = Γ_free − Jᵀ F);
+  - contact drift: :class:`repro.contact.pose.PosePolynomials` of every contact's pose
+    residual, restricted to the contact model's rows; a contact's rows count on the
+    intervals of the phases where it is active;
+  - self-collision: :class:`repro.dynamics.collision.DistancePolynomials` of the robot's
+    sphere pairs (when it has any and ``constraints.collision != "none"``).
 
-* ``"bernstein"`` (default): |coordinate - target| <= ε on every Bernstein
-  coefficient of its order-n Taylor polynomial on every interval of the phase
-  (inequalities; ε = ``drift_tolerance`` [m], divided by the contact's half
-  length for the sine of the pitch);
-* ``"edges"``: coordinate = target at every interval edge of the phase
-  (equalities, exact values);
-* ``"eq6"``: the paper's Eq. 6 literally: a_0 = target and a_k = 0 (k = 1..n)
-  for every Taylor coefficient on every interval (over-determined: raises).
+The row families themselves (:mod:`repro.motion.families`) are built by the
+transcription (:mod:`repro.motion.transcription`) from this problem; ``summary()``
+lists sizes, ``Transcription(problem).summary()`` the families with their row counts.
 
-Contact forces (``constraints.forces``): ``"closed_form"`` (Eq. 9, the map K of each
-phase / interval) or ``"qp_forces"`` (force polynomials as decision variables with the
-balance W·F + D2 = 0, :mod:`repro.motion.qp_forces`); with ``qp_forces`` the degrees of
-freedom include the force variables and the balance equalities enter the count / rank
-check (they are always of full rank: W ⊗ I per interval).
+Which polynomial each method uses for the torque and force rows:
 
-Only planar robots (``hrp2_2d``) are transcribed here; 3D robots raise
-InputError (the 3D transcription is issue 9's).
+=============== ================================= ====================================
+method          polynomial per interval           rows
+=============== ================================= ====================================
+``taylor``      Taylor about the interval start   Bernstein coefficients (Eqs. 2-5)
+                (CasADi jets: the paper's; with
+                ``expansion = "mid"`` about its
+                midpoint)
+``chebyshev``   Chebyshev interpolant of the true Bernstein coefficients
+                values (Pinocchio)
+``taylor_model`` Taylor (as ``taylor``)           Bernstein rows tightened by rigorous
+                                                  margins (outer loop) until certified
+``grid``        none: the true values at           the values themselves (sampling)
+                ``grid_samples`` uniform times
+=============== ================================= ====================================
+
+The kinematic rows (drift, collision) use the Chebyshev interpolants of the Pinocchio
+kinematics for the polynomial methods, the sampled values for ``grid``.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
@@ -56,14 +68,43 @@ import numpy as np
 import pandas as pd
 
 from repro import models
+from repro.contact.models import ContactModel, StanceMap, for_base
 from repro.curves.bspline import BSpline
-from repro.errors import InputError, OverdeterminedError, ScenarioError
+from repro.errors import DegenerateContactError, InputError, ScenarioError
 from repro.motion.scenario import Scenario
+
+#: Derivative path of the torque polynomials per constraint method
+#: (``constraints.derivative_path = "auto"``): (TorquePolynomials path, polynomial).
+METHOD_PATHS = {"taylor": ("casadi", "taylor"), "taylor_model": ("casadi", "taylor"),
+                "chebyshev": ("chebyshev", "chebyshev"), "grid": ("chebyshev", "samples")}
+
+
+def torque_path(method: str, derivative_path: str) -> tuple[str, str]:
+    """(TorquePolynomials path, polynomial) of a constraint method and a scenario's
+    ``constraints.derivative_path`` (``auto`` / ``casadi`` / ``pinocchio``).
+
+    Raises:
+        ScenarioError: ``pinocchio`` with a Taylor method (Pinocchio gives no Taylor
+            coefficients of order > 2).
+    """
+    path, poly = METHOD_PATHS[method]
+    if derivative_path == "auto":
+        return path, poly
+    if derivative_path == "pinocchio":
+        if poly == "taylor":
+            raise ScenarioError(
+                f"constraints.derivative_path: 'pinocchio' gives values and first "
+                f"derivatives only (the Chebyshev interpolant, methods chebyshev and grid); "
+                f"method {method!r} needs Taylor coefficients of order > 2: use 'casadi' or "
+                "'auto'")
+        return "chebyshev", poly
+    return "casadi", poly
 
 
 @dataclass
 class RobotPoint:
-    """One contact point of the robot: (robot frame key, frame name, local point [m])."""
+    """One contact point of the motion: (robot contact name, Pinocchio frame, point in
+    the frame [m])."""
 
     contact_frame: str
     frame: str
@@ -71,17 +112,17 @@ class RobotPoint:
 
 
 @dataclass
-class ContactData:
+class Contact:
     """A resolved scenario contact.
 
     Attributes:
-        key: scenario contact key; frame: robot contact frame name.
+        key: scenario key; frame: robot contact name (``robot.contact_frames``).
         point_index: indices into :attr:`Problem.points`.
-        targets: (k, 3) world target points [m].
-        normal: (3,) unit world surface normal (into the robot).
-        pose_target: target of the minimal coordinates: (x, z, sin pitch) of the
-            frame origin for a multi-point contact, (x, z) of the point otherwise.
-        half_length: largest distance of a point from the frame origin [m].
+        targets: (k, 3) world target points [m]; normal: (3,) unit world normal (into
+            the robot).
+        beta, alpha: Eq. 9 weights of its points; ramp: β ramp [s] (0: none).
+        pose_target: :class:`repro.contact.pose.PoseTarget` of its minimal coordinates.
+        length: largest distance of a point from the frame origin [m] (>= 1 mm).
     """
 
     key: str
@@ -89,60 +130,90 @@ class ContactData:
     point_index: list[int]
     targets: np.ndarray
     normal: np.ndarray
-    pose_target: np.ndarray
-    half_length: float
-    beta: float = 1.0
-    alpha: float = 1.0
-    ramp: float = 0.0
+    beta: float
+    alpha: float
+    ramp: float
+    pose_target: Any
+    length: float
 
     @property
     def flat(self) -> bool:
-        """A multi-point (surface) contact: its pose has 3 coordinates."""
+        """A multi-point (surface) contact: its pose target is a placement."""
         return len(self.point_index) > 1
 
 
 @dataclass
-class PhaseData:
-    """A phase with its closed-form map.
+class Phase:
+    """A contact phase: [start, end] [s], its contacts and its intervals.
 
     Attributes:
-        start, end: [s]; contacts: scenario contact keys.
-        K: (2 n_points, 3) map from the planar D2 = [My, Fx, Fz] to the local
-            forces (t, n) of every robot point (zero rows for inactive points).
-        A: (n_points, 2, 2) local frames (columns t, n in (x, z)) (identity if inactive).
-        active: (n_points,) bool.
-        intervals: indices of the intervals of the phase.
-        W: (3, 2 n_points) wrench [My, Fx, Fz] (moments about the world origin) of
-            the local forces (t, n) applied at the contact targets (zero columns for
-            inactive points): Eq. 9's balance is W·F + D2 = 0, and W·K = −I.
+        stance: the closed-form map of the phase at the nominal β (no ramp).
+        point_index: the motion points (:attr:`Problem.points`) of its stance, in order.
     """
 
     start: float
     end: float
     contacts: tuple[str, ...]
-    K: np.ndarray
-    A: np.ndarray
-    active: np.ndarray
     intervals: np.ndarray
-    W: np.ndarray | None = None
+    point_index: list[int]
+    stance: StanceMap
 
 
 @dataclass
-class Family:
-    """A constraint family: name, kind (bounds / linear / equality / inequality),
-    number of rows, unit, and what it imposes."""
+class Problem:
+    """Everything the transcription needs (inspect :meth:`summary`).
 
-    name: str
-    kind: str
-    rows: int
-    unit: str
-    description: str
+    Attributes:
+        scenario, robot, contact_model, spline: the inputs.
+        edges: (N + 1,) interval edges [s]; interval_phase: (N,) phase of each interval.
+        points: every contact point of the scenario's contacts (trajectory layout).
+        contacts: key -> :class:`Contact`; phases: :class:`Phase` list.
+        interval_stance: (N,) the stance map of each interval (β ramps applied).
+        postures: key -> solved key posture.
+        x0, lbx, ubx: initial guess and bounds (n_ctrl, nq) [m, rad]; fixed: bool mask.
+        torque: the torque evaluator (:class:`repro.dynamics.TorquePolynomials`, or the
+            sampler of ``grid``); pose: the pose evaluator of every contact's kept rows;
+        pose_rows: per pose row its contact key; pose_active: (N, n_pose_rows) rows
+            imposed on each interval; pose_unit: (n_pose_rows,) tolerance multiplier of
+            each row (1 [m], 1 / L [-]);
+        distances: sphere-pair distance evaluator (None without collision rows).
+        cost_torque: the evaluator of the cost ∫‖Γ‖² (the Chebyshev interpolant of Γ,
+            Pinocchio, on the intervals: the same objective for every method).
+        force_phases: the :class:`repro.dynamics.ContactPhase` of every group of
+            intervals with one stance map (what the torque evaluators apply).
+        build_times: seconds per part.
+    """
 
+    scenario: Scenario
+    robot: models.RobotModel
+    contact_model: ContactModel
+    spline: BSpline
+    edges: np.ndarray
+    interval_phase: np.ndarray
+    points: list[RobotPoint]
+    contacts: dict[str, Contact]
+    phases: list[Phase]
+    interval_stance: list[StanceMap]
+    postures: dict[str, Any]
+    x0: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+    fixed: np.ndarray
+    torque: Any
+    pose: Any
+    pose_rows: list[str]
+    pose_active: np.ndarray
+    pose_unit: np.ndarray
+    distances: Any = None
+    cost_torque: Any = None
+    force_phases: list = field(default_factory=list)
+    build_times: dict[str, float] = field(default_factory=dict)
 
-class ProblemSizes:
-    """Sizes and names shared by the planar :class:`Problem` and the 3D
-    :class:`repro.motion.problem3d.Problem3D` (needs ``scenario``, ``robot``,
-    ``spline``, ``edges`` attributes)."""
+    # ------------------------------------------------------------------ sizes
+    @property
+    def method(self) -> str:
+        """The constraint method (``constraints.method``)."""
+        return self.scenario.constraints["method"]
 
     @property
     def n_intervals(self) -> int:
@@ -154,6 +225,7 @@ class ProblemSizes:
 
     @property
     def n_params(self) -> int:
+        """Number of control-point entries n_ctrl · nq."""
         return self.spline.n_ctrl * self.robot.nq
 
     @property
@@ -161,69 +233,33 @@ class ProblemSizes:
         return self.scenario.constraints["order"]
 
     @property
+    def dof(self) -> int:
+        """Free control-point entries (not fixed by the boundary postures)."""
+        return int((~self.fixed).sum())
+
+    @property
     def coordinate_names(self) -> list[str]:
         """Names of the coordinates of q (base first)."""
         return list(self.robot.base_coordinates) + list(self.robot.joint_names)
-
-
-@dataclass
-class Problem(ProblemSizes):
-    """Everything the NLP needs; inspect ``families`` and ``summary()``.
-
-    Attributes:
-        scenario, robot, spline: the inputs.
-        edges: (N + 1,) interval edges [s]; h: interval length [s].
-        interval_phase: (N,) phase index of each interval.
-        points: every contact point of the robot (the padded force layout).
-        contacts: scenario key -> :class:`ContactData`; phases: :class:`PhaseData`.
-        postures: key -> solved :class:`repro.postures.Posture`.
-        x0: initial guess (n_ctrl, nq) [m, rad]; lbx, ubx: bounds (n_ctrl, nq).
-        fixed: (n_ctrl, nq) bool, control points fixed by the boundary conditions.
-        families: constraint families with row counts.
-        nlp: the CasADi transcription (:class:`repro.motion.nlp.Transcription`).
-        dof: free variables; n_equalities; equality_rank (at x0).
-    """
-
-    scenario: Scenario
-    robot: models.RobotModel
-    spline: BSpline
-    edges: np.ndarray
-    h: float
-    interval_phase: np.ndarray
-    points: list[RobotPoint]
-    contacts: dict[str, ContactData]
-    phases: list[PhaseData]
-    postures: dict[str, Any]
-    x0: np.ndarray
-    lbx: np.ndarray
-    ubx: np.ndarray
-    fixed: np.ndarray
-    interval_K: np.ndarray | None = None
-    families: list[Family] = field(default_factory=list)
-    nlp: Any = None
-    dof: int = 0
-    n_equalities: int = 0
-    equality_rank: int = 0
-
-    def summary(self) -> pd.DataFrame:
-        """Table of the constraint families (name, kind, rows, unit, description)."""
-        return pd.DataFrame([f.__dict__ for f in self.families])
-
-    def K_at(self, t, phase) -> np.ndarray:
-        """Closed-form maps (m, 2 n_pts, 3) at times t evaluated with phases ``phase``
-        (the interval's map, β ramps included)."""
-        from repro.motion import weights
-
-        phase = np.asarray(phase, dtype=int)
-        first = np.array([self.phases[p].intervals.min() for p in phase])
-        last = np.array([self.phases[p].intervals.max() for p in phase])
-        return self.interval_K[weights.interval_of(self.edges, t, first, last)]
 
     def phase_at(self, t) -> np.ndarray:
         """Phase index at times t [s] (the phase on the right at a switch; the last at T)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         starts = np.array([p.start for p in self.phases])
         return np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.phases) - 1)
+
+    def summary(self) -> pd.DataFrame:
+        """Sizes of the problem (one row per quantity)."""
+        rows = [("robot", self.robot.name, f"base {self.robot.base}, contact model "
+                 f"{self.contact_model.name}"),
+                ("intervals", self.n_intervals, "-"), ("order", self.order, "-"),
+                ("variables", self.n_params, "control points x nq"),
+                ("free variables", self.dof, "-"),
+                ("torque outputs", getattr(self.torque, "n_out", 0), "n_act + 6 (D2)"),
+                ("pose rows", len(self.pose_rows), "minimal contact coordinates"),
+                ("sphere pairs", 0 if self.distances is None else self.distances.n_pairs,
+                 "-")]
+        return pd.DataFrame(rows, columns=["quantity", "value", "note"])
 
 
 # --------------------------------------------------------------------------- helpers
@@ -237,33 +273,6 @@ def _posture(name: str, robot: str, params: tuple) -> Any:
 def solve_posture(name: str, robot: str, params: dict) -> Any:
     """A key posture (memoised per name, robot and parameters)."""
     return _posture(name, robot, tuple(sorted(params.items())))
-
-
-def _frame_from_normal_2d(normal3: np.ndarray) -> np.ndarray:
-    n = np.array([normal3[0], normal3[2]])
-    n = n / np.linalg.norm(n)
-    return np.column_stack([[n[1], -n[0]], n])
-
-
-def _pose_of(robot: models.RobotModel, q: np.ndarray, frame: str, local: np.ndarray
-             ) -> np.ndarray:
-    M = robot.frame_placement(q, frame)
-    if len(local) > 1:
-        return np.array([M.translation[0], M.translation[2], M.rotation[0, 2]])
-    p = M.rotation @ local[0] + M.translation
-    return np.array([p[0], p[2]])
-
-
-def _pose_from_points(local: np.ndarray, world: np.ndarray) -> np.ndarray:
-    """(x, z, sin θ) of a frame whose points ``local`` (k, 3) sit at ``world`` (k, 3)."""
-    lx, wx = local[:, [0, 2]], world[:, [0, 2]]
-    lc, wc = lx.mean(0), wx.mean(0)
-    H = (lx - lc).T @ (wx - wc)
-    th = np.arctan2(H[0, 1] - H[1, 0], H[0, 0] + H[1, 1])  # planar Kabsch, rotation R_y(θ)
-    # R_y(θ) in (x, z): [[c, s], [-s, c]]
-    R = np.array([[np.cos(th), np.sin(th)], [-np.sin(th), np.cos(th)]])
-    o = wc - R @ lc
-    return np.array([o[0], o[1], np.sin(th)])
 
 
 def make_edges(spline: BSpline, per_span: int) -> np.ndarray:
@@ -286,15 +295,34 @@ def initial_guess(times: np.ndarray, qs: np.ndarray, spline: BSpline) -> np.ndar
     return np.column_stack([np.interp(g, t, Q[:, j]) for j in range(Q.shape[1])])
 
 
-def spline_variables(scenario: Scenario, robot, spline: BSpline, post: dict,
-                     adjust=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _hold_guess(x0: np.ndarray, spline: BSpline, scenario: Scenario, post: dict,
+                fixed: np.ndarray) -> np.ndarray:
+    """Control points acting only inside a phase that starts and ends at the same key
+    posture (e.g. both hands on the table from 1 s to 2 s) hold that posture, so the
+    guess keeps that phase's contacts exactly; the others interpolate linearly."""
+    keys = list(scenario.postures.values())
+    for ph in scenario.phases:
+        a = [p for p in keys if abs(p.time - ph.start) < 1e-9]
+        b = [p for p in keys if abs(p.time - ph.end) < 1e-9]
+        if not a or not b or (a[0].posture, a[0].params) != (b[0].posture, b[0].params):
+            continue
+        t = np.linspace(ph.start, ph.end, 101)[1:-1]
+        act = np.flatnonzero(np.abs(np.asarray(spline.basis(t, 0))).max(axis=0) > 0)
+        q = post[a[0].key].q
+        for c in act:
+            if not fixed[c].any():
+                x0[c] = q
+    return x0
+
+
+def spline_variables(scenario: Scenario, robot, spline: BSpline, post: dict
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Initial guess, bounds and fixed mask of the control points (n_ctrl, nq) [m, rad].
 
-    The guess interpolates the key postures (:func:`initial_guess`); joint position
-    limits bound every control point (convex hull) when ``constraints.position_limits``;
-    the boundary postures fix the first/last control point (three with rest).
-    ``adjust(x0, fixed) -> x0`` may change the free part of the guess before it is
-    clipped to the bounds.
+    The guess interpolates the key postures (:func:`initial_guess`) and holds a posture
+    over a phase bounded by it (:func:`_hold_guess`); joint position limits bound every
+    control point (convex hull) when ``constraints.position_limits``; the boundary
+    postures fix the first/last control point (three with rest).
 
     Raises:
         ScenarioError: a boundary posture outside the joint position limits.
@@ -321,51 +349,23 @@ def spline_variables(scenario: Scenario, robot, spline: BSpline, post: dict,
         for r in rows:
             x0[r] = q
             fixed[r] = True
-    if adjust is not None:
-        x0 = adjust(x0, fixed)
+    x0 = _hold_guess(x0, spline, scenario, post, fixed)
     x0 = np.clip(x0, lbx, ubx)
+    for side in ("start", "end"):
+        if b[side] is not None and not robot.in_limits(post[b[side]].q, 1e-12):
+            raise ScenarioError(f"boundary.{side}: key posture {b[side]!r} violates the "
+                                f"joint position limits")
     lbx = np.where(fixed, x0, lbx)
     ubx = np.where(fixed, x0, ubx)
-    if np.any(lbx > ubx):
-        raise ScenarioError("boundary: a key posture violates the joint position limits")
     return x0, lbx, ubx, fixed
 
 
-# --------------------------------------------------------------------------- build
-def build(scenario: Scenario, check: bool = True) -> Problem:
-    """Resolve a scenario into a :class:`Problem` and its CasADi transcription.
-
-    Args:
-        scenario: a validated :class:`repro.motion.scenario.Scenario`.
-        check: run the equality count / rank check (raises when over-determined).
+def check_switches(scenario: Scenario, edges: np.ndarray) -> None:
+    """Every contact switch is an interval edge.
 
     Raises:
-        ScenarioError: a contact switch not on an interval edge, two active
-            contacts on one robot frame, a degenerate stance.
-        OverdeterminedError: more equality rows than free variables, or a
-            rank-deficient equality Jacobian at the initial guess.
-        InputError: a 3D robot (not transcribed here).
+        ScenarioError: naming the phase and the edge spacing.
     """
-    robot = models.load(scenario.robot)
-    if robot.base != "planar":
-        raise InputError(f"robot: {scenario.robot!r} is 3D; repro.motion transcribes planar "
-                         f"robots (hrp2_2d) only")
-    from repro.contact import Contact2D, closed_form_map_2d, wrench_of_forces_2d
-    from repro.errors import DegenerateContactError
-
-    sc = scenario.spline
-    spline = BSpline(sc["degree"], sc["n_ctrl"], scenario.duration)
-    cons = scenario.constraints
-    if cons["expansion"] != "start":
-        raise ScenarioError("constraints.expansion: the planar transcription "
-                            "(repro.motion.nlp) expands about the interval start only; "
-                            "'mid' exists for 3D robots (method taylor)")
-    if cons["derivative_path"] == "pinocchio":
-        raise ScenarioError("constraints.derivative_path: the planar transcription "
-                            "(repro.motion.nlp) differentiates CasADi jets only; "
-                            "use 'casadi' or 'auto' ('pinocchio' exists for 3D robots)")
-    edges = make_edges(spline, cons["intervals_per_span"])
-    h = float(edges[1] - edges[0])
     tol = 1e-9 * scenario.duration
     for i, ph in enumerate(scenario.phases):
         for side in ("start", "end"):
@@ -373,9 +373,99 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
             if np.min(np.abs(edges - t)) > tol:
                 raise ScenarioError(
                     f"phases[{i}].{side}: contact switch at {t} s is not an interval edge; "
-                    f"edges are every {h:.6g} s (knot spans / intervals_per_span)")
+                    f"edges are every {edges[1] - edges[0]:.6g} s (knot spans / "
+                    f"intervals_per_span)")
 
-    # key postures
+
+def _contact_targets(robot, scenario: Scenario, post: dict):
+    """(points, contacts) of the scenario: world targets and pose targets."""
+    from repro.contact.pose import target_from_points, targets_at
+
+    phys = scenario.physics
+    points: list[RobotPoint] = []
+    contacts: dict[str, Contact] = {}
+    planar = robot.base == "planar"
+    for k, c in scenario.contacts.items():
+        cf = robot.contact(c.frame)
+        local = np.atleast_2d(np.asarray(cf.points, dtype=float))
+        if c.posture is not None:
+            q = post[c.posture].q
+            world = np.asarray(robot.contact_points(q, c.frame), dtype=float)
+            pt, = targets_at(robot, q, [c.frame])
+        else:
+            pts = np.array(c.points, dtype=float)
+            world = (np.column_stack([pts[:, 0], np.zeros(len(pts)), pts[:, 1]])
+                     if pts.shape[1] == 2 else pts)
+            try:
+                pt = target_from_points(robot, c.frame, world)
+            except InputError as exc:
+                raise ScenarioError(f"contacts.{k}.points: {exc}") from None
+        n3 = np.asarray(c.normal, dtype=float)
+        if n3.size == 2:
+            n3 = np.array([n3[0], 0.0, n3[1]])
+        if planar and abs(n3[1]) > 0:
+            raise ScenarioError(f"contacts.{k}.normal: a planar robot's contact normal "
+                                f"lies in the x-z plane")
+        n3 = n3 / np.linalg.norm(n3)
+        idx = []
+        for lp in local:
+            idx.append(len(points))
+            points.append(RobotPoint(c.frame, cf.frame, np.asarray(lp, dtype=float)))
+        contacts[k] = Contact(
+            k, c.frame, idx, world, n3, phys["beta"] if c.beta is None else c.beta,
+            phys["alpha"] if c.alpha is None else c.alpha, c.ramp, pt,
+            float(max(np.linalg.norm(local, axis=1).max(), 1e-3)))
+    return points, contacts
+
+
+def _stance(cm: ContactModel, contacts: dict[str, Contact], keys, mu: float,
+            factors: dict[str, float] | None = None) -> tuple[StanceMap, list[int]]:
+    targets, normals, betas, alphas, names, idx = [], [], [], [], [], []
+    for k in keys:
+        cd = contacts[k]
+        f = 1.0 if factors is None else factors.get(k, 1.0)
+        for j, pi in enumerate(cd.point_index):
+            targets.append(cd.targets[j])
+            normals.append(cd.normal)
+            betas.append(cd.beta * f)
+            alphas.append(cd.alpha)
+            names.append(f"{k}[{j}]")
+            idx.append(pi)
+    return cm.stance(np.array(targets), normals, mu, betas, alphas, names), idx
+
+
+# --------------------------------------------------------------------------- build
+def build(scenario: Scenario) -> Problem:
+    """Resolve a scenario into a :class:`Problem` (any robot base).
+
+    Raises:
+        ScenarioError: a contact switch off the interval edges, an unbalanced key
+            posture, two active contacts on one robot frame, a degenerate stance, a
+            boundary posture outside the joint limits, a feature the robot's contact
+            model cannot have (the message says why).
+    """
+    from repro.contact.pose import PosePolynomials
+    from repro.dynamics import ContactPhase, TorquePolynomials
+    from repro.motion import weights
+
+    times: dict[str, float] = {}
+    t_all = time.perf_counter()
+    robot = models.load(scenario.robot)
+    cm = for_base(robot.base)
+    sc = scenario.spline
+    spline = BSpline(sc["degree"], sc["n_ctrl"], scenario.duration)
+    cons = scenario.constraints
+    method = cons["method"]
+    if cons["expansion"] != "start" and method != "taylor":
+        raise ScenarioError(f"constraints.expansion: {cons['expansion']!r} is offered for "
+                            f"method 'taylor' only (method {method!r}: the Chebyshev "
+                            "interpolant and the samples have no expansion point; "
+                            "taylor_model's margins are about the start)")
+    edges = make_edges(spline, cons["intervals_per_span"])
+    N = len(edges) - 1
+    check_switches(scenario, edges)
+
+    t0 = time.perf_counter()
     post = {k: solve_posture(p.posture, robot.name, p.params)
             for k, p in scenario.postures.items()}
     for k, p in post.items():
@@ -383,176 +473,125 @@ def build(scenario: Scenario, check: bool = True) -> Problem:
             raise ScenarioError(f"postures.{k}: the key posture is not statically balanced "
                                 f"(CoM margin {p.com_margin:.3g} m, force margin "
                                 f"{p.force_margin:.3g} N)")
-
-    # robot points (padded force layout)
-    points: list[RobotPoint] = []
-    frame_points: dict[str, list[int]] = {}
-    for name, cf in robot.contact_frames.items():
-        idx = []
-        for p in np.atleast_2d(cf.points):
-            idx.append(len(points))
-            points.append(RobotPoint(name, cf.frame, np.asarray(p, dtype=float)))
-        frame_points[name] = idx
-
-    contacts: dict[str, ContactData] = {}
-    for k, c in scenario.contacts.items():
-        cf = robot.contact(c.frame)
-        local = np.atleast_2d(cf.points)
-        if c.posture is not None:
-            q = post[c.posture].q
-            world = robot.contact_points(q, c.frame)
-            pose_t = _pose_of(robot, q, cf.frame, local)
-        else:
-            pts2 = np.array(c.points, dtype=float)
-            world = np.column_stack([pts2[:, 0], np.zeros(len(pts2)), pts2[:, 1]])
-            pose_t = (_pose_from_points(local, world) if len(local) > 1
-                      else np.array([world[0, 0], world[0, 2]]))
-        n3 = np.array([c.normal[0], 0.0, c.normal[1]]) if len(c.normal) == 2 \
-            else np.array(c.normal, dtype=float)
-        n3 = n3 / np.linalg.norm(n3)
-        contacts[k] = ContactData(k, c.frame, frame_points[c.frame], world, n3, pose_t,
-                                  float(max(np.linalg.norm(local, axis=1).max(), 1e-3)),
-                                  scenario.physics["beta"] if c.beta is None else c.beta,
-                                  scenario.physics["alpha"] if c.alpha is None else c.alpha,
-                                  c.ramp)
+    times["postures"] = time.perf_counter() - t0
 
     mu = scenario.physics["mu"]
-    n_pts = len(points)
-    interval_phase = np.zeros(len(edges) - 1, dtype=int)
+    points, contacts = _contact_targets(robot, scenario, post)
     mids = 0.5 * (edges[:-1] + edges[1:])
-    phases: list[PhaseData] = []
+    interval_phase = np.full(N, -1)
+    phases: list[Phase] = []
     for i, ph in enumerate(scenario.phases):
         frames = [contacts[k].frame for k in ph.contacts]
         if len(set(frames)) != len(frames):
             raise ScenarioError(f"phases[{i}].contacts: two active contacts use the same "
                                 f"robot frame ({frames})")
-        c2d, idx = [], []
-        A = np.tile(np.eye(2), (n_pts, 1, 1))
-        for k in ph.contacts:
-            cd = contacts[k]
-            R = _frame_from_normal_2d(cd.normal)
-            for j, pi in enumerate(cd.point_index):
-                c2d.append(Contact2D(cd.targets[j, [0, 2]], R, mu, cd.beta, cd.alpha,
-                                     f"{k}[{j}]"))
-                idx.append(pi)
-                A[pi] = R
         try:
-            Kc = closed_form_map_2d(c2d)
+            st, idx = _stance(cm, contacts, ph.contacts, mu)
         except DegenerateContactError as exc:
             raise ScenarioError(f"phases[{i}].contacts: degenerate stance: {exc}") from None
-        K = np.zeros((2 * n_pts, 3))
-        W = np.zeros((3, 2 * n_pts))
-        unit = np.eye(2 * len(idx)).reshape(-1, len(idx), 2)
-        for j, pi in enumerate(idx):
-            K[2 * pi:2 * pi + 2] = Kc[2 * j:2 * j + 2]
-            for c in range(2):
-                W[:, 2 * pi + c] = wrench_of_forces_2d(c2d, unit[2 * j + c])
-        active = np.zeros(n_pts, dtype=bool)
-        active[idx] = True
-        ints = np.flatnonzero((mids > ph.start) & (mids < ph.end))
-        interval_phase[ints] = i
-        phases.append(PhaseData(ph.start, ph.end, ph.contacts, K, A, active, ints, W))
+        ivs = np.flatnonzero((mids > ph.start) & (mids < ph.end))
+        interval_phase[ivs] = i
+        phases.append(Phase(ph.start, ph.end, tuple(ph.contacts), ivs, idx, st))
+    if np.any(interval_phase < 0):
+        raise ScenarioError("phases: every interval must belong to a phase (phases must "
+                            "cover [0, duration])")
 
-    # per-interval closed-form maps (β ramps at the switches, repro.motion.weights)
-    from repro.motion import weights
-
+    # per-interval stance maps (β ramps at the switches, repro.motion.weights)
     facs = weights.interval_factors(edges, [(p.start, p.end, p.contacts) for p in phases],
                                     {k: c.ramp for k, c in contacts.items()})
-    interval_K = np.empty((len(edges) - 1, 2 * n_pts, 3))
-    cache_K: dict = {}
+    interval_stance: list[StanceMap] = []
+    groups: dict[tuple, list[int]] = {}
+    cache: dict[tuple, StanceMap] = {}
     for i, f in enumerate(facs):
-        ph = phases[interval_phase[i]]
-        key = (interval_phase[i], tuple(sorted(f.items())))
-        if key not in cache_K:
-            if all(v == 1.0 for v in f.values()):
-                cache_K[key] = ph.K
-            else:
-                c2d, idx = [], []
-                for k in ph.contacts:
-                    cd = contacts[k]
-                    R = _frame_from_normal_2d(cd.normal)
-                    for j, pi in enumerate(cd.point_index):
-                        c2d.append(Contact2D(cd.targets[j, [0, 2]], R, mu, cd.beta * f[k],
-                                             cd.alpha, f"{k}[{j}]"))
-                        idx.append(pi)
-                Kc = closed_form_map_2d(c2d)
-                Kf = np.zeros((2 * n_pts, 3))
-                for j, pi in enumerate(idx):
-                    Kf[2 * pi:2 * pi + 2] = Kc[2 * j:2 * j + 2]
-                cache_K[key] = Kf
-        interval_K[i] = cache_K[key]
+        p = int(interval_phase[i])
+        key = (p, tuple(sorted(f.items())))
+        if key not in cache:
+            cache[key] = (phases[p].stance if all(v == 1.0 for v in f.values())
+                          else _stance(cm, contacts, phases[p].contacts, mu, f)[0])
+        interval_stance.append(cache[key])
+        groups.setdefault(key, []).append(i)
+    cphases = []
+    for key, ivs in groups.items():
+        ph = phases[key[0]]
+        cphases.append(ContactPhase(points=[robot.contact(contacts[k].frame)
+                                            for k in ph.contacts],
+                                    force_map=cache[key].K_world, intervals=ivs))
 
-    # variables, bounds, initial guess
+    # evaluators
+    t0 = time.perf_counter()
+    order = cons["order"]
+    path, poly = torque_path(method, cons["derivative_path"])
+    if poly == "samples":
+        from repro.dynamics.samples import SampledDynamics
+
+        ts = np.linspace(0.0, scenario.duration, cons["grid_samples"])
+        torque = SampledDynamics(robot, spline, edges, ts, phases=cphases)
+    else:
+        torque = TorquePolynomials(robot, spline, edges, order, path=path, phases=cphases,
+                                   polynomial=poly, expansion=cons["expansion"],
+                                   casadi_parallel=scenario.solver["casadi_parallel"])
+    if (isinstance(torque, TorquePolynomials) and not isinstance(torque, _sampled())
+            and torque.path == "chebyshev"):
+        cost_torque = torque
+    else:
+        cost_torque = TorquePolynomials(robot, spline, edges, order, path="chebyshev",
+                                        phases=cphases)
+    times["torque"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    keys = list(contacts)
+    pose = None
+    pose_rows: list[str] = []
+    unit: list[float] = []
+    row_sel: list[int] = []
+    r0 = 0
+    for k in keys:
+        t = contacts[k].pose_target
+        kept = cm.pose_rows(t.kind)
+        pose_rows += [k] * len(kept)
+        unit += list(cm.pose_scales(t.kind, contacts[k].length))
+        row_sel += [r0 + r for r in kept]
+        r0 += t.n_rows
+    if keys:
+        targets = [contacts[k].pose_target for k in keys]
+        if poly == "samples":
+            from repro.dynamics.samples import SampledKinematics
+
+            pose = SampledKinematics.pose(robot, spline, edges, ts, targets, row_sel)
+        else:
+            pose = PosePolynomials(robot, spline, edges, order, targets, rows=row_sel)
+    pose_active = np.zeros((N, len(pose_rows)), dtype=bool)
+    for p in phases:
+        for r, k in enumerate(pose_rows):
+            if k in p.contacts:
+                pose_active[p.intervals, r] = True
+    times["pose"] = time.perf_counter() - t0
+    dist = None
+    if cons["collision"] != "none" and getattr(robot, "collision_pairs", None):
+        from repro.dynamics.collision import DistancePolynomials
+
+        t0 = time.perf_counter()
+        if poly == "samples":
+            from repro.dynamics.samples import SampledKinematics
+
+            dist = SampledKinematics.distances(robot, spline, edges, ts)
+        else:
+            dist = DistancePolynomials(robot, spline, edges, order)
+        times["collision"] = time.perf_counter() - t0
+
     x0, lbx, ubx, fixed = spline_variables(scenario, robot, spline, post)
-
-    prob = Problem(scenario, robot, spline, edges, h, interval_phase, points, contacts, phases,
-                   post, x0, lbx, ubx, fixed, interval_K=interval_K)
-    from repro.motion import nlp
-
-    prob.nlp = nlp.transcribe(prob)
-    prob.families = prob.nlp.families
-    prob.dof = int((~fixed).sum()) + prob.nlp.n_force
-    if check:
-        check_equalities(prob)
-    return prob
+    times["total"] = time.perf_counter() - t_all
+    return Problem(scenario, robot, cm, spline, edges, interval_phase, points, contacts,
+                   phases, interval_stance, post, x0, lbx, ubx, fixed, torque, pose,
+                   pose_rows, pose_active, np.array(unit), dist, cost_torque, cphases, times)
 
 
-def check_equalities(prob: Problem) -> None:
-    """Equality rows vs degrees of freedom, and the rank of their Jacobian at x0.
+def _sampled():
+    from repro.dynamics.samples import SampledDynamics
 
-    Raises:
-        OverdeterminedError: more equality rows than free variables, or a
-            rank-deficient equality Jacobian (redundant or conflicting rows).
-    """
-    tr = prob.nlp
-    n_eq = int(tr.equality_rows.size)
-    prob.n_equalities = n_eq
-    free = np.concatenate([~prob.fixed.reshape(-1), np.ones(tr.n_force, dtype=bool)])
-    dof = int(free.sum())
-    x0 = tr.full_x(prob.x0)
-    if n_eq == 0:
-        prob.equality_rank = 0
-        return
-    fam = ", ".join(f"{f.name}: {f.rows}" for f in prob.families if f.kind == "equality")
-    n_fixed = int(prob.fixed.sum())
-    if n_eq > dof:
-        forces = f", {tr.n_force} force variables" if tr.n_force else ""
-        raise OverdeterminedError(
-            f"contact equalities: {n_eq} equality rows ({fam}) for {dof} free variables "
-            f"(n_ctrl x nq = {prob.n_params}, {n_fixed} fixed by the boundary "
-            f"postures{forces}): over-determined (IPOPT would stop with "
-            f"Not_Enough_Degrees_Of_Freedom)."
-            f" Impose the contact on minimal coordinates (constraints.contact = 'bernstein' "
-            f"or 'edges', contact_coordinates = 'pose')")
-    J = tr.equality_jacobian(x0)[:, free]
-    # rows that depend on fixed control points only (e.g. a foot's pose at t = 0, fixed
-    # by the start posture): satisfied by the boundary postures -> dropped; violated -> error
-    const = np.linalg.norm(J, axis=1) == 0.0
-    if const.any():
-        g0 = np.asarray(tr.functions["g"](x0)).ravel()[tr.equality_rows]
-        bad = const & (np.abs(g0 - tr.lbg[tr.equality_rows]) > 1e-6)
-        if bad.any():
-            raise OverdeterminedError(
-                f"contact equalities: {int(bad.sum())} rows depend only on control points "
-                f"fixed by the boundary postures and are violated by them: the boundary "
-                f"postures do not put the contacts on their targets")
-        drop = tr.equality_rows[const]
-        tr.lbg[drop], tr.ubg[drop] = -np.inf, np.inf
-        tr.equality_rows = tr.equality_rows[~const]
-        J = J[~const]
-        n_eq = int(tr.equality_rows.size)
-        prob.n_equalities = n_eq
-    s = np.linalg.svd(J, compute_uv=False)
-    rank = int(np.sum(s > 1e-9 * max(s.max(), 1.0)))
-    prob.equality_rank = rank
-    if rank < n_eq:
-        raise OverdeterminedError(
-            f"contact equalities: {n_eq} rows ({fam}) but their Jacobian has rank {rank} at "
-            f"the initial guess ({dof} free variables): {n_eq - rank} redundant rows "
-            f"(e.g. every point of a rigid contact instead of its pose). Use "
-            f"constraints.contact_coordinates = 'pose'")
+    return SampledDynamics
 
 
-__all__ = ["ContactData", "Family", "PhaseData", "Problem", "ProblemSizes", "RobotPoint", "build",
-           "check_equalities", "initial_guess", "make_edges", "solve_posture",
-           "spline_variables"]
+__all__ = ["METHOD_PATHS", "Contact", "Phase", "Problem", "RobotPoint", "build",
+           "check_switches", "initial_guess", "make_edges", "solve_posture",
+           "spline_variables", "torque_path"]

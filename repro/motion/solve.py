@@ -1,0 +1,299 @@
+"""Solve a motion problem: the outer loops around the one IPOPT driver.
+
+``solve(problem)`` runs, for every robot and every constraint method:
+
+1. **continuation** on the drift tolerance (``constraints.drift_continuation``: looser
+   bands first, each warm-starting the next, solved to tol 1e-3 only; a numerical
+   device, not a parameter of the motion);
+2. **exchange method** for the collision rows (``constraints.collision = "exchange"``):
+   the (slot, pair) rows start with those whose smallest coefficient at the initial
+   guess is below ``collision_activation`` [m]; after each solve every pair on every
+   slot is evaluated, rows below the activation distance join the set, and the problem
+   is re-solved (warm start) while a row outside the set is violated, at most
+   ``collision_rounds`` solves (``"all"`` imposes every row from the start);
+3. **margin loop** (``method = "taylor_model"``): the torque rows' limits tightened per
+   interval by rigorous remainder margins (:func:`repro.bounds.certified_margin_loop`)
+   and, when the margins leave no room, by the certificate's proved excess, re-solved
+   until the solution's certificate proves every limit;
+4. **multi-start** (``solver.multistart = k > 0``): k further runs of the chain from the
+   initial guess plus seeded Gaussian noise (``numpy.random.default_rng(seed)``, σ =
+   ``multistart_scale`` [m, rad]) on the free control points; the best successful one is
+   returned and every start recorded.
+
+The returned :class:`repro.motion.ipopt.Solution` is the last run's, with iterations and
+times summed over every run, ``rounds`` a table of the runs, and ``success`` False unless
+the last IPOPT run succeeded, no collision row outside the set is violated and (for
+``taylor_model``) the certificate proved every row.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from repro.errors import ScenarioError, SolverError
+from repro.motion import ipopt
+from repro.motion.problem import Problem
+from repro.motion.transcription import Transcription, slot_transforms
+
+
+def collision_minima(prob: Problem, P: np.ndarray) -> np.ndarray:
+    """(S, n_pairs) smallest coefficient of every sphere-pair distance on every slot at
+    control points P [m] (Bernstein coefficients of the interpolants; samples for grid)."""
+    C = prob.distances.values(P)
+    _, T = slot_transforms(prob)
+    return np.einsum("ikm,ikr->imr", T, C).min(axis=1)
+
+
+class _Chain:
+    """One run of continuation + exchange (+ margin loop) from one start."""
+
+    def __init__(self, prob: Problem, opts: dict[str, Any], log_dir: Path,
+                 show_progress: bool, tag: str = ""):
+        self.prob, self.opts, self.log_dir = prob, opts, log_dir
+        self.show_progress, self.tag = show_progress, tag
+        self.cons = prob.scenario.constraints
+        self.records: list[dict] = []
+        self.sols: list[ipopt.Solution] = []
+        self.cost_ref: float | None = None
+        self.active = None
+        self.drift_stage: float | None = None
+        self.torque_bounds: tuple[np.ndarray, np.ndarray] | None = None
+
+    def transcription(self) -> Transcription:
+        tr = Transcription(self.prob, self.active, self.drift_stage)
+        if self.torque_bounds is not None and "torque" in tr.by_name:
+            tr.by_name["torque"].set_slot_bounds(*self.torque_bounds)
+            tr.refresh_bounds()
+        return tr
+
+    def run(self, tr: Transcription, x: np.ndarray) -> ipopt.Solution:
+        o = self.opts
+        if self.drift_stage is not None:  # an intermediate continuation stage
+            o = {**o, "tol": max(o["tol"], 1e-3), "acceptable_tol": max(o["acceptable_tol"],
+                                                                        1e-2)}
+        n = len(self.sols) + 1
+        log = self.log_dir / f"ipopt{self.tag}_{n:02d}.log"
+        sol = ipopt.solve(tr, x, o, log, self.show_progress, self.cost_ref)
+        self.sols.append(sol)
+        return sol
+
+    def exchange(self, x: np.ndarray) -> tuple[ipopt.Solution, np.ndarray]:
+        prob, cons = self.prob, self.cons
+        mode = cons["collision"]
+        rounds = int(cons["collision_rounds"]) if mode == "exchange" else 1
+        sol = None
+        for _ in range(rounds):
+            tr = self.transcription()
+            sol = self.run(tr, x)
+            x = tr.x_of(sol.P)
+            sl = tr.slices.get("collision", slice(0, 0))
+            rec = {"solve": len(self.sols), "status": sol.status,
+                   "iterations": sol.iterations, "solve_time_s": sol.solve_time,
+                   "cost": sol.cost, "rows": tr.ng, "collision_rows": sl.stop - sl.start,
+                   "drift_stage_m": (tr.drift_tolerance)}
+            if self.active is not None:
+                mins = collision_minima(prob, sol.P)
+                outside = ~self.active & (mins < cons["collision_margin"] - 1e-6)
+                rec["violated_outside_set"] = int(outside.sum())
+                rec["min_distance_m"] = float(mins.min())
+                self.active = self.active | (~self.active
+                                             & (mins < cons["collision_activation"]))
+                self.records.append(rec)
+                if not outside.any():
+                    sol.extras["exchange"] = "converged"
+                    break
+                sol.extras["exchange"] = "rows violated outside the set"
+            else:
+                self.records.append(rec)
+                break
+            if not sol.success:
+                break
+        return sol, x
+
+    def solve(self, x: np.ndarray) -> ipopt.Solution:
+        prob, cons = self.prob, self.cons
+        if prob.distances is not None:
+            mins0 = collision_minima(prob, prob.x0)
+            self.active = ((mins0 < cons["collision_activation"])
+                           if cons["collision"] == "exchange" else np.ones_like(mins0, bool))
+        if self.cost_ref is None:
+            self.cost_ref = max(Transcription(prob, self.active).evaluate(x, False)["cost"],
+                                1e-12)
+        for stage in sorted(cons["drift_continuation"], reverse=True):
+            self.drift_stage = stage
+            _, x = self.exchange(x)
+        self.drift_stage = None
+        if prob.method == "taylor_model":
+            sol = self._margin_loop(x)
+        else:
+            sol, _ = self.exchange(x)
+        return self._totals(sol)
+
+    # ------------------------------------------------------------------ taylor_model
+    def _margin_loop(self, x: np.ndarray) -> ipopt.Solution:
+        """Torque rows tightened by rigorous remainder margins until certified; when the
+        margins leave no room, by the certificate's proved excess (plus 1e-3 of the
+        limit) where an (interval, joint) is not proved (the final certificate decides)."""
+        from repro.bounds import certificate_summary, certified_margin_loop, certify
+        from repro.trajectory import from_solution
+        from repro.verification.verify import torque_function
+
+        prob, cons = self.prob, self.cons
+        tau = np.asarray(prob.robot.torque_limit, dtype=float)
+        state = {"x": x}
+        last: list[ipopt.Solution] = []
+
+        def solve_fn(lower_t, upper_t, previous):
+            self.torque_bounds = (None if lower_t is None
+                                  else (np.asarray(lower_t), np.asarray(upper_t)))
+            sol, state["x"] = self.exchange(state["x"])
+            last.append(sol)
+            if not sol.success:
+                raise SolverError("taylor_model: IPOPT failed inside the margin loop",
+                                  sol.status)
+            return sol
+
+        def quantity(sol):
+            return torque_function(from_solution(prob, sol.P))
+
+        try:
+            res = certified_margin_loop(solve_fn, quantity, prob.edges, -tau, tau,
+                                        order=cons["order"], dim=prob.robot.n_actuated,
+                                        max_rounds=cons["margin_rounds"],
+                                        inflate=cons["margin_inflate"],
+                                        certify_order=cons["certify_order"],
+                                        certify_max_depth=cons["certify_max_depth"])
+        except SolverError:
+            sol = last[-1]
+            sol.extras["margin_loop"] = "solver_failed"
+            sol.success = False
+            sol.status = f"{sol.status}; margin loop solver_failed"
+            return sol
+        status, rounds, cert = res.status, res.rounds, res.certificate
+        if status != "certified" and last and last[-1].success:
+            N = prob.n_intervals
+            lower_t = np.tile(-tau, (N, 1)) if self.torque_bounds is None \
+                else self.torque_bounds[0].copy()
+            upper_t = np.tile(tau, (N, 1)) if self.torque_bounds is None \
+                else self.torque_bounds[1].copy()
+            extra = []
+            for r in range(cons["margin_rounds"]):
+                bad = cert[cert["verdict"] != "proved"]
+                for row in bad.itertuples():
+                    d = cons["margin_inflate"] * max(row.worst_excess, 0.0) + 1e-3 * tau[row.dim]
+                    if row.worst_value >= 0:
+                        upper_t[row.interval, row.dim] -= d
+                    else:
+                        lower_t[row.interval, row.dim] += d
+                try:
+                    sol_r = solve_fn(lower_t, upper_t, last[-1])
+                except SolverError:
+                    status = "solver_failed"
+                    break
+                cert = certify(quantity(sol_r), prob.edges, -tau, tau,
+                               order=cons["certify_order"], max_depth=cons["certify_max_depth"])
+                summ = certificate_summary(cert)
+                extra.append({"round": len(rounds) + r, "fallback": "excess",
+                              **{k: summ[k] for k in ("proved", "violated", "undecided")},
+                              "max_excess": summ["max_excess"]})
+                if summ["status"] == "proved":
+                    status = "certified"
+                    break
+                status = "not_certified"
+            rounds = pd.concat([rounds.assign(fallback="remainder"), pd.DataFrame(extra)],
+                               ignore_index=True)
+        sol = last[-1]
+        sol.extras["margin_loop"] = status
+        sol.extras["margin_rounds"] = rounds
+        sol.extras["margin_max"] = float(max(res.margin_hi.max(), -res.margin_lo.min()))
+        if status != "certified":
+            sol.success = False
+            sol.status = f"{sol.status}; margin loop {status}"
+        return sol
+
+    def _totals(self, sol: ipopt.Solution) -> ipopt.Solution:
+        sols = self.sols
+        sol.rounds = pd.DataFrame(self.records)
+        sol.iterations = int(sum(s.iterations for s in sols))
+        sol.solve_time = float(sum(s.solve_time for s in sols))
+        sol.t_function = float(sum(s.t_function for s in sols))
+        sol.t_linear_algebra = float(sum(s.t_linear_algebra for s in sols))
+        sol.extras["t_construct"] = float(sum(s.extras["t_construct"] for s in sols))
+        sol.extras["t_setup"] = float(sum(s.extras["t_setup"] for s in sols))
+        sol.extras["solves"] = len(sols)
+        sol.extras["cost_ref"] = self.cost_ref
+        sol.extras["statuses"] = [s.status for s in sols]
+        if sol.extras.get("exchange") == "rows violated outside the set":
+            sol.success = False
+            sol.status = f"{sol.status}; exchange method did not converge"
+        return sol
+
+
+def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool = False,
+          seed: int = 0, **overrides: Any) -> ipopt.Solution:
+    """Solve a problem with its scenario's method and solver settings (module docstring).
+
+    Args:
+        prob: from :func:`repro.motion.problem.build`.
+        log_dir: where the IPOPT logs go (default: a temporary directory).
+        show_progress: IPOPT's iteration table on the console.
+        seed: multi-start seed.
+        overrides: solver options overriding the scenario's (same keys).
+
+    Raises:
+        ScenarioError: ``solver.hessian = "exact"`` (the callback transcription has no
+            second derivatives of the whole-body dynamics).
+    """
+    opts = {**prob.scenario.solver, **overrides}
+    if opts["hessian"] == "exact":
+        raise ScenarioError("solver.hessian: 'exact' needs second derivatives of the "
+                            "whole-body dynamics, which the transcription does not have "
+                            "(Pinocchio gives none on the composite base); use "
+                            "'gauss-newton' (with the exact curvature of the kinematic rows) "
+                            "or 'limited-memory'")
+    log_dir = Path(log_dir) if log_dir is not None else Path(tempfile.mkdtemp(
+        prefix="repro_ipopt_"))
+    log_dir.mkdir(parents=True, exist_ok=True)
+    free = ~prob.fixed.reshape(-1)
+    x0 = prob.x0.reshape(-1)[free]
+    chain = _Chain(prob, opts, log_dir, show_progress)
+    sol = chain.solve(x0.copy())
+    k = int(opts["multistart"])
+    if k <= 0:
+        return sol
+    rng = np.random.default_rng(seed)
+    scale = float(opts["multistart_scale"])
+    sols, starts = [sol], [x0.copy()]
+    for s in range(k):
+        xs = x0 + rng.normal(0.0, scale, x0.size)
+        starts.append(xs)
+        ch = _Chain(prob, opts, log_dir, show_progress, tag=f"_start{s + 1:02d}")
+        ch.cost_ref = chain.cost_ref
+        sols.append(ch.solve(xs))
+    costs = [si.cost if si.success else math.nan for si in sols]
+    ok = [c for c in costs if not math.isnan(c)]
+    okw = [i for i, si in enumerate(sols) if si.success]
+    best = min(okw, key=lambda i: sols[i].cost) if okw else 0
+    out = sols[best]
+    out.multistart_costs = costs
+    out.extras["multistart"] = {
+        "seed": int(seed), "scale": scale, "starts": len(sols), "best": int(best),
+        "runs": [{"start": i, "distance": float(np.linalg.norm(st - x0)),
+                  "status": si.status, "success": bool(si.success),
+                  "iterations": int(si.iterations), "cost": float(si.cost)}
+                 for i, (st, si) in enumerate(zip(starts, sols, strict=True))],
+        "cost_spread": float(max(ok) - min(ok)) if ok else math.nan,
+        "cost_std": float(np.std(ok)) if ok else math.nan, "successful": len(ok)}
+    out.extras["multistart_starts"] = np.array(starts)
+    out.solve_time = float(sum(si.solve_time for si in sols))
+    out.extras["t_construct"] = float(sum(si.extras.get("t_construct", 0.0) for si in sols))
+    return out
+
+
+__all__ = ["collision_minima", "solve"]
