@@ -52,6 +52,7 @@ from repro.bounds.arguments import check_order
 from repro.errors import InputError
 
 __all__ = [
+    "bernstein_gram",
     "bernstein_matrix",
     "power_to_bernstein",
     "bernstein_to_power",
@@ -398,3 +399,16 @@ def eq6_residuals(a: Any, value: Any, n_e: int | None = None,
         res = res * (float(dt) ** np.arange(n_e + 1))
     first = res[..., :1] - np.asarray(value)[..., None]
     return np.concatenate([first, res[..., 1:]], axis=-1)
+
+
+def bernstein_gram(order: int, h: float) -> np.ndarray:
+    """Gram matrix ∫_0^h b_i(τ) b_j(τ) dτ of the degree-n Bernstein basis on [0, h] [s]:
+    h·C(n, i)·C(n, j) / ((2n + 1)·C(2n, i + j)) (exact; the cost of a polynomial given by
+    its Bernstein coefficients p is pᵀ G p)."""
+    import math
+
+    n = int(order)
+    i = np.arange(n + 1)
+    Cn = np.array([math.comb(n, k) for k in i], dtype=float)
+    C2 = np.array([[math.comb(2 * n, a + b) for b in i] for a in i], dtype=float)
+    return float(h) * np.outer(Cn, Cn) / ((2 * n + 1) * C2)

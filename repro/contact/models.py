@@ -76,12 +76,15 @@ class ContactModel:
         name: ``"planar"``, ``"spatial"`` or ``"fixed"``.
         wrench_rows: indices of D2 = [Mx, My, Mz, Fx, Fy, Fz] the model keeps.
         components: names of the local force components of one contact point.
+        component_columns: the columns of a contact frame (t1, t2, n) that are the
+            directions of those components in the world.
         cone: one line saying which cone the rows impose.
     """
 
     name: str = ""
     wrench_rows: tuple[int, ...] = ()
     components: tuple[str, ...] = ()
+    component_columns: tuple[int, ...] = ()
     cone: str = ""
 
     @property
@@ -131,6 +134,7 @@ class PlanarContacts(ContactModel):
     name = "planar"
     wrench_rows = (1, 3, 5)
     components = ("t", "n")
+    component_columns = (0, 2)
     cone = "exact planar Coulomb cone μF_n ∓ F_t >= 0"
 
     def stance(self, targets, normal, mu, beta, alpha, names) -> StanceMap:
@@ -186,6 +190,7 @@ class SpatialContacts(ContactModel):
     name = "spatial"
     wrench_rows = (0, 1, 2, 3, 4, 5)
     components = ("t1", "t2", "n")
+    component_columns = (0, 1, 2)
 
     def __init__(self, facets: int = 4):
         self.facets = int(facets)

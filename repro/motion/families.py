@@ -61,6 +61,10 @@ class Evaluation:
             their blocks (S, k, n_act + 6, degree + 1, nq) [N·m, N per unit].
         pose, pose_blocks: (S, k, n_pose) and (S, k, n_support, degree + 1).
         dist, dist_blocks: the same for the sphere-pair distances (or None).
+        forces: (N, n + 1, k_max, c) Bernstein coefficients of the force variables [N]
+            (``qp_forces``); forced_gamma (N, k_g, n_act), forced_wrench (N, n + 1, 6) and
+            forced_blocks (window blocks of both, force blocks of Γ) of
+            :class:`repro.dynamics.forced.ForcedTorquePolynomials`.
     """
 
     P: np.ndarray
@@ -71,6 +75,10 @@ class Evaluation:
     pose_blocks: np.ndarray | None = None
     dist: np.ndarray | None = None
     dist_blocks: np.ndarray | None = None
+    forces: np.ndarray | None = None
+    forced_gamma: np.ndarray | None = None
+    forced_wrench: np.ndarray | None = None
+    forced_blocks: tuple | None = None
     extras: dict[str, Any] = field(default_factory=dict)
 
 
@@ -398,5 +406,304 @@ class CollisionRows(_KinematicRows):
         return self._jacobian(ev.dist_blocks)
 
 
-__all__ = ["CollisionRows", "DriftRows", "Evaluation", "ForceRows", "RowFamily", "TorqueRows",
-           "VelocityRows"]
+
+
+# --------------------------------------------------------------------------- qp_forces
+class ForceLayout:
+    """The force variables of ``constraints.forces = "qp_forces"``: per interval i, per
+    Bernstein index j, per contact point p of the interval's stance and per local
+    component c, one variable = the Bernstein coefficient / (m g) of that force polynomial.
+
+    Attributes:
+        index: (N, n + 1, k_max, c) variable index (into the force block of x), -1 where
+            the interval has fewer points.
+        n: number of force variables; scale: m g [N].
+    """
+
+    def __init__(self, prob):
+        fp = prob.forced
+        N, n1 = prob.n_intervals, prob.order + 1
+        k_max, c = max(fp.k_max, 1), fp.n_comp
+        self.index = np.full((N, n1, k_max, c), -1)
+        cnt = 0
+        for i in range(N):
+            k = int(fp.n_points[i])
+            m = n1 * k * c
+            self.index[i, :, :k, :] = (cnt + np.arange(m)).reshape(n1, k, c)
+            cnt += m
+        self.n = cnt
+        self.scale = prob.robot.total_mass * GRAVITY
+
+    def forces(self, xf: np.ndarray) -> np.ndarray:
+        """(N, n + 1, k_max, c) Bernstein coefficients [N] of the force variables."""
+        F = np.zeros(self.index.shape)
+        sel = self.index >= 0
+        F[sel] = np.asarray(xf, dtype=float)[self.index[sel]] * self.scale
+        return F
+
+    def variables(self, F: np.ndarray) -> np.ndarray:
+        """The force variables of Bernstein coefficients F (N, n + 1, k_max, c) [N]."""
+        xf = np.zeros(self.n)
+        sel = self.index >= 0
+        xf[self.index[sel]] = np.asarray(F, dtype=float)[sel] / self.scale
+        return xf
+
+
+class ForcedTorqueRows(RowFamily):
+    """|Γ_j| <= Γ_max,j on the Bernstein coefficients of Γ with the force polynomials as
+    variables (degree 2n with the exact product for ``taylor``, n for ``taylor_model``),
+    rows / Γ_max; its Jacobian has the window's control points and the interval's force
+    variables."""
+
+    name = "torque"
+    unit = "N·m"
+
+    def __init__(self, prob, layout: ForceLayout, n_params: int):
+        super().__init__()
+        from repro.bounds.bernstein import conversion_matrix
+
+        fp = prob.forced
+        robot = prob.robot
+        N, kg, na = fp.n_intervals, fp.k_gamma, fp.n_act
+        d1, nq, n1, km, c = fp.degree + 1, fp.nq, fp.order + 1, max(fp.k_max, 1), fp.n_comp
+        self.T = conversion_matrix(kg - 1, np.diff(prob.edges))  # (N, kg, kg)
+        self.S, self.m, self.na = N, kg, na
+        self.tau = np.asarray(robot.torque_limit, dtype=float)
+        first = np.asarray(fp.first_ctrl)
+        i_, m_, r_, c_, j_ = np.meshgrid(np.arange(N), np.arange(kg), np.arange(na),
+                                         np.arange(d1), np.arange(nq), indexing="ij")
+        rows_p = ((i_ * kg + m_) * na + r_).ravel()
+        cols_p = ((first[i_] + c_) * nq + j_).ravel()
+        i2, m2, r2, b2, p2, c2 = np.meshgrid(np.arange(N), np.arange(kg), np.arange(na),
+                                             np.arange(n1), np.arange(km), np.arange(c),
+                                             indexing="ij")
+        vidx = layout.index[i2, b2, p2, c2]
+        self._fkeep = np.flatnonzero(vidx.ravel() >= 0)
+        rows_f = ((i2 * kg + m2) * na + r2).ravel()[self._fkeep]
+        cols_f = n_params + vidx.ravel()[self._fkeep]
+        self._rows = np.concatenate([rows_p, rows_f])
+        self._cols = np.concatenate([cols_p, cols_f])
+        self.lower = np.tile(-self.tau, (N, 1))
+        self.upper = np.tile(self.tau, (N, 1))
+        self._update_bounds()
+        self.names = list(robot.joint_names)
+        self.scale_f = layout.scale
+        self.description = (f"Bernstein coefficients of the degree-{kg - 1} polynomials of Γ_j "
+                            f"with the force polynomials as variables / Γ_max,j")
+
+    _update_bounds = TorqueRows._update_bounds
+    set_slot_bounds = TorqueRows.set_slot_bounds
+    labels = TorqueRows.labels
+
+    def pattern(self):
+        return self._rows, self._cols
+
+    def rows_of(self, ev) -> np.ndarray:
+        return np.einsum("ikm,ikr->imr", self.T, ev.forced_gamma)
+
+    def values(self, ev):
+        return (self.rows_of(ev) / self.tau).ravel()
+
+    def jacobian(self, ev):
+        BPg, BF = ev.forced_blocks[0], ev.forced_blocks[2]
+        jp = np.einsum("ikm,ikrcj->imrcj", self.T, BPg) / self.tau[None, None, :, None, None]
+        jf = np.einsum("ikm,ikrbpc->imrbpc", self.T, BF) / self.tau[
+            None, None, :, None, None, None] * self.scale_f
+        return np.concatenate([jp.ravel(), jf.ravel()[self._fkeep]])
+
+
+class BalanceRows(RowFamily):
+    """Newton–Euler balance of the floating base, Eq. 9's constraint Σ_i wrench(F_i) + D2
+    = 0, on the n + 1 Bernstein coefficients of the order-n polynomials of every interval
+    (equalities, / (m g)): Bern(D2[wrench_rows]) + W · Bern(F) = 0 with W the reduced
+    wrench of the local forces at the contact targets (the geometry of the closed form)."""
+
+    name = "balance"
+    unit = "N, N·m"
+    kind = "equality"
+
+    def __init__(self, prob, layout: ForceLayout, n_params: int):
+        super().__init__()
+        from repro.bounds.bernstein import conversion_matrix
+
+        fp = prob.forced
+        cm = prob.contact_model
+        N, n1, d1, nq, c = fp.n_intervals, fp.order + 1, fp.degree + 1, fp.nq, fp.n_comp
+        self.T = conversion_matrix(fp.order, np.diff(prob.edges))
+        self.wrows = list(cm.wrench_rows)
+        nw = len(self.wrows)
+        self.mg = layout.scale
+        self.W = [prob.interval_stance[i].W for i in range(N)]  # (nw, c k)
+        first = np.asarray(fp.first_ctrl)
+        i_, m_, w_, c_, j_ = np.meshgrid(np.arange(N), np.arange(n1), np.arange(nw),
+                                         np.arange(d1), np.arange(nq), indexing="ij")
+        rows = [((i_ * n1 + m_) * nw + w_).ravel()]
+        cols = [((first[i_] + c_) * nq + j_).ravel()]
+        fr, fc, fv = [], [], []
+        for i in range(N):
+            k = int(fp.n_points[i])
+            for m in range(n1):
+                for w in range(nw):
+                    for p in range(k):
+                        for cc in range(c):
+                            val = self.W[i][w, p * c + cc]
+                            fr.append((i * n1 + m) * nw + w)
+                            fc.append(n_params + layout.index[i, m, p, cc])
+                            fv.append(val)
+        self._fvals = np.array(fv) * 1.0  # W entries (times mg / mg)
+        self._rows = np.concatenate(rows + [np.array(fr, dtype=int)])
+        self._cols = np.concatenate(cols + [np.array(fc, dtype=int)])
+        self.N, self.n1, self.nw = N, n1, nw
+        self.layout = layout
+        n = N * n1 * nw
+        self.lb, self.ub = np.zeros(n), np.zeros(n)
+        self.names = [["Mx", "My", "Mz", "Fx", "Fy", "Fz"][r] for r in self.wrows]
+        self.description = ("D2 + Σ wrench(F) = 0 on the Bernstein coefficients of the "
+                            "order-n polynomials of every interval / (m g)")
+
+    def pattern(self):
+        return self._rows, self._cols
+
+    def values(self, ev):
+        d2b = np.einsum("ikm,ikr->imr", self.T, ev.forced_wrench[..., self.wrows])
+        F = ev.forces  # (N, n1, k_max, c)
+        out = np.empty((self.N, self.n1, self.nw))
+        for i in range(self.N):
+            Wi = self.W[i]
+            k = Wi.shape[1] // F.shape[-1]
+            out[i] = d2b[i] + F[i, :, :k, :].reshape(self.n1, -1) @ Wi.T
+        return (out / self.mg).ravel()
+
+    def jacobian(self, ev):
+        BPw = ev.forced_blocks[1][:, :, self.wrows]  # (N, n1 k, nw, d1, nq)
+        jp = np.einsum("ikm,ikrcj->imrcj", self.T, BPw) / self.mg
+        return np.concatenate([jp.ravel(), self._fvals])
+
+    def labels(self):
+        r = np.arange(self.n_rows)
+        return {"slot": r // (self.n1 * self.nw),
+                "output": np.array(self.names, dtype=object)[r % self.nw],
+                "coefficient": (r // self.nw) % self.n1}
+
+
+class ForceVariableRows(RowFamily):
+    """The contact model's cone rows and F_n >= fmin on the force variables themselves
+    (linear, / (m g)): a force polynomial whose Bernstein coefficients are in the convex
+    cone stays in it on the whole interval (sound, continuous)."""
+
+    name = "force"
+    unit = "N"
+    kind = "linear"
+
+    def __init__(self, prob, layout: ForceLayout, n_params: int):
+        super().__init__()
+        fp = prob.forced
+        cm = prob.contact_model
+        mu, fmin = prob.scenario.physics["mu"], prob.scenario.physics["fmin"]
+        N, n1, c = fp.n_intervals, fp.order + 1, fp.n_comp
+        rows, cols, vals, lbs, slot, out_names, coef = [], [], [], [], [], [], []
+        r0 = 0
+        for i in range(N):
+            st = prob.interval_stance[i]
+            k = int(fp.n_points[i])
+            A, lb = cm.cone_rows_on_forces(k, mu, fmin)
+            rr, cc = np.nonzero(A)
+            per = A.shape[0] // k
+            for m in range(n1):
+                idx = layout.index[i, m, :k, :].reshape(-1)
+                rows.append(r0 + rr)
+                cols.append(n_params + idx[cc])
+                vals.append(A[rr, cc])
+                lbs.append(lb / layout.scale)
+                slot += [i] * A.shape[0]
+                out_names += [st.contacts[a // per].name for a in range(A.shape[0])]
+                coef += [m] * A.shape[0]
+                r0 += A.shape[0]
+        self._rows = np.concatenate(rows) if rows else np.zeros(0, int)
+        self._cols = np.concatenate(cols) if cols else np.zeros(0, int)
+        self._vals = np.concatenate(vals) if vals else np.zeros(0)
+        self.lb = np.concatenate(lbs) if lbs else np.zeros(0)
+        self.ub = np.full(self.lb.size, np.inf)
+        A = np.zeros((r0, n_params + layout.n))
+        A[self._rows, self._cols] = self._vals
+        self._A = A[:, n_params:]
+        self._labels = {"slot": np.array(slot, dtype=int),
+                        "output": np.array(out_names, dtype=object),
+                        "coefficient": np.array(coef, dtype=int)}
+        self.description = (f"{cm.cone} and F_n >= fmin = {fmin:g} N on the Bernstein "
+                            "coefficients of the force polynomials (variables) / (m g)")
+
+    def pattern(self):
+        return self._rows, self._cols
+
+    def values(self, ev):
+        return self._A @ ev.extras["xf"]
+
+    def jacobian(self, ev):
+        return self._vals
+
+    def labels(self):
+        return self._labels
+
+
+
+
+class EdgeContactRows(_KinematicRows):
+    """``constraints.contact = "edges"``: every active contact's pose residual rows = 0 at
+    every interval edge of its phases (equalities on the exact residual values there,
+    Pinocchio; rows in units of ε: value 1 = the drift tolerance)."""
+
+    name = "contact_edges"
+    unit = "m / ε"
+    kind = "equality"
+
+    def __init__(self, prob, sampler, active: np.ndarray, eps: float):
+        super().__init__()
+        scale = 1.0 / (float(eps) * prob.pose_unit)
+        S = active.shape[0]
+        self._setup(sampler, active, np.ones((S, 1, 1)), list(prob.pose_rows), scale,
+                    prob.nq, prob.spline.degree + 1)
+        self.lb = np.zeros(self._n)
+        self.ub = np.zeros(self._n)
+        self.description = "contact minimal coordinates = target at every interval edge of " \
+                           "their phases (exact values)"
+
+    def values(self, ev):
+        return self._values(ev.extras["edge_pose"])
+
+    def jacobian(self, ev):
+        return self._jacobian(ev.extras["edge_pose_blocks"])
+
+
+class Eq6Rows(_KinematicRows):
+    """``constraints.contact = "eq6"``: the paper's Eq. 6 literally — on every interval of
+    a contact's phases the polynomial of each pose residual row has a_0 = target (residual
+    0) and a_k = 0 for k = 1..n (equalities on the power coefficients, rows in units of ε
+    / s^k).  Over-determined by construction: the build's count check refuses it with the
+    numbers (kept to show why the paper's Eq. 6 cannot be imposed as written)."""
+
+    name = "contact_eq6"
+    unit = "m / ε"
+    kind = "equality"
+
+    def __init__(self, prob, active: np.ndarray, eps: float):
+        super().__init__()
+        k = prob.order + 1
+        S = active.shape[0]
+        scale = 1.0 / (float(eps) * prob.pose_unit)
+        self._setup(prob.pose, active, np.tile(np.eye(k), (S, 1, 1)), list(prob.pose_rows),
+                    scale, prob.nq, prob.spline.degree + 1)
+        self.lb = np.zeros(self._n)
+        self.ub = np.zeros(self._n)
+        self.description = "Eq. 6 literally: a_0 = target, a_k = 0 (k = 1..n) on every interval"
+
+    def values(self, ev):
+        return self._values(ev.pose)
+
+    def jacobian(self, ev):
+        return self._jacobian(ev.pose_blocks)
+
+
+__all__ = ["BalanceRows", "CollisionRows", "DriftRows", "EdgeContactRows", "Eq6Rows", "Evaluation",
+           "ForceLayout", "ForceRows", "ForceVariableRows", "ForcedTorqueRows", "RowFamily",
+           "TorqueRows", "VelocityRows"]

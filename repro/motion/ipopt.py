@@ -26,6 +26,7 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from repro.errors import SolverError
 
@@ -267,7 +268,12 @@ def solve(tr, x0: np.ndarray, opts: dict[str, Any], log: Path | None = None,
     solver = ca.nlpsol("motion", "ipopt", {"x": X, "f": cbs["f"](X), "g": cbs["g"](X)}, o)
     t_construct = time.perf_counter() - tc
     t0 = time.perf_counter()
-    res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=tr.lbg, ubg=tr.ubg)
+    # numpy's BLAS on one thread while IPOPT runs: the evaluations' small dense products
+    # gain nothing from threads, and two BLAS threads competing with MUMPS on a busy
+    # 2-core machine made them 10-700x slower (measured: the Gauss-Newton blocks of the
+    # quick hrp2 problem 1.26 s -> 0.05 s per evaluation); also makes the sums deterministic
+    with threadpool_limits(limits=int(opts.get("blas_threads", 1)), user_api="blas"):
+        res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=tr.lbg, ubg=tr.ubg)
     wall = time.perf_counter() - t0
     st = solver.stats()
     xs = np.asarray(res["x"]).ravel()
@@ -278,6 +284,10 @@ def solve(tr, x0: np.ndarray, opts: dict[str, Any], log: Path | None = None,
     t_fun = timing.get("function_evaluations", oracle.t["values"] + oracle.t["jacobian"])
     t_ipopt = timing.get("overall", wall)
     v = tr.evaluate(xs, False)
+    extras_qp = {}
+    if tr.qp:
+        extras_qp = {"forces": tr.forces_by_point(tr.forces_of(xs)),
+                     "force_regularization": v.get("force_regularization", 0.0)}
     return Solution(status, cls, cls != "failed", tr.P_of(xs), v["cost"],
                     int(st.get("iter_count", -1)), wall, t_fun, max(t_ipopt - t_fun, 0.0),
                     tr.violations(v["g"]), str(log),
@@ -286,7 +296,8 @@ def solve(tr, x0: np.ndarray, opts: dict[str, Any], log: Path | None = None,
                             "t_setup": max(wall - timing.get("overall_wall", t_ipopt), 0.0),
                             "t_construct": t_construct, "oracle_time": dict(oracle.t),
                             "oracle_calls": dict(oracle.n), "n_rows": tr.ng,
-                            "nnz_jacobian": tr.nnz, "cost_ref": cost_ref})
+                            "nnz_jacobian": tr.nnz, "cost_ref": cost_ref,
+                            "families": tr.summary(), **extras_qp})
 
 
 __all__ = ["STATUS_CLASS", "Oracle", "Solution", "callbacks", "ipopt_options", "parse_timing",

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from repro import trajectory
-from repro.motion import nlp, problem
+from repro.motion import ipopt, problem, solve
 from repro.motion.scenario import Scenario
 from repro.verification import dynamic as report
 from repro.verification import verify
@@ -38,8 +38,8 @@ class MotionResult:
     """
 
     scenario: Scenario
-    problem: Any  # problem.Problem (planar) or problem3d.Problem3D
-    solution: nlp.Solution
+    problem: problem.Problem
+    solution: ipopt.Solution
     trajectory: trajectory.Trajectory
     verification: verify.Verification
     dynamic: dict[str, Any]
@@ -56,13 +56,11 @@ class MotionResult:
         """One tidy row for the comparison tables."""
         sc, s, v = self.scenario, self.solution, self.verification
         c = sc.constraints
-        params = {"taylor": f"order={c['order']},intervals={self.problem.n_intervals}",
-                  "taylor_model": f"order={c['order']},intervals={self.problem.n_intervals}",
-                  "chebyshev": f"order={c['order']},intervals={self.problem.n_intervals}",
-                  "grid": f"samples={c['grid_samples']}"}[c["method"]]
-        if c["method"] == "grid" and hasattr(self.problem, "pose"):  # 3D: the interval nodes
-            params = (f"nodes={c['order'] + 1} per interval,intervals="
-                      f"{self.problem.n_intervals}")
+        if c["method"] == "grid":
+            params = f"samples={c['grid_samples']}"
+        else:
+            params = (f"order={c['order']},intervals={self.problem.n_intervals}"
+                      + (",expansion=mid" if c["expansion"] == "mid" else ""))
         vd = v.to_dict()
         qp = self.extras.get("qp_forces")
         qd = qp.to_dict() if qp is not None else {}
@@ -72,9 +70,9 @@ class MotionResult:
             "scenario": sc.name, "constraint_method": c["method"], "parameters": params,
             "forces": c["forces"],
             "n_ctrl": sc.spline["n_ctrl"], "n_variables": self.problem.n_params,
-            "n_constraints": int(s.extras["n_rows"]) if "n_rows" in s.extras
-            else int(self.problem.nlp.lbg.size),
-            "status": s.status, "success": s.success, "solve_time_s": s.solve_time,
+            "n_constraints": int(s.extras.get("n_rows", -1)),
+            "status": s.status, "status_class": s.status_class, "success": s.success,
+            "solve_time_s": s.solve_time,
             "iterations": s.iterations, "t_function_s": s.t_function,
             "t_linear_algebra_s": s.t_linear_algebra,
             "t_setup_s": s.extras.get("t_setup", float("nan")),
@@ -141,25 +139,16 @@ def run_scenario(sc: Scenario, out_dir: str | Path | None = None, show_progress:
         seed: multi-start seed.
         certificate: run the rigorous certificate in the verification.
     """
-    from repro import models
-
     t0 = time.perf_counter()
     log_dir = None if out_dir is None else Path(out_dir) / "ipopt"
-    if models.load(sc.robot).base == "spatial":
-        from repro.motion import nlp3d, problem3d
-
-        pb = problem3d.build3d(sc)
-        bt = time.perf_counter() - t0
-        sol = nlp3d.solve3d(pb, log_dir=log_dir, show_progress=show_progress)
-    else:
-        pb = problem.build(sc)
-        bt = time.perf_counter() - t0
-        sol = nlp.solve(pb, log_dir=log_dir, show_progress=show_progress, seed=seed)
-    info = {"status": sol.status, "success": sol.success, "iterations": sol.iterations,
-            "solve_time_s": sol.solve_time, "cost": sol.cost}
+    pb = problem.build(sc)
+    bt = time.perf_counter() - t0
+    sol = solve.solve(pb, log_dir=log_dir, show_progress=show_progress, seed=seed)
+    info = {"status": sol.status, "status_class": sol.status_class, "success": sol.success,
+            "iterations": sol.iterations, "solve_time_s": sol.solve_time, "cost": sol.cost}
     tr = trajectory.from_solution(pb, sol.P, info)
     fp = None
-    if getattr(getattr(pb, "nlp", None), "n_force", 0):  # qp_forces (planar)
+    if sc.constraints["forces"] == "qp_forces":
         from repro.motion import qp_forces
 
         fp = qp_forces.from_solution(pb, sol)

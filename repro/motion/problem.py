@@ -181,6 +181,11 @@ class Problem:
             Pinocchio, on the intervals: the same objective for every method).
         force_phases: the :class:`repro.dynamics.ContactPhase` of every group of
             intervals with one stance map (what the torque evaluators apply).
+        forced: with ``constraints.forces = "qp_forces"``, the
+            :class:`repro.dynamics.forced.ForcedTorquePolynomials` of Γ with the force
+            polynomials as inputs (also ``torque`` and ``cost_torque`` then).
+        edge_pose, edge_active: with ``constraints.contact = "edges"``, the pose residual
+            rows sampled at the interval edges and which are imposed at each edge.
         build_times: seconds per part.
     """
 
@@ -207,6 +212,9 @@ class Problem:
     distances: Any = None
     cost_torque: Any = None
     force_phases: list = field(default_factory=list)
+    forced: Any = None
+    edge_pose: Any = None
+    edge_active: np.ndarray | None = None
     build_times: dict[str, float] = field(default_factory=dict)
 
     # ------------------------------------------------------------------ sizes
@@ -521,7 +529,12 @@ def build(scenario: Scenario) -> Problem:
     t0 = time.perf_counter()
     order = cons["order"]
     path, poly = torque_path(method, cons["derivative_path"])
-    if poly == "samples":
+    forced = None
+    if cons["forces"] == "qp_forces":
+        forced = _forced_evaluator(robot, cm, spline, edges, order, phases, contacts, method,
+                                   cons["derivative_path"])
+        torque = cost_torque = forced
+    elif poly == "samples":
         from repro.dynamics.samples import SampledDynamics
 
         ts = np.linspace(0.0, scenario.duration, cons["grid_samples"])
@@ -530,7 +543,9 @@ def build(scenario: Scenario) -> Problem:
         torque = TorquePolynomials(robot, spline, edges, order, path=path, phases=cphases,
                                    polynomial=poly, expansion=cons["expansion"],
                                    casadi_parallel=scenario.solver["casadi_parallel"])
-    if (isinstance(torque, TorquePolynomials) and not isinstance(torque, _sampled())
+    if forced is not None:
+        pass
+    elif (isinstance(torque, TorquePolynomials) and not isinstance(torque, _sampled())
             and torque.path == "chebyshev"):
         cost_torque = torque
     else:
@@ -540,20 +555,25 @@ def build(scenario: Scenario) -> Problem:
 
     t0 = time.perf_counter()
     keys = list(contacts)
-    pose = None
+    pose = edge_pose = None
     pose_rows: list[str] = []
     unit: list[float] = []
     row_sel: list[int] = []
+    targets = []
     r0 = 0
     for k in keys:
-        t = contacts[k].pose_target
-        kept = cm.pose_rows(t.kind)
-        pose_rows += [k] * len(kept)
-        unit += list(cm.pose_scales(t.kind, contacts[k].length))
-        row_sel += [r0 + r for r in kept]
-        r0 += t.n_rows
+        for t in _pose_targets(robot, contacts[k], cons["contact_coordinates"]):
+            kept = cm.pose_rows(t.kind)
+            pose_rows += [k] * len(kept)
+            unit += list(cm.pose_scales(t.kind, contacts[k].length))
+            row_sel += [r0 + r for r in kept]
+            r0 += t.n_rows
+            targets.append(t)
     if keys:
-        targets = [contacts[k].pose_target for k in keys]
+        if cons["contact"] == "edges":
+            from repro.dynamics.samples import SampledKinematics
+
+            edge_pose = SampledKinematics.pose(robot, spline, edges, edges, targets, row_sel)
         if poly == "samples":
             from repro.dynamics.samples import SampledKinematics
 
@@ -561,10 +581,13 @@ def build(scenario: Scenario) -> Problem:
         else:
             pose = PosePolynomials(robot, spline, edges, order, targets, rows=row_sel)
     pose_active = np.zeros((N, len(pose_rows)), dtype=bool)
+    edge_active = np.zeros((N + 1, len(pose_rows)), dtype=bool)
     for p in phases:
+        on_edge = (edges >= p.start - 1e-12) & (edges <= p.end + 1e-12)
         for r, k in enumerate(pose_rows):
             if k in p.contacts:
                 pose_active[p.intervals, r] = True
+                edge_active[on_edge, r] = True
     times["pose"] = time.perf_counter() - t0
     dist = None
     if cons["collision"] != "none" and getattr(robot, "collision_pairs", None):
@@ -583,7 +606,50 @@ def build(scenario: Scenario) -> Problem:
     times["total"] = time.perf_counter() - t_all
     return Problem(scenario, robot, cm, spline, edges, interval_phase, points, contacts,
                    phases, interval_stance, post, x0, lbx, ubx, fixed, torque, pose,
-                   pose_rows, pose_active, np.array(unit), dist, cost_torque, cphases, times)
+                   pose_rows, pose_active, np.array(unit), dist, cost_torque, cphases, forced,
+                   edge_pose, edge_active, times)
+
+
+def _pose_targets(robot, contact: Contact, coordinates: str) -> list:
+    """The pose targets of a contact: its minimal coordinates (``"pose"``: one placement
+    or point target), or every contact point as a point target (``"points"``: redundant
+    for a rigid multi-point contact, which the equality rank check reports)."""
+    from repro.contact.pose import PoseTarget
+
+    if coordinates == "pose" or not contact.flat:
+        return [contact.pose_target]
+    cf = robot.contact(contact.frame)
+    return [PoseTarget(contact.frame, cf.frame, "point", tuple(float(x) for x in tg), None,
+                       tuple(float(x) for x in lp))
+            for lp, tg in zip(np.atleast_2d(cf.points), contact.targets, strict=True)]
+
+
+def _forced_evaluator(robot, cm: ContactModel, spline, edges, order, phases, contacts,
+                      method: str, derivative_path: str):
+    """The Γ evaluator with the contact forces as inputs (``qp_forces``).
+
+    Raises:
+        ScenarioError: a method or derivative path without a force input (why), a robot
+            without a floating base.
+    """
+    from repro.dynamics.forced import ForcedPhase, ForcedTorquePolynomials
+
+    if method not in ("taylor", "taylor_model"):
+        raise ScenarioError(
+            f"constraints.forces: 'qp_forces' (force polynomials per interval as variables) "
+            f"is transcribed with the Taylor polynomials of Γ (method = 'taylor' or "
+            f"'taylor_model'), whose CasADi graph takes the forces as inputs; method "
+            f"{method!r} has none")
+    if derivative_path == "pinocchio":
+        raise ScenarioError("constraints.derivative_path: 'qp_forces' differentiates the "
+                            "CasADi Taylor jets; 'pinocchio' has no force input")
+    if cm.n_wrench == 0:
+        raise ScenarioError("constraints.forces: a fixed-base robot has no contact forces")
+    cols = list(cm.component_columns)
+    fph = [ForcedPhase([robot.contact(contacts[k].frame) for k in ph.contacts],
+                       ph.stance.rotations[:, :, cols], ph.intervals) for ph in phases]
+    return ForcedTorquePolynomials(robot, spline, edges, order, fph, cm.n_components,
+                                   full_product=(method == "taylor"))
 
 
 def _sampled():

@@ -186,10 +186,14 @@ def load(path: str | Path) -> ForcePolynomials:
 
 
 def from_solution(prob, sol) -> ForcePolynomials:
-    """The force polynomials of a ``qp_forces`` solve (``sol.extras["forces"]``)."""
+    """The force polynomials of a ``qp_forces`` solve (``sol.extras["forces"]``: (N, n + 1,
+    n_points, c) Bernstein coefficients over the problem's contact points)."""
     if "forces" not in sol.extras:
         raise InputError("sol: not a qp_forces solution (no force variables)")
-    act = np.stack([prob.phases[k].active for k in prob.interval_phase])
+    N, npt = prob.n_intervals, len(prob.points)
+    act = np.zeros((N, npt), dtype=bool)
+    for i in range(N):
+        act[i, prob.phases[prob.interval_phase[i]].point_index] = True
     pts = [{"contact_frame": p.contact_frame, "frame": p.frame, "local": p.local.tolist()}
            for p in prob.points]
     return ForcePolynomials(prob.robot.name, prob.edges, prob.order, sol.extras["forces"], act,

@@ -91,7 +91,7 @@ class _Chain:
         for _ in range(rounds):
             tr = self.transcription()
             sol = self.run(tr, x)
-            x = tr.x_of(sol.P)
+            x = sol.extras["x"]
             sl = tr.slices.get("collision", slice(0, 0))
             rec = {"solve": len(self.sols), "status": sol.status,
                    "iterations": sol.iterations, "solve_time_s": sol.solve_time,
@@ -160,7 +160,12 @@ class _Chain:
             return sol
 
         def quantity(sol):
-            return torque_function(from_solution(prob, sol.P))
+            traj = from_solution(prob, sol.P)
+            if prob.forced is not None:
+                from repro.motion import qp_forces
+
+                return qp_forces.QPTorqueFunction(traj, qp_forces.from_solution(prob, sol))
+            return torque_function(traj)
 
         try:
             res = certified_margin_loop(solve_fn, quantity, prob.edges, -tau, tau,
@@ -260,8 +265,8 @@ def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool 
     log_dir = Path(log_dir) if log_dir is not None else Path(tempfile.mkdtemp(
         prefix="repro_ipopt_"))
     log_dir.mkdir(parents=True, exist_ok=True)
-    free = ~prob.fixed.reshape(-1)
-    x0 = prob.x0.reshape(-1)[free]
+    tr0 = Transcription(prob)
+    x0 = tr0.x_of(prob.x0)
     chain = _Chain(prob, opts, log_dir, show_progress)
     sol = chain.solve(x0.copy())
     k = int(opts["multistart"])
@@ -270,8 +275,12 @@ def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool 
     rng = np.random.default_rng(seed)
     scale = float(opts["multistart_scale"])
     sols, starts = [sol], [x0.copy()]
+    nxp = tr0.nx_p
     for s in range(k):
-        xs = x0 + rng.normal(0.0, scale, x0.size)
+        xs = x0.copy()
+        xs[:nxp] += rng.normal(0.0, scale, nxp)
+        if tr0.qp:  # the forces start at the closed form of the perturbed motion
+            xs = tr0.x_of(tr0.P_of(xs))
         starts.append(xs)
         ch = _Chain(prob, opts, log_dir, show_progress, tag=f"_start{s + 1:02d}")
         ch.cost_ref = chain.cost_ref

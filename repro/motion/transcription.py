@@ -71,6 +71,7 @@ class Transcription:
         collision_active: (S, n_pairs) bool, the (slot, pair) collision rows imposed
             (None: none; the solver's exchange method manages it).
         drift_tolerance: ε [m] overriding the scenario's (continuation stages).
+        check: run the equality count / rank check (:meth:`check_equalities`).
 
     Attributes:
         families: the row families in g order; slices: family name -> slice of g;
@@ -81,16 +82,21 @@ class Transcription:
     ORDER = ("velocity", "torque", "force", "drift", "collision")
 
     def __init__(self, prob: Problem, collision_active: np.ndarray | None = None,
-                 drift_tolerance: float | None = None):
+                 drift_tolerance: float | None = None, check: bool = True):
         self.prob = prob
         sc = prob.scenario
         cons = sc.constraints
         robot = prob.robot
         self.nq, self.d1 = robot.nq, prob.spline.degree + 1
         self.n_act = robot.n_actuated
-        self.free = ~prob.fixed.reshape(-1)
-        self.nx = int(self.free.sum())
-        self.col_map = np.full(prob.n_params, -1)
+        self.qp = prob.forced is not None
+        self.layout = fam.ForceLayout(prob) if self.qp else None
+        self.n_force = self.layout.n if self.qp else 0
+        self.free_p = ~prob.fixed.reshape(-1)
+        self.nx_p = int(self.free_p.sum())
+        self.free = np.concatenate([self.free_p, np.ones(self.n_force, dtype=bool)])
+        self.nx = self.nx_p + self.n_force
+        self.col_map = np.full(prob.n_params + self.n_force, -1)
         self.col_map[self.free] = np.arange(self.nx)
         T_rows, T_kin = slot_transforms(prob)
         stance, active, _ = slot_layout(prob)
@@ -98,26 +104,54 @@ class Transcription:
         what = ("values at the samples" if prob.method == "grid"
                 else "Bernstein coefficients")
         self.families: list[fam.RowFamily] = []
+        npar = prob.n_params
         if cons["velocity_limits"]:
             self.families.append(fam.VelocityRows(prob))
-        if cons["torque_limits"]:
-            self.families.append(fam.TorqueRows(prob, T_rows, first, what))
-        if cons["friction"] and prob.contact_model.n_wrench:
-            self.families.append(fam.ForceRows(prob, T_rows, first, stance, what))
+        if self.qp:
+            if cons["torque_limits"]:
+                self.families.append(fam.ForcedTorqueRows(prob, self.layout, npar))
+            if cons["friction"]:
+                self.families.append(fam.ForceVariableRows(prob, self.layout, npar))
+            self.families.append(fam.BalanceRows(prob, self.layout, npar))
+        else:
+            if cons["torque_limits"]:
+                self.families.append(fam.TorqueRows(prob, T_rows, first, what))
+            if cons["friction"] and prob.contact_model.n_wrench:
+                self.families.append(fam.ForceRows(prob, T_rows, first, stance, what))
         eps = float(cons["drift_tolerance"] if drift_tolerance is None else drift_tolerance)
         self.drift_tolerance = eps
-        if prob.pose is not None and cons["contact"] != "none" and active.any():
+        mode = cons["contact"]
+        if prob.pose is not None and mode == "bernstein" and active.any():
             self.families.append(fam.DriftRows(prob, T_kin, active, eps))
+        elif prob.pose is not None and mode == "edges":
+            self.families.append(fam.EdgeContactRows(prob, prob.edge_pose, prob.edge_active,
+                                                     eps))
+        elif prob.pose is not None and mode == "eq6":
+            if prob.method == "grid":
+                raise InputError("constraints.contact: 'eq6' constrains the coefficients of "
+                                 "the interval polynomials; method 'grid' has none")
+            self.families.append(fam.Eq6Rows(prob, prob.pose_active, eps))
         if prob.distances is not None and collision_active is not None:
             self.families.append(fam.CollisionRows(prob, T_kin, collision_active,
                                                    cons["collision_margin"]))
         self.by_name = {f.name: f for f in self.families}
         self._assemble()
+        self.n_equalities = 0
+        self.equality_rank = 0
+        if check and any(f.kind == "equality" for f in self.families):
+            self.check_equalities()
         # cost
         self.cost_kind = sc.cost["kind"]
-        self.cost_poly = prob.cost_torque
+        self.cost_poly = prob.forced if self.qp else prob.cost_torque
         h = np.diff(prob.edges)
-        k1 = self.cost_poly.order + 1 if self.cost_kind == "torque" else 0
+        k1 = (prob.forced.k_gamma if self.qp else self.cost_poly.order + 1) \
+            if self.cost_kind == "torque" else 0
+        self.w_force = float(cons["force_regularization"]) if self.qp else 0.0
+        if self.qp:
+            from repro.bounds.bernstein import bernstein_gram
+
+            n1 = prob.order + 1
+            self._Gf = np.stack([bernstein_gram(prob.order, hi) for hi in h])  # (N, n1, n1)
         kk = np.arange(k1)
         self.H = h[:, None, None] ** (kk[:, None] + kk[None, :] + 1) / (
             kk[:, None] + kk[None, :] + 1)
@@ -155,6 +189,61 @@ class Transcription:
         self.indices = R[self._perm].astype(np.int64)
         self._rows, self._cols = R, C
 
+    def check_equalities(self) -> None:
+        """Equality rows vs degrees of freedom, and the rank of their Jacobian at the guess.
+
+        Rows that depend on control points fixed by the boundary postures only (e.g. a
+        foot's pose at t = 0) are dropped when the postures satisfy them.
+
+        Raises:
+            OverdeterminedError: more equality rows than free variables, rows violated by
+                the boundary postures, or a rank-deficient equality Jacobian (redundant
+                rows, e.g. every point of a rigid contact instead of its pose), with the
+                numbers.
+        """
+        from repro.errors import OverdeterminedError
+
+        prob = self.prob
+        eq = np.flatnonzero(self.lbg == self.ubg)
+        fams = ", ".join(f"{f.name}: {f.n_rows}" for f in self.families if f.kind == "equality")
+        self.n_equalities = int(eq.size)
+        if eq.size > self.nx:
+            forces = f", {self.n_force} force variables" if self.n_force else ""
+            raise OverdeterminedError(
+                f"contact equalities: {eq.size} equality rows ({fams}) for {self.nx} free "
+                f"variables (n_ctrl x nq = {prob.n_params}, {int(prob.fixed.sum())} fixed by "
+                f"the boundary postures{forces}): over-determined (IPOPT would stop with "
+                f"Not_Enough_Degrees_Of_Freedom). Impose the contact on minimal coordinates "
+                f"(constraints.contact = 'bernstein' or 'edges', contact_coordinates = 'pose')")
+        x0 = self.x_of(prob.x0)
+        v = self.evaluate(x0, True)
+        import scipy.sparse as sps
+
+        J = sps.csc_matrix((v["jac"], self.indices, self.indptr),
+                           shape=(self.ng, self.nx)).tocsr()[eq].toarray()
+        const = np.linalg.norm(J, axis=1) == 0.0
+        if const.any():
+            bad = const & (np.abs(v["g"][eq] - self.lbg[eq]) > 1e-6)
+            if bad.any():
+                raise OverdeterminedError(
+                    f"contact equalities: {int(bad.sum())} rows depend only on control "
+                    f"points fixed by the boundary postures and are violated by them: the "
+                    f"boundary postures do not put the contacts on their targets")
+            self.lbg[eq[const]], self.ubg[eq[const]] = -np.inf, np.inf
+            J, eq = J[~const], eq[~const]
+            self.n_equalities = int(eq.size)
+        if eq.size == 0:
+            return
+        s = np.linalg.svd(J, compute_uv=False)
+        rank = int(np.sum(s > 1e-9 * max(s.max(), 1.0)))
+        self.equality_rank = rank
+        if rank < eq.size:
+            raise OverdeterminedError(
+                f"contact equalities: {eq.size} rows ({fams}) but their Jacobian has rank "
+                f"{rank} at the initial guess ({self.nx} free variables): {eq.size - rank} "
+                f"redundant rows (e.g. every point of a rigid contact instead of its pose). "
+                f"Use constraints.contact_coordinates = 'pose'")
+
     def refresh_bounds(self) -> None:
         """Re-read every family's bounds (after a family's ``set_slot_bounds``)."""
         self.lbg = np.concatenate([f.lb for f in self.families]) if self.families \
@@ -170,19 +259,61 @@ class Transcription:
     def P_of(self, x: np.ndarray) -> np.ndarray:
         """Control points (n_ctrl, nq) of the free variables x [m, rad]."""
         P = self.prob.x0.reshape(-1).copy()
-        P[self.free] = np.asarray(x, dtype=float).ravel()
+        P[self.free_p] = np.asarray(x, dtype=float).ravel()[:self.nx_p]
         return P.reshape(self.prob.spline.n_ctrl, self.nq)
 
-    def x_of(self, P: np.ndarray) -> np.ndarray:
-        """Free variables of control points P."""
+    def forces_of(self, x: np.ndarray) -> np.ndarray:
+        """(N, n + 1, k_max, c) force Bernstein coefficients [N] of x (``qp_forces``)."""
+        if not self.qp:
+            raise InputError("forces_of: the forces are not variables here "
+                             "(constraints.forces = 'closed_form')")
+        return self.layout.forces(np.asarray(x, dtype=float).ravel()[self.nx_p:])
+
+    def force_start(self, P: np.ndarray) -> np.ndarray:
+        """(N, n + 1, k_max, c) the closed form of motion P: on every interval K_local ·
+        Bern(D2[wrench_rows]) (K constant per interval, so this is the closed form's own
+        polynomial) [N]."""
+        prob = self.prob
+        fp = prob.forced
+        _, Wr = fp.values(np.asarray(P, dtype=float).reshape(prob.spline.n_ctrl, self.nq),
+                          np.zeros(self.layout.index.shape))
+        B = conversion_matrix(prob.order, np.diff(prob.edges))
+        d2b = np.einsum("ikm,ikr->imr", B, Wr[..., list(prob.contact_model.wrench_rows)])
+        F = np.zeros(self.layout.index.shape)
+        c = fp.n_comp
+        for i in range(prob.n_intervals):
+            K = prob.interval_stance[i].K_local
+            k = K.shape[0] // c
+            F[i, :, :k] = (d2b[i] @ K.T).reshape(-1, k, c)
+        return F
+
+    def forces_by_point(self, F: np.ndarray) -> np.ndarray:
+        """(N, n + 1, n_points, c) the force coefficients F (N, n + 1, k_max, c) over the
+        problem's contact points (zeros where a point is not in contact) [N]."""
+        prob = self.prob
+        out = np.zeros((F.shape[0], F.shape[1], len(prob.points), F.shape[3]))
+        for i in range(F.shape[0]):
+            idx = prob.phases[prob.interval_phase[i]].point_index
+            out[i, :, idx] = np.moveaxis(F[i, :, :len(idx)], 1, 0)
+        return out
+
+    def x_of(self, P: np.ndarray, forces: np.ndarray | None = None) -> np.ndarray:
+        """Free variables of control points P (and, with ``qp_forces``, of the force
+        coefficients ``forces``, default the closed form of P)."""
         P = np.asarray(P, dtype=float)
         if P.size != self.prob.n_params:
             raise InputError(f"P: expected {self.prob.n_params} entries, got {P.size}")
-        return P.reshape(-1)[self.free].copy()
+        xp = P.reshape(-1)[self.free_p].copy()
+        if not self.qp:
+            return xp
+        F = self.force_start(P) if forces is None else forces
+        return np.concatenate([xp, self.layout.variables(F)])
 
     def bounds_x(self) -> tuple[np.ndarray, np.ndarray]:
-        """(lbx, ubx) of the free variables."""
-        return (self.prob.lbx.reshape(-1)[self.free], self.prob.ubx.reshape(-1)[self.free])
+        """(lbx, ubx) of the free variables (force variables unbounded)."""
+        inf = np.full(self.n_force, np.inf)
+        return (np.concatenate([self.prob.lbx.reshape(-1)[self.free_p], -inf]),
+                np.concatenate([self.prob.ubx.reshape(-1)[self.free_p], inf]))
 
     # ------------------------------------------------------------------ evaluation
     def evaluation(self, x: np.ndarray, jacobian: bool) -> fam.Evaluation:
@@ -190,14 +321,34 @@ class Transcription:
         prob = self.prob
         P = self.P_of(x)
         ev = fam.Evaluation(P, jacobian)
-        need_t = any(n in self.by_name for n in ("torque", "force"))
+        if self.qp:
+            ev.extras["xf"] = np.asarray(x, dtype=float).ravel()[self.nx_p:]
+            ev.forces = self.layout.forces(ev.extras["xf"])
+            if jacobian:
+                out = prob.forced.jacobian_blocks(P, ev.forces)
+                ev.forced_gamma, ev.forced_wrench = out[0], out[1]
+                ev.forced_blocks = out[2:]
+            else:
+                ev.forced_gamma, ev.forced_wrench = prob.forced.values(P, ev.forces)
+            if self.cost_kind == "torque":
+                ev.extras["cost"] = (ev.forced_gamma, None if not jacobian
+                                     else ev.forced_blocks)
+            need_t = False
+        else:
+            need_t = any(n in self.by_name for n in ("torque", "force"))
         if need_t:
             if jacobian:
                 v, ev.torque_blocks = prob.torque.jacobian_blocks(P)
             else:
                 v = prob.torque.values(P)
             ev.torque = v.coefficients
-        if "drift" in self.by_name:
+        if "contact_edges" in self.by_name:
+            if jacobian:
+                ev.extras["edge_pose"], ev.extras["edge_pose_blocks"] = \
+                    prob.edge_pose.jacobian_blocks(P)
+            else:
+                ev.extras["edge_pose"] = prob.edge_pose.values(P)
+        if "drift" in self.by_name or "contact_eq6" in self.by_name:
             if jacobian:
                 ev.pose, ev.pose_blocks = prob.pose.jacobian_blocks(P)
             else:
@@ -207,7 +358,7 @@ class Transcription:
                 ev.dist, ev.dist_blocks = prob.distances.jacobian_blocks(P)
             else:
                 ev.dist = prob.distances.values(P)
-        if self.cost_kind == "torque":
+        if self.cost_kind == "torque" and not self.qp:
             if self.cost_poly is prob.torque and need_t:
                 ev.extras["cost"] = (ev.torque, ev.torque_blocks)
             elif jacobian:
@@ -240,6 +391,9 @@ class Transcription:
                 out["grad"] = 2.0 * Hp[self.free]
                 out["hess"] = 2.0 * self._acc_H[np.ix_(self.free, self.free)]
             return
+        if self.qp:
+            self._cost_qp(ev, out, jacobian)
+            return
         C, B = ev.extras["cost"]
         na = self.n_act
         gam = C[..., :na]
@@ -247,19 +401,61 @@ class Transcription:
         if not jacobian:
             return
         first = np.asarray(self.cost_poly.first_ctrl)
-        Jg = B[:, :, :na]  # (N, k, na, d1, nq)
-        HC = np.einsum("ikl,ilr->ikr", self.H, gam)
-        gw = 2.0 * np.einsum("ikr,ikrcj->icj", HC, Jg)
+        N, k1 = gam.shape[:2]
         W = self.d1 * self.nq
+        Jg = np.ascontiguousarray(B[:, :, :na]).reshape(N, k1, na, W)
+        # gradient 2 Jᵀ (H ⊗ I) γ and Gauss–Newton blocks 2 Jᵀ (H ⊗ I) J, batched
+        HC = np.matmul(self.H, gam)  # (N, k, na)
+        gw = 2.0 * np.matmul(HC.reshape(N, 1, k1 * na), Jg.reshape(N, k1 * na, W))[:, 0]
+        HB = np.matmul(self.H, Jg.reshape(N, k1, na * W)).reshape(N, k1 * na, W)
+        blocks = 2.0 * np.matmul(np.swapaxes(Jg.reshape(N, k1 * na, W), 1, 2), HB)
         grad = np.zeros(prob.n_params)
         hess = np.zeros((prob.n_params, prob.n_params))
-        k1 = gam.shape[1]
-        for i in range(gam.shape[0]):
+        for i in range(N):
             a = first[i] * self.nq
-            grad[a:a + W] += gw[i].ravel()
-            Bi = Jg[i].reshape(k1, na, W)
-            HB = np.einsum("kl,lrw->krw", self.H[i], Bi)
-            hess[a:a + W, a:a + W] += 2.0 * Bi.reshape(-1, W).T @ HB.reshape(-1, W)
+            grad[a:a + W] += gw[i]
+            hess[a:a + W, a:a + W] += blocks[i]
+        fp = self.free_p
+        out["grad"] = grad[fp]
+        out["hess"] = hess[np.ix_(fp, fp)]
+
+    def _cost_qp(self, ev: fam.Evaluation, out: dict, jacobian: bool) -> None:
+        """∫‖Γ‖² of the forced Γ polynomials + w_F Σ ∫ Σ_p ‖F_p‖² (exact Gram matrices),
+        gradient and Gauss–Newton Hessian over (control points, force variables)."""
+        prob = self.prob
+        gam = ev.forced_gamma
+        F = ev.forces  # (N, n1, km, c)
+        reg = float(np.einsum("ijpc,ijl,ilpc->", F, self._Gf, F)) if self.w_force else 0.0
+        out["cost"] = float(np.einsum("ikr,ikl,ilr->", gam, self.H, gam)) + self.w_force * reg
+        out["force_regularization"] = self.w_force * reg
+        if not jacobian:
+            return
+        BPg, _, BF = ev.forced_blocks
+        N, kg, na = gam.shape
+        first = np.asarray(prob.forced.first_ctrl)
+        Wp = self.d1 * self.nq
+        n_all = prob.n_params + self.n_force
+        grad = np.zeros(n_all)
+        hess = np.zeros((n_all, n_all))
+        idx_f = self.layout.index
+        scale = self.layout.scale
+        for i in range(N):
+            fi = idx_f[i].reshape(-1)
+            kf = fi >= 0
+            cols = np.concatenate([first[i] * self.nq + np.arange(Wp),
+                                   prob.n_params + fi[kf]])
+            Ji = np.concatenate([BPg[i].reshape(kg * na, Wp),
+                                 BF[i].reshape(kg * na, -1)[:, kf] * scale], axis=1)
+            Hi = np.kron(self.H[i], np.eye(na))  # rows (k, r) of gam[i].ravel()
+            g_i = gam[i].reshape(-1)
+            grad[cols] += 2.0 * Ji.T @ (Hi @ g_i)
+            hess[np.ix_(cols, cols)] += 2.0 * Ji.T @ Hi @ Ji
+            if self.w_force:
+                Gk = np.kron(self._Gf[i], np.eye(F.shape[2] * F.shape[3]))  # (j p c) order
+                fv = F[i].reshape(-1)
+                fc = prob.n_params + fi
+                grad[fc[kf]] += (2.0 * self.w_force * scale * (Gk @ fv))[kf]
+                hess[np.ix_(fc[kf], fc[kf])] += 2.0 * self.w_force * scale ** 2 * Gk[np.ix_(kf, kf)]
         out["grad"] = grad[self.free]
         out["hess"] = hess[np.ix_(self.free, self.free)]
 
@@ -272,7 +468,7 @@ class Transcription:
         prob = self.prob
         P = self.P_of(x)
         lam = np.asarray(lam, dtype=float).ravel()
-        Hfull = np.zeros((prob.n_params, prob.n_params))
+        Hfull = np.zeros((prob.n_params + self.n_force, prob.n_params + self.n_force))
         for name in ("drift", "collision"):
             f = self.by_name.get(name)
             if f is None:

@@ -273,12 +273,18 @@ def run_case(ctx, scenario_name: str) -> dict[str, Any]:
                                              strict=False)])
     write_table(fam, ctx.results_dir / "violations.csv", f"{sc.name}: verified violations",
                 failed_note(r) + "Maximum over 1 kHz samples; drift is the max distance [m].")
-    pb = r.problem.summary()
-    write_table(pb, ctx.results_dir / "families.csv", f"{sc.name}: constraint families",
-                "Rows of the NLP per constraint family.")
-    if r.solution.rounds is not None and hasattr(r.solution.rounds, "to_csv"):
-        write_table(r.solution.rounds, ctx.results_dir / "margin_rounds.csv",
-                    "taylor_model margin loop", "One row per solve of the outer loop.")
+    fams = r.solution.extras.get("families")
+    if fams is not None:
+        write_table(fams, ctx.results_dir / "families.csv", f"{sc.name}: constraint families",
+                    "Rows of the NLP per row family (repro.motion.families), last solve.")
+    if r.solution.rounds is not None and len(r.solution.rounds):
+        write_table(r.solution.rounds, ctx.results_dir / "solves.csv",
+                    f"{sc.name}: IPOPT runs", "One row per IPOPT run of the outer loops "
+                    "(continuation stages, exchange rounds, margin rounds).")
+    mr = r.solution.extras.get("margin_rounds")
+    if mr is not None and len(mr):
+        write_table(mr, ctx.results_dir / "margin_rounds.csv",
+                    "taylor_model margin loop", "One row per round of the margin loop.")
     slug = scenario_name.replace("-", "_")
     figure_snapshots(r, ctx.figure(f"{slug}_snapshots.png"))
     figure_joints(r, ctx.figure(f"{slug}_joints.png"))

@@ -198,12 +198,11 @@ def _resume(sc, d, row: dict):
     import time
 
     from repro import trajectory
-    from repro.motion import nlp
-    from repro.motion.problem3d import build3d
+    from repro.motion import ipopt, problem
     from repro.verification import dynamic as report
     from repro.verification import verify
 
-    pb = build3d(sc)
+    pb = problem.build(sc)
     tr = trajectory.load(d / "trajectory.json")
     t0 = time.perf_counter()
     vs = sc.verify
@@ -211,10 +210,11 @@ def _resume(sc, d, row: dict):
                       certify_max_depth=vs["certify_max_depth"], socp_every=vs["socp_every"])
     vt = time.perf_counter() - t0
     dyn = report.dynamic_report(v.samples, pb.robot.name)
-    sol = nlp.Solution(str(row["status"]), bool(row["success"]), tr.control_points,
-                       float(row["cost"]), int(row["iterations"]), float(row["solve_time_s"]),
-                       float(row["t_function_s"]), float(row["t_linear_algebra_s"]), {}, "",
-                       extras={"n_rows": int(row["n_constraints"]),
+    sol = ipopt.Solution(str(row["status"]), ipopt.status_class(str(row["status"])),
+                         bool(row["success"]), tr.control_points,
+                         float(row["cost"]), int(row["iterations"]), float(row["solve_time_s"]),
+                         float(row["t_function_s"]), float(row["t_linear_algebra_s"]), {}, "",
+                         extras={"n_rows": int(row["n_constraints"]),
                                "t_setup": float(row["t_setup_s"]),
                                "t_construct": float(row["t_construct_s"]),
                                "solves": int(row["solves"])})
@@ -266,19 +266,20 @@ def _figures(ctx, r: pipeline.MotionResult, tag: str, prefix: str) -> None:
     fig.tight_layout()
     savefig(fig, ctx.figure(f"{prefix}_joints.png"))
     # torques with the NLP's per-interval bounds
-    from repro.motion import nlp3d
+    from repro.motion.transcription import Transcription
 
-    trn = nlp3d.Transcription3D(r.problem, None)
-    g = trn.evaluate(trn.x_of(tr.control_points), False)["g"][trn.slices["torque"]]
-    b = g.reshape(trn.N, trn.n1, trn.n_act) * trn.tau
+    trn = Transcription(r.problem, check=False)
+    fam = trn.by_name["torque"]
+    b = fam.rows_of(trn.evaluation(trn.x_of(tr.control_points), False))  # (S, m, n_act)
     blo, bhi = b.min(axis=1), b.max(axis=1)
+    tau = fam.tau
     e = r.problem.edges
-    peak = np.abs(s.gamma).max(axis=0) / trn.tau
+    peak = np.abs(s.gamma).max(axis=0) / tau
     top = [int(k) for k in np.argsort(peak)[::-1][:6]]
     fig, axes = plt.subplots(2, 3, figsize=(10.5, 5.2), sharex=True)
     for ax, j in zip(axes.ravel(), top, strict=False):
-        lim = trn.tau[j]
-        for i in range(len(e) - 1):
+        lim = tau[j]
+        for i in range(len(e) - 1) if blo.shape[0] == len(e) - 1 else ():
             ax.add_patch(plt.Rectangle((e[i], blo[i, j]), e[i + 1] - e[i], bhi[i, j] - blo[i, j],
                                        fc="tab:orange", alpha=0.25, ec="tab:orange", lw=0.5))
         ax.plot(s.t, s.gamma[:, j], lw=1.2, color="tab:blue")
@@ -436,8 +437,9 @@ def tractability(ctx, iterations: int = 8) -> pd.DataFrame:
     import tempfile
     from pathlib import Path
 
-    from repro.motion import nlp3d
-    from repro.motion.problem3d import build3d
+    from repro.motion import ipopt, problem
+    from repro.motion.solve import collision_minima
+    from repro.motion.transcription import Transcription
 
     base = scenario.shipped("flexing-hrp2", quick=True).with_overrides(
         constraints={"method": "chebyshev", "drift_continuation": []},
@@ -451,19 +453,18 @@ def tractability(ctx, iterations: int = 8) -> pd.DataFrame:
     rows = []
     for label, cons, solv in variants:
         sc = base.with_overrides(constraints=cons, solver=solv) if (cons or solv) else base
-        pb = build3d(sc)
+        pb = problem.build(sc)
         c = sc.constraints
-        mins = nlp3d.collision_minima(pb, pb.x0)
+        mins = collision_minima(pb, pb.x0)
         active = mins < c["collision_activation"] if c["collision"] == "exchange" else \
             np.ones_like(mins, dtype=bool)
-        tr = nlp3d.Transcription3D(pb, active)
+        tr = Transcription(pb, active)
         x0 = tr.x_of(pb.x0)
-        ref = tr.evaluate(x0, False)["cost"]
         with tempfile.TemporaryDirectory() as d:
-            sol, _ = nlp3d._ipopt_solve(tr, x0, {**sc.solver, "acceptable_iter": 10 ** 6},
-                                        Path(d) / "ipopt.log", False, ref)
-        two_sided = sum(f.rows for f in tr.families if f.name in ("velocity", "torque",
-                                                                  "drift"))
+            sol = ipopt.solve(tr, x0, {**sc.solver, "acceptable_iter": 10 ** 6},
+                              Path(d) / "ipopt.log", False)
+        two_sided = sum(f.n_rows for f in tr.families if f.name in ("velocity", "torque",
+                                                                    "drift"))
         rows.append({"variant": label, "rows": tr.ng, "rows_if_two_sided": tr.ng + two_sided,
                      "jacobian_nnz": tr.nnz, "iterations": sol.iterations,
                      "s_per_iteration": sol.solve_time / max(sol.iterations, 1),
