@@ -562,7 +562,7 @@ def _mo(name, extract, comparison, tol, what):
 
 def _fx(name, extract, comparison, tol, what):
     return Check(f"probe-flexing/{name}", "probe-flexing", extract, comparison, tol, what,
-                 requires="repro.motion.nlp3d")
+                 requires="repro.motion.transcription")
 
 
 def _cf(name, extract, comparison, tol, what):

@@ -1,9 +1,23 @@
-"""Motion generation (problem 1 of the paper, Eq. 1) assembling the components.
+"""Motion generation (the problem of the paper, Eq. 1): ONE transcription for planar,
+spatial and fixed-base robots.
 
-Data flow: scenario file (:mod:`~repro.motion.scenario`) -> problem
-(:mod:`~repro.motion.problem`) -> NLP (:mod:`~repro.motion.nlp`, CasADi/IPOPT)
--> trajectory file (:mod:`~repro.trajectory`) -> verification
-(:mod:`~repro.verification.verify`) -> report (:mod:`~repro.verification.dynamic`).
+Data flow (one module per step, imports go down this list only):
+
+* :mod:`~repro.motion.scenario` — a motion declared as data (TOML) -> ``Scenario``;
+* :mod:`~repro.motion.problem` — ``build(scenario)`` -> an inspectable ``Problem``: the
+  robot and its contact model (:mod:`repro.contact.models`: the dimension lives there),
+  the B-spline, the intervals, the contacts and their closed-form stance maps, the
+  per-interval polynomial evaluators (:mod:`repro.dynamics`);
+* :mod:`~repro.motion.families` — each limit as a row family (values, Jacobian pattern,
+  bounds, scaling, labels);
+* :mod:`~repro.motion.transcription` — the families stacked into one sparse scaled NLP,
+  its cost and its Gauss–Newton Hessian;
+* :mod:`~repro.motion.ipopt` — the one IPOPT driver (callbacks, options, ``Solution``,
+  the success rule);
+* :mod:`~repro.motion.solve` — the outer loops (continuation, exchange, the taylor_model
+  margin loop, multi-start);
+* :mod:`~repro.motion.pipeline` — build -> solve -> trajectory file
+  (:mod:`repro.trajectory`) -> verification (:mod:`repro.verification`).
 
 :func:`repro.motion.pipeline.run_scenario` does the whole chain.
 """

@@ -200,6 +200,11 @@ class TorqueRows(RowFamily):
         self.upper = np.asarray(upper, dtype=float).reshape(self.S, self.na)
         self._update_bounds()
 
+    def tighten(self, r_lo: np.ndarray, r_hi: np.ndarray) -> None:
+        """Limits tightened by the margins (S, n_act) [N·m] of Γ − p (the margin loop):
+        −Γ_max − r_lo <= p <= Γ_max − r_hi holds Γ within its limits."""
+        self.set_slot_bounds(-self.tau - r_lo, self.tau - r_hi)
+
     def pattern(self):
         return self._rows, self._cols
 
@@ -283,6 +288,34 @@ class ForceRows(RowFamily):
 
     def pattern(self):
         return self._rows, self._cols
+
+    def slot_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A (S, r_max, n_w), lb (S, r_max)) the physical rows A·D2[wrench_rows] >= lb
+        [N] of every slot at the nominal limits (padded rows: A = 0, lb = −1)."""
+        S = self.T.shape[0]
+        rmax = max(na_ for _, _, _, na_ in self.groups)
+        nw = self.wrows.size
+        A = np.zeros((S, rmax, nw))
+        lb = np.full((S, rmax), -1.0)
+        for Ag, slots, r0, na_ in self.groups:
+            A[slots, :na_] = Ag * self.weight
+            lbs = self.lb_nominal[r0:r0 + slots.size * self.m * na_].reshape(
+                slots.size, self.m, na_)[:, 0] * self.weight
+            lb[slots, :na_] = lbs
+        return A, lb
+
+    def tighten(self, r_lo: np.ndarray, r_hi: np.ndarray) -> None:
+        """Rows tightened by the margins (S, n_w) of D2 − p [N·m, N]: a row a·D2 >= b holds
+        for D2 = p + r, r in the box, when a·p >= b − min_r a·r."""
+        lb = self.lb_nominal.copy()
+        for Ag, slots, r0, na_ in self.groups:
+            A = Ag * self.weight  # (na_, nw) physical
+            lo, hi = r_lo[slots], r_hi[slots]  # (k, nw)
+            worst = np.minimum(A[None] * lo[:, None, :], A[None] * hi[:, None, :]).sum(-1)
+            n = slots.size * self.m * na_
+            lb[r0:r0 + n] = (lb[r0:r0 + n].reshape(slots.size, self.m, na_)
+                             - worst[:, None, :] / self.weight).ravel()
+        self.lb = lb
 
     def values(self, ev):
         out = np.empty(self.n_rows)
@@ -376,6 +409,22 @@ class DriftRows(_KinematicRows):
         self.description = (f"coefficients of the active contacts' minimal coordinates, "
                             f"|drift| <= ε = {self.eps:g} m (orientation rows ε / L)")
 
+    def slot_tolerances(self) -> np.ndarray:
+        """(S, n_pose) the physical tolerance of every active (slot, row) [m or -], inf
+        where the row is not imposed."""
+        tol = self.eps / (DRIFT_UNIT * self.scale_rows)  # ε · unit
+        return np.where(self.active, tol[None, :], np.inf)
+
+    def tighten(self, r_lo: np.ndarray, r_hi: np.ndarray) -> None:
+        """Rows tightened by the margins (S, n_pose) of the residual − p."""
+        tol = self.eps / (DRIFT_UNIT * self.scale_rows)
+        lo = np.broadcast_to(((-tol - r_lo) * self.scale_rows)[:, None, :], self.rowid.shape)
+        hi = np.broadcast_to(((tol - r_hi) * self.scale_rows)[:, None, :], self.rowid.shape)
+        self.lb = np.empty(self._n)
+        self.ub = np.empty(self._n)
+        self.lb[self.rowid[self._sel]] = lo[self._sel]
+        self.ub[self.rowid[self._sel]] = hi[self._sel]
+
     def values(self, ev):
         return self._values(ev.pose)
 
@@ -395,9 +444,17 @@ class CollisionRows(_KinematicRows):
         dp = prob.distances
         self._setup(dp, active, T, [p.label for p in dp.pairs],
                     np.full(dp.n_pairs, 1.0 / DISTANCE_UNIT), prob.nq, prob.spline.degree + 1)
+        self.margin = float(margin)
         self.lb = np.full(self._n, float(margin) / DISTANCE_UNIT)
         self.ub = np.full(self._n, np.inf)
         self.description = "coefficients of sphere-pair distances (active set) / 1 cm"
+
+    def tighten(self, r_lo: np.ndarray, r_hi: np.ndarray) -> None:
+        """Rows tightened by the margins (S, n_pairs) of the distance − p [m]."""
+        lo = np.broadcast_to(((self.margin - r_lo) / DISTANCE_UNIT)[:, None, :],
+                             self.rowid.shape)
+        self.lb = np.empty(self._n)
+        self.lb[self.rowid[self._sel]] = lo[self._sel]
 
     def values(self, ev):
         return self._values(ev.dist)
@@ -493,6 +550,7 @@ class ForcedTorqueRows(RowFamily):
 
     _update_bounds = TorqueRows._update_bounds
     set_slot_bounds = TorqueRows.set_slot_bounds
+    tighten = TorqueRows.tighten
     labels = TorqueRows.labels
 
     def pattern(self):

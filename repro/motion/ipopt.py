@@ -224,6 +224,8 @@ def ipopt_options(opts: dict[str, Any], log: Path, show_progress: bool) -> dict[
           # m g): 1e-3 is 1 um, 0.1 % of a limit, 0.6 N on HRP-2; the verification
           # measures the true values against the stated tolerances
           "constr_viol_tol": float(opts.get("constr_viol_tol", 1e-3))}
+    if "acceptable_constr_viol_tol" in opts:
+        ip["acceptable_constr_viol_tol"] = float(opts["acceptable_constr_viol_tol"])
     if opts["hessian"] == "limited-memory":
         ip["hessian_approximation"] = "limited-memory"
     if opts.get("derivative_test", "none") != "none":

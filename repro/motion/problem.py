@@ -47,8 +47,9 @@ method          polynomial per interval           rows
                 midpoint)
 ``chebyshev``   Chebyshev interpolant of the true Bernstein coefficients
                 values (Pinocchio)
-``taylor_model`` Taylor (as ``taylor``)           Bernstein rows tightened by rigorous
-                                                  margins (outer loop) until certified
+``taylor_model`` Taylor (as ``taylor``; the        Bernstein rows tightened by rigorous
+                Chebyshev interpolant with        margins (outer loop) until every
+                ``derivative_path = "pinocchio"``) family is certified
 ``grid``        none: the true values at           the values themselves (sampling)
                 ``grid_samples`` uniform times
 =============== ================================= ====================================
@@ -83,13 +84,21 @@ def torque_path(method: str, derivative_path: str) -> tuple[str, str]:
     """(TorquePolynomials path, polynomial) of a constraint method and a scenario's
     ``constraints.derivative_path`` (``auto`` / ``casadi`` / ``pinocchio``).
 
+    ``taylor_model`` with ``pinocchio`` imposes its rows on the Chebyshev interpolant of
+    Pinocchio's values instead of the Taylor polynomial: its margins
+    (:mod:`repro.motion.margins`) are those of whichever polynomial the rows use.
+
     Raises:
-        ScenarioError: ``pinocchio`` with a Taylor method (Pinocchio gives no Taylor
-            coefficients of order > 2).
+        ScenarioError: ``pinocchio`` with the paper's ``taylor`` (Pinocchio gives no
+            Taylor coefficients of order > 2).
     """
     path, poly = METHOD_PATHS[method]
     if derivative_path == "auto":
         return path, poly
+    if derivative_path == "pinocchio" and method == "taylor_model":
+        # the rigorous margins hold for any polynomial: the Chebyshev interpolant of
+        # Pinocchio's values (fast), certified by the same Taylor-model margin loop
+        return "chebyshev", "chebyshev"
     if derivative_path == "pinocchio":
         if poly == "taylor":
             raise ScenarioError(

@@ -1,7 +1,7 @@
 """Contact forces as decision variables (``constraints.forces = "qp_forces"``): the force
 polynomials of a motion, their file, their torques and their independent verification.
 
-The NLP (:mod:`repro.motion.nlp`) gives every contact point a polynomial force per
+The NLP (:mod:`repro.motion.transcription`) gives every contact point a polynomial force per
 interval of the constraint grid: the Bernstein coefficients of its local components
 (F_t, F_n) [N], of the Taylor order n of the torque evaluator, are decision variables
 (scaled by m·g).  On every interval of a phase it imposes

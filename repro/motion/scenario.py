@@ -28,22 +28,27 @@ marked *required*; defaults in :data:`DEFAULTS`)::
     [[phases]]     start = 0.0; end = 1.0; contacts = ["feet"]
     [constraints]  method = "taylor"; order = 4; intervals_per_span = 2; ...
         # forces = "closed_form" (Eq. 9, one constant map per phase) or "qp_forces"
-        # (force polynomials per interval as decision variables, repro.motion.qp_forces;
+        # (force polynomials per interval as decision variables, repro.dynamics.forced;
         # methods taylor / taylor_model); force_regularization = w_F [m²]: the cost
         # gains w_F ∫ Σ_i ‖F_i‖² dt (qp_forces only)
         # expansion = "start" (the paper: Taylor about each interval's start) or "mid"
-        # (about its midpoint; 3D robots, method taylor)
+        # (about its midpoint; method taylor)
         # derivative_path = "auto" (by method: CasADi jets for taylor / taylor_model,
-        # Pinocchio for chebyshev / grid), "casadi" or "pinocchio" (3D robots; chebyshev
-        # and grid have both, Taylor polynomials CasADi only; the planar NLP: CasADi only)
-    [cost]         kind = "torque"
-    [solver]       max_iter = 300; tol = 1e-6; hessian = "exact"; ...
+        # Pinocchio for chebyshev / grid), "casadi" or "pinocchio" (chebyshev and grid
+        # have both, Taylor polynomials CasADi only)
+        # contact = "bernstein" (drift bounds on the coefficients) | "edges" (equalities
+        # at the interval edges) | "eq6" (the paper's Eq. 6 literally: over-determined,
+        # refused at build with the numbers) | "none"
+    [cost]         kind = "torque" | "acceleration"
+    [solver]       max_iter = 300; tol = 1e-6; hessian = "gauss-newton"; ...
+        # hessian = "gauss-newton" (the cost's Gauss-Newton Hessian plus the exact
+        # curvature of the contact and collision rows) or "limited-memory" (L-BFGS)
         # IPOPT's derivative checker: derivative_test = "first-order" | "second-order" |
         # "only-second-order"; derivative_test_perturbation (relative step h),
         # derivative_test_tol, derivative_test_radius (IPOPT's point_perturbation_radius
         # [m, rad]: 0 = test at the start point; IPOPT's own default 10 tests at a random
         # point up to 10 m / 10 rad away, inside the bounds), derivative_test_print_all
-        # casadi_parallel = "serial" | "thread": the 3D CasADi torque jets mapped over the
+        # casadi_parallel = "serial" | "thread": the CasADi torque jets mapped over the
         # intervals on one thread per CPU (1.8x faster Jacobian on 2 idle cores; keep
         # "serial" when several solves share the machine, e.g. JOBS=2 sweeps)
     [quick]        # overrides applied by load(..., quick=True), same keys
@@ -70,9 +75,9 @@ CONTACT_COORDINATES = ("pose", "points")
 FORCE_MODES = ("closed_form", "qp_forces")
 COSTS = ("torque", "acceleration")
 HESSIANS = ("exact", "limited-memory", "gauss-newton")
-#: Self-collision rows of the 3D transcription (:mod:`repro.motion.problem3d`).
+#: Self-collision rows (:mod:`repro.motion.families`, exchange: :mod:`repro.motion.solve`).
 COLLISION_MODES = ("none", "all", "exchange")
-#: Derivative path of the torque polynomials (3D: :data:`repro.motion.problem3d.PATHS`).
+#: Derivative path of the torque polynomials (:data:`repro.motion.problem.METHOD_PATHS`).
 DERIVATIVE_PATHS = ("auto", "casadi", "pinocchio")
 DERIVATIVE_TESTS = ("none", "first-order", "second-order", "only-second-order")
 
@@ -93,7 +98,7 @@ DEFAULTS: dict[str, Any] = {
         "derivative_path": "auto",
     },
     "cost": {"kind": "torque"},
-    "solver": {"max_iter": 300, "tol": 1e-6, "acceptable_tol": 1e-4, "hessian": "exact",
+    "solver": {"max_iter": 300, "tol": 1e-6, "acceptable_tol": 1e-4, "hessian": "gauss-newton",
                "derivative_test": "none", "derivative_test_tol": 1e-4,
                "derivative_test_perturbation": 1e-8, "derivative_test_radius": 0.0,
                "derivative_test_print_all": False, "linear_solver": "mumps", "multistart": 0,
@@ -355,6 +360,12 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     so["tol"] = _num(so["tol"], "solver.tol", positive=True)
     so["acceptable_tol"] = _num(so["acceptable_tol"], "solver.acceptable_tol", positive=True)
     so["hessian"] = _choice(so["hessian"], "solver.hessian", HESSIANS)
+    if so["hessian"] == "exact":
+        raise ScenarioError("solver.hessian: 'exact' needs second derivatives of the whole-body "
+                            "dynamics, which the motion transcription does not have (Pinocchio "
+                            "gives none on the composite base); use 'gauss-newton' (the cost's "
+                            "Gauss-Newton Hessian with the exact curvature of the contact and "
+                            "collision rows) or 'limited-memory'")
     so["casadi_parallel"] = _choice(so["casadi_parallel"], "solver.casadi_parallel",
                                     ("serial", "thread"))
     so["derivative_test"] = _choice(so["derivative_test"], "solver.derivative_test",

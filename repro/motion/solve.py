@@ -11,10 +11,11 @@
    slot is evaluated, rows below the activation distance join the set, and the problem
    is re-solved (warm start) while a row outside the set is violated, at most
    ``collision_rounds`` solves (``"all"`` imposes every row from the start);
-3. **margin loop** (``method = "taylor_model"``): the torque rows' limits tightened per
-   interval by rigorous remainder margins (:func:`repro.bounds.certified_margin_loop`)
-   and, when the margins leave no room, by the certificate's proved excess, re-solved
-   until the solution's certificate proves every limit;
+3. **margin loop** (``method = "taylor_model"``): every row family built on polynomials
+   (torques, the closed-form forces through D2, contact drift, collision distances)
+   tightened per interval by the rigorous margins of its polynomial
+   (:mod:`repro.motion.margins`), re-solved until the certificate of every family proves
+   its limits at the solution;
 4. **multi-start** (``solver.multistart = k > 0``): k further runs of the chain from the
    initial guess plus seeded Gaussian noise (``numpy.random.default_rng(seed)``, σ =
    ``multistart_scale`` [m, rad]) on the free control points; the best successful one is
@@ -63,20 +64,32 @@ class _Chain:
         self.cost_ref: float | None = None
         self.active = None
         self.drift_stage: float | None = None
-        self.torque_bounds: tuple[np.ndarray, np.ndarray] | None = None
+        self.tightening: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     def transcription(self) -> Transcription:
         tr = Transcription(self.prob, self.active, self.drift_stage)
-        if self.torque_bounds is not None and "torque" in tr.by_name:
-            tr.by_name["torque"].set_slot_bounds(*self.torque_bounds)
+        if self.tightening:
+            for fam, (lo, hi) in self.tightening.items():
+                if fam in tr.by_name:
+                    tr.by_name[fam].tighten(lo, hi)
             tr.refresh_bounds()
+            bad = [f.name for f in tr.families if np.any(f.lb > f.ub)]
+            if bad:
+                raise SolverError(f"taylor_model: the margins leave no room between the "
+                                  f"limits of {', '.join(bad)}: refine the intervals or raise "
+                                  f"the order", "margin_infeasible")
         return tr
 
     def run(self, tr: Transcription, x: np.ndarray) -> ipopt.Solution:
         o = self.opts
-        if self.drift_stage is not None:  # an intermediate continuation stage
-            o = {**o, "tol": max(o["tol"], 1e-3), "acceptable_tol": max(o["acceptable_tol"],
-                                                                        1e-2)}
+        if self.drift_stage is not None:
+            # an intermediate continuation stage only has to bring the motion within the
+            # looser band for the next stage to start near-feasible: stop at the first
+            # iterate that is feasible (rows to 1e-3, scaled) with a modest optimality error
+            # (0.1) instead of converging (measured on flexing-hrp2 quick: the converging
+            # stage oscillated for 200+ iterations around an optimum the next stage leaves)
+            o = {**o, "tol": max(o["tol"], 1e-3), "acceptable_tol": 1e-1,
+                 "acceptable_iter": 1, "acceptable_constr_viol_tol": 1e-3}
         n = len(self.sols) + 1
         log = self.log_dir / f"ipopt{self.tag}_{n:02d}.log"
         sol = ipopt.solve(tr, x, o, log, self.show_progress, self.cost_ref)
@@ -137,86 +150,61 @@ class _Chain:
 
     # ------------------------------------------------------------------ taylor_model
     def _margin_loop(self, x: np.ndarray) -> ipopt.Solution:
-        """Torque rows tightened by rigorous remainder margins until certified; when the
-        margins leave no room, by the certificate's proved excess (plus 1e-3 of the
-        limit) where an (interval, joint) is not proved (the final certificate decides)."""
-        from repro.bounds import certificate_summary, certified_margin_loop, certify
-        from repro.trajectory import from_solution
-        from repro.verification.verify import torque_function
+        """Every polynomial family (torque, closed-form force, drift, collision) tightened
+        by the rigorous margins of its polynomial (:mod:`repro.motion.margins`), re-solved
+        until the certificate of every family proves its limits at the solution, at most
+        ``constraints.margin_rounds`` solves.  Margins only grow (the elementwise maximum
+        of ``margin_inflate`` × the measured ones); round 0 is the plain rows."""
+        from repro.motion import margins as mg
 
         prob, cons = self.prob, self.cons
-        tau = np.asarray(prob.robot.torque_limit, dtype=float)
-        state = {"x": x}
-        last: list[ipopt.Solution] = []
-
-        def solve_fn(lower_t, upper_t, previous):
-            self.torque_bounds = (None if lower_t is None
-                                  else (np.asarray(lower_t), np.asarray(upper_t)))
-            sol, state["x"] = self.exchange(state["x"])
-            last.append(sol)
+        order, depth = cons["certify_order"], cons["certify_max_depth"]
+        inflate = float(cons["margin_inflate"])
+        tr0 = self.transcription()
+        qs = mg.quantities(prob, tr0)
+        acc: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        rounds, sol, status = [], None, "not_certified"
+        for r in range(int(cons["margin_rounds"])):
+            self.tightening = {k: v for k, v in acc.items()}
+            try:
+                sol, x = self.exchange(x)
+            except SolverError as exc:
+                if exc.status != "margin_infeasible":
+                    raise
+                status = "margin_infeasible"
+                break
             if not sol.success:
-                raise SolverError("taylor_model: IPOPT failed inside the margin loop",
-                                  sol.status)
-            return sol
-
-        def quantity(sol):
-            traj = from_solution(prob, sol.P)
-            if prob.forced is not None:
-                from repro.motion import qp_forces
-
-                return qp_forces.QPTorqueFunction(traj, qp_forces.from_solution(prob, sol))
-            return torque_function(traj)
-
-        try:
-            res = certified_margin_loop(solve_fn, quantity, prob.edges, -tau, tau,
-                                        order=cons["order"], dim=prob.robot.n_actuated,
-                                        max_rounds=cons["margin_rounds"],
-                                        inflate=cons["margin_inflate"],
-                                        certify_order=cons["certify_order"],
-                                        certify_max_depth=cons["certify_max_depth"])
-        except SolverError:
-            sol = last[-1]
-            sol.extras["margin_loop"] = "solver_failed"
-            sol.success = False
-            sol.status = f"{sol.status}; margin loop solver_failed"
-            return sol
-        status, rounds, cert = res.status, res.rounds, res.certificate
-        if status != "certified" and last and last[-1].success:
-            N = prob.n_intervals
-            lower_t = np.tile(-tau, (N, 1)) if self.torque_bounds is None \
-                else self.torque_bounds[0].copy()
-            upper_t = np.tile(tau, (N, 1)) if self.torque_bounds is None \
-                else self.torque_bounds[1].copy()
-            extra = []
-            for r in range(cons["margin_rounds"]):
-                bad = cert[cert["verdict"] != "proved"]
-                for row in bad.itertuples():
-                    d = cons["margin_inflate"] * max(row.worst_excess, 0.0) + 1e-3 * tau[row.dim]
-                    if row.worst_value >= 0:
-                        upper_t[row.interval, row.dim] -= d
-                    else:
-                        lower_t[row.interval, row.dim] += d
-                try:
-                    sol_r = solve_fn(lower_t, upper_t, last[-1])
-                except SolverError:
-                    status = "solver_failed"
-                    break
-                cert = certify(quantity(sol_r), prob.edges, -tau, tau,
-                               order=cons["certify_order"], max_depth=cons["certify_max_depth"])
-                summ = certificate_summary(cert)
-                extra.append({"round": len(rounds) + r, "fallback": "excess",
-                              **{k: summ[k] for k in ("proved", "violated", "undecided")},
-                              "max_excess": summ["max_excess"]})
-                if summ["status"] == "proved":
-                    status = "certified"
-                    break
-                status = "not_certified"
-            rounds = pd.concat([rounds.assign(fallback="remainder"), pd.DataFrame(extra)],
-                               ignore_index=True)
-        sol = last[-1]
+                status = "solver_failed"
+                break
+            cert = mg.certify_all(prob, qs, sol, order, depth)
+            rec = {"round": r, "solve": len(self.sols)}
+            ok = True
+            for fam, c in cert.items():
+                s = c["summary"]
+                rec[f"{fam}_status"] = s["status"]
+                for k in ("proved", "violated", "undecided"):
+                    rec[f"{fam}_{k}"] = s[k]
+                ok &= s["status"] == "proved"
+            if ok:
+                status = "certified"
+                rounds.append(rec)
+                break
+            for q in qs:
+                if cert[q.family]["summary"]["status"] == "proved" and q.family in acc:
+                    continue
+                lo, hi = mg.polynomial_margin(q.function(sol), prob.edges, q.coefficients(sol),
+                                              max(order, prob.order))
+                lo, hi = inflate * lo, inflate * hi
+                if q.family in acc:
+                    lo, hi = np.minimum(acc[q.family][0], lo), np.maximum(acc[q.family][1], hi)
+                acc[q.family] = (lo, hi)
+                rec[f"{q.family}_margin"] = float(max(hi.max(), -lo.min()))
+            rounds.append(rec)
+        sol = sol if sol is not None else self.sols[-1]
         sol.extras["margin_loop"] = status
-        sol.extras["margin_rounds"] = rounds
-        sol.extras["margin_max"] = float(max(res.margin_hi.max(), -res.margin_lo.min()))
+        sol.extras["margin_rounds"] = pd.DataFrame(rounds)
+        sol.extras["margin_max"] = {k: float(max(v[1].max(), -v[0].min()))
+                                    for k, v in acc.items()}
         if status != "certified":
             sol.success = False
             sol.status = f"{sol.status}; margin loop {status}"

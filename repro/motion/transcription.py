@@ -138,8 +138,6 @@ class Transcription:
         self._assemble()
         self.n_equalities = 0
         self.equality_rank = 0
-        if check and any(f.kind == "equality" for f in self.families):
-            self.check_equalities()
         # cost
         self.cost_kind = sc.cost["kind"]
         self.cost_poly = prob.forced if self.qp else prob.cost_torque
@@ -161,6 +159,8 @@ class Transcription:
             mask = np.zeros(self.nq)
             mask[nb:] = 1.0
             self._acc_H = np.kron(G, np.diag(mask))  # full (n_params, n_params)
+        if check and any(f.kind == "equality" for f in self.families):
+            self.check_equalities()
 
     # ------------------------------------------------------------------ structure
     def _assemble(self) -> None:
@@ -296,6 +296,16 @@ class Transcription:
             idx = prob.phases[prob.interval_phase[i]].point_index
             out[i, :, idx] = np.moveaxis(F[i, :, :len(idx)], 1, 0)
         return out
+
+    def forces_from_points(self, Fp: np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`forces_by_point`: (N, n + 1, k_max, c) from (N, n + 1,
+        n_points, c) [N] (e.g. a saved forces file's coefficients)."""
+        prob = self.prob
+        F = np.zeros(self.layout.index.shape)
+        for i in range(F.shape[0]):
+            idx = prob.phases[prob.interval_phase[i]].point_index
+            F[i, :, :len(idx)] = np.asarray(Fp)[i][:, idx]
+        return F
 
     def x_of(self, P: np.ndarray, forces: np.ndarray | None = None) -> np.ndarray:
         """Free variables of control points P (and, with ``qp_forces``, of the force

@@ -3,7 +3,7 @@
 Scenarios ``experiments/scenarios/flexing-{hrp2,talos}.toml`` (both feet flat for
 the whole motion; feet -> feet + both hands -> feet; half-sitting at both ends;
 every physical parameter fixed in the file).  Each configuration is solved by
-the 3D transcription (:mod:`repro.motion.nlp3d`), its trajectory saved
+the motion transcription (:mod:`repro.motion.transcription`), its trajectory saved
 (``<robot>_<method>/trajectory.json``, re-verifiable with ``repro verify``) and
 verified independently (1 kHz Pinocchio sampling with the closed-form forces,
 the rigorous certificate of the torque limits, the SOCP balance check, sole CoP

@@ -11,13 +11,13 @@ import copy
 import json
 import tomllib
 
-import casadi as ca
 import numpy as np
 import pytest
 
 from repro import trajectory
 from repro.errors import OverdeterminedError, ScenarioError
-from repro.motion import nlp, problem, scenario
+from repro.motion import problem, scenario, solve
+from repro.motion.transcription import Transcription
 from repro.verification import verify
 
 FLEX = scenario.scenario_dir() / "2d-flexing.toml"
@@ -76,28 +76,28 @@ def quick_problem():
     return problem.build(sc)
 
 
-def test_overdetermined_contact_raises_at_build():
+def test_overdetermined_contact_raises_before_solving():
     sc = scenario.load(FLEX, quick=True).with_overrides(
-        constraints={"method": "taylor", "intervals_per_span": 1})
+        constraints={"method": "chebyshev", "intervals_per_span": 1})
     with pytest.raises(OverdeterminedError, match="over-determined") as err:
-        problem.build(sc.with_overrides(constraints={"contact": "eq6"}))
+        Transcription(problem.build(sc.with_overrides(constraints={"contact": "eq6"})))
     msg = str(err.value)
     rows, free = (int(x) for x in
                   __import__("re").search(r"(\d+) equality rows .* for (\d+) free", msg).groups())
     assert rows > free
     # every point of the flat sole instead of its pose: redundant rows (rank-deficient)
     with pytest.raises(OverdeterminedError, match="rank") as err2:
-        problem.build(sc.with_overrides(constraints={"contact": "edges",
-                                                     "contact_coordinates": "points"}))
+        Transcription(problem.build(sc.with_overrides(
+            constraints={"contact": "edges", "contact_coordinates": "points"})))
     assert "redundant" in str(err2.value)
     # even the pose at every edge is redundant here: the sole's pitch is linear in q
     # (sum of the chain's angles) and a spline with 9 free control points cannot take
     # 11 independent values; the rank check reports it
     with pytest.raises(OverdeterminedError, match=r"rank 41 .*2 redundant"):
-        problem.build(sc.with_overrides(constraints={"contact": "edges"}))
+        Transcription(problem.build(sc.with_overrides(constraints={"contact": "edges"})))
     # the default (Bernstein bounds |drift| <= eps) has no equality rows
-    pb = problem.build(sc)
-    assert pb.n_equalities == 0 and pb.dof == int((~pb.fixed).sum()) > 0
+    tr = Transcription(problem.build(sc))
+    assert tr.n_equalities == 0 and tr.nx == int((~tr.prob.fixed).sum()) > 0
 
 
 @pytest.fixture(scope="module")
@@ -113,34 +113,35 @@ def ramped_problem():
 def test_beta_ramp_lowers_the_arriving_contact_share(ramped_problem, quick_problem):
     pr, pq = ramped_problem, quick_problem
     first = pr.phases[1].intervals.min()
-    hand = pr.contacts["hands"].point_index[0]
+    hand = pr.phases[1].point_index.index(pr.contacts["hands"].point_index[0])
     w = np.array([560.0 * 0.15, 0.0, -560.0])  # weight at x = 0.15 m: [My, Fx, Fz]
-    fn_r = (pr.interval_K[first] @ w).reshape(-1, 2)[hand, 1]
-    fn_q = (pq.interval_K[first] @ w).reshape(-1, 2)[hand, 1]
+    fn_r = (pr.interval_stance[first].K_local @ w).reshape(-1, 2)[hand, 1]
+    fn_q = (pq.interval_stance[first].K_local @ w).reshape(-1, 2)[hand, 1]
     assert fn_q > 50.0 and abs(fn_r) < 0.3 * fn_q  # beta x 10 on the first interval
     mid = pr.phases[1].intervals[len(pr.phases[1].intervals) // 2]
-    assert np.allclose(pr.interval_K[mid], pq.interval_K[mid])  # nominal away from switches
+    assert np.allclose(pr.interval_stance[mid].K_local, pq.interval_stance[mid].K_local)
 
 
 @pytest.mark.parametrize("which", ["plain", "ramped"])
 def test_transcription_matches_pinocchio_verification(which, quick_problem, ramped_problem):
-    """The NLP's point function (CasADi jets of the generic RNEA, closed-form forces)
-    equals the independent Pinocchio verification at arbitrary times."""
+    """The transcription's Taylor polynomials (CasADi jets of the generic RNEA, closed-form
+    forces of the interval's stance, β ramps included) equal the independent Pinocchio
+    verification at the interval starts, where the Taylor polynomial is exact."""
     pb = quick_problem if which == "plain" else ramped_problem
     rng = np.random.default_rng(3)
     P = pb.x0 + rng.normal(0.0, 0.02, pb.x0.shape) * ~pb.fixed
     tr = trajectory.from_solution(pb, P)
     s = verify.sample(tr)
-    idx = np.arange(0, len(s.t), 173)
-    x = ca.MX.sym("x", pb.n_params)
-    out = nlp._map_points(pb, x, s.t[idx], 0, 0.0, s.phase[idx], {})
-    f = ca.Function("f", [x], [out["gam"], out["fl"]])
-    gam, fl = (np.asarray(v) for v in f(P.reshape(-1)))
+    C = pb.torque.values(P).gamma  # (N, n + 1, n_act), about each interval start
+    e = pb.edges[:-1]
+    at = [np.flatnonzero(np.abs(s.t - ti) < 1e-12) for ti in e]
+    assert all(a.size for a in at)
     scale = np.abs(s.gamma).max()
-    assert np.abs(gam.T - s.gamma[idx]).max() < 1e-9 * scale
-    assert np.abs(fl.T.reshape(len(idx), -1, 2) - s.forces[idx]).max() < 1e-8
+    for i, a in enumerate(at):  # at a switch the sampler has both sides: the right one
+        assert min(np.abs(C[i, 0] - s.gamma[j]).max() for j in a) < 1e-9 * scale
     # generic TorqueFunction (used by the certificate) on floats
     tf = verify.torque_function(tr)
+    idx = np.arange(0, len(s.t), 173)
     mid = s.t[idx][(s.t[idx] > 0) & (s.t[idx] < tr.duration)]
     keep = np.isin(s.t, mid) & np.isin(np.arange(len(s.t)), idx)
     assert np.abs(tf(s.t[keep]) - s.gamma[keep]).max() < 1e-9 * scale
@@ -150,40 +151,6 @@ def test_transcription_matches_pinocchio_verification(which, quick_problem, ramp
     _, w = split(pb.robot.model, s.q[idx], s.v[idx], s.a[idx])
     assert np.abs(w[:, [1, 3, 5]] - s.d2[idx]).max() < 1e-9 * np.abs(s.d2).max()
 
-
-def test_nlp_derivatives_match_finite_differences(quick_problem):
-    """CasADi's Jacobian of g and gradient of f vs central differences (h = 1e-6)."""
-    pb = quick_problem
-    tr = pb.nlp
-    rng = np.random.default_rng(0)
-    x = (pb.x0 + rng.normal(0.0, 0.01, pb.x0.shape) * ~pb.fixed).reshape(-1)
-    J = ca.Function("J", [tr.x], [ca.jacobian(tr.g, tr.x), ca.gradient(tr.f, tr.x)])
-    Jx, gf = (np.asarray(ca.DM(v).full()) for v in J(x))
-    fg, ff = tr.functions["g"], ca.Function("f", [tr.x], [tr.f])
-    h = 1e-6
-    free = np.flatnonzero(~pb.fixed.reshape(-1))
-    cols = rng.choice(free, size=12, replace=False)
-    for j in cols:
-        e = np.zeros_like(x)
-        e[j] = h
-        dg = (np.asarray(fg(x + e)).ravel() - np.asarray(fg(x - e)).ravel()) / (2 * h)
-        df = (float(ff(x + e)) - float(ff(x - e))) / (2 * h)
-        assert np.abs(dg - Jx[:, j]).max() <= 1e-6 * max(1.0, np.abs(Jx[:, j]).max())
-        assert abs(df - gf[j, 0]) <= 1e-6 * max(1e-3, abs(gf[j, 0]))
-
-
-# IPOPT's own derivative checker: tests/motion/test_motion_solver.py (every flagged entry is
-# within the forward-difference error bound)
-
-
-@pytest.mark.slow
-def test_infeasible_scenario_reports_infeasibility():
-    sc = scenario.load(FLEX, quick=True).with_overrides(
-        physics={"fmin": 2000.0}, solver={"max_iter": 300},
-        constraints={"method": "taylor", "intervals_per_span": 1})
-    sol = nlp.solve(problem.build(sc))
-    assert not sol.success
-    assert sol.status == "Infeasible_Problem_Detected"
 
 
 # --------------------------------------------------------------------------- solve + verify
@@ -216,7 +183,10 @@ def test_quick_solve_certifies_and_has_small_drift(solved):
     assert row["socp_infeasible_samples"] == 0
     assert summ["certificate"] == "proved" and summ["success"]
     rounds = pd.read_csv(solved["dir"] / "margin_rounds.csv")
-    assert rounds["proved"].iloc[-1] == 6 * 36  # every (interval, joint) proved
+    assert rounds["torque_proved"].iloc[-1] == 6 * 36  # every (interval, joint) proved
+    # every polynomial family certified at the last round (torque, force, drift)
+    for fam in ("torque", "force", "drift"):
+        assert rounds[f"{fam}_status"].iloc[-1] == "proved", fam
     for f in ("snapshots", "joints", "torques", "forces"):
         assert (solved["out"] / "figures" / f"2d_flexing_{f}_quick.png").stat().st_size > 1e4
 

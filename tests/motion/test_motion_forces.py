@@ -18,8 +18,10 @@ import pytest
 from scipy.integrate import quad
 
 from repro import studies, trajectory
-from repro.errors import InputError
-from repro.motion import nlp, problem, qp_forces, scenario
+from repro.bounds.bernstein import bernstein_gram
+from repro.errors import InputError, ScenarioError
+from repro.motion import ipopt, problem, qp_forces, scenario
+from repro.motion.transcription import Transcription
 from repro.studies._motion_cases import case_scenario
 from repro.studies.forces_2d import QUICK_CONSTRAINTS
 from repro.verification import verify
@@ -52,23 +54,25 @@ def study(tmp_path_factory):
 
 def test_balance_rows_and_start_point(qp_problem):
     pb = qp_problem
-    tr = pb.nlp
+    tr = Transcription(pb)
     n, N = pb.order, pb.n_intervals
     # 3 (n + 1) balance equalities per interval, full rank, with the force variables free
-    assert tr.slices["balance"].stop - tr.slices["balance"].start == 3 * (n + 1) * N
-    assert pb.n_equalities == pb.equality_rank == 3 * (n + 1) * N
-    act = sum(int(pb.phases[k].active.sum()) for k in pb.interval_phase)
+    bal = tr.by_name["balance"]
+    assert bal.n_rows == 3 * (n + 1) * N
+    assert tr.n_equalities == tr.equality_rank == 3 * (n + 1) * N
+    act = sum(len(pb.interval_stance[i].contacts) for i in range(N))
     assert tr.n_force == 2 * (n + 1) * act
-    assert pb.dof == int((~pb.fixed).sum()) + tr.n_force
+    assert tr.nx == int((~pb.fixed).sum()) + tr.n_force
     # taylor: the torque rows are the Bernstein coefficients of the degree-2n polynomial
     # (exact product Taylor_n(J)ᵀ·F); taylor_model keeps the order-n truncation
-    assert tr.torque_layout == (N, 2 * n + 1, pb.robot.n_actuated)
+    assert tr.by_name["torque"].m == 2 * n + 1
     # W of each phase: the wrench of the local forces at the targets (repro.contact), W K = -I
     from repro.contact import Contact2D, closed_form_2d, wrench_of_forces_2d
 
     rng = np.random.default_rng(1)
     for ph in pb.phases:
-        assert np.allclose(ph.W @ ph.K, -np.eye(3), atol=1e-12)
+        st = ph.stance
+        assert np.allclose(st.W @ st.K_local, -np.eye(3), atol=1e-12)
         cs = []
         for k in ph.contacts:
             cd = pb.contacts[k]
@@ -76,18 +80,15 @@ def test_balance_rows_and_start_point(qp_problem):
             R = np.column_stack([[n2[1], -n2[0]], n2])
             cs += [Contact2D(cd.targets[j, [0, 2]], R, 0.3, cd.beta, cd.alpha)
                    for j in range(len(cd.point_index))]
-        idx = [i for k in ph.contacts for i in pb.contacts[k].point_index]
-        F = rng.normal(0.0, 100.0, (len(idx), 2))
-        Fp = np.zeros((len(pb.points), 2))
-        Fp[idx] = F
-        assert np.allclose(ph.W @ Fp.reshape(-1), wrench_of_forces_2d(cs, F), atol=1e-9)
+        F = rng.normal(0.0, 100.0, (len(cs), 2))
+        assert np.allclose(st.W @ F.reshape(-1), wrench_of_forces_2d(cs, F), atol=1e-9)
         d2 = np.array([40.0, 10.0, -560.0])
-        assert np.allclose((ph.K @ d2).reshape(-1, 2)[idx], closed_form_2d(cs, d2), atol=1e-9)
+        assert np.allclose((st.K_local @ d2).reshape(-1, 2), closed_form_2d(cs, d2), atol=1e-9)
     # the start point: the closed form of the initial motion, which balances exactly
-    x0 = tr.full_x(pb.x0)
-    g = np.asarray(tr.functions["g"](x0)).ravel()
+    x0 = tr.x_of(pb.x0)
+    g = tr.evaluate(x0, False)["g"]
     assert np.abs(g[tr.slices["balance"]]).max() < 1e-12
-    fb = tr.force_bernstein(x0)  # Bernstein coefficient 0 = value at the interval start
+    fb = tr.forces_by_point(tr.forces_of(x0))  # Bernstein coefficient 0 = value at start
     traj = trajectory.from_solution(pb, pb.x0)
     s = verify.sample(traj)
     for i in range(N):
@@ -97,7 +98,7 @@ def test_balance_rows_and_start_point(qp_problem):
 
 def test_bernstein_gram_is_the_integral():
     h, n = 0.3, 4
-    G = nlp.bernstein_gram(n, h)
+    G = bernstein_gram(n, h)
     from math import comb
 
     def b(i, t):
@@ -133,31 +134,31 @@ def test_forces_2d_quick_table(study):
 def test_qp_solution_satisfies_its_rows(study, qp_problem):
     """The saved motion and forces, put back into the NLP: balance equalities and the cones
     hold; and the closed-form optimum (feasible here) leads IPOPT lower."""
-    tr = qp_problem.nlp
+    tr = Transcription(qp_problem)
     traj = trajectory.load(study["qp"])
     fp = qp_forces.load(study["qp"])
-    x = tr.x_from(traj.control_points, fp.coefficients)
-    g = np.asarray(tr.functions["g"](x)).ravel()
+    x = tr.x_of(traj.control_points, tr.forces_from_points(fp.coefficients))
+    v = tr.evaluate(x, False)
+    g = v["g"]
     assert np.abs(g[tr.slices["balance"]]).max() < 1e-8
-    assert g[tr.slices["friction"]].min() > -1e-8
-    assert (g[tr.slices["unilaterality"]] - tr.lbg[tr.slices["unilaterality"]]).min() > -1e-8
+    sl = tr.slices["force"]
+    assert (g[sl] - tr.lbg[sl]).min() > -1e-8
     row = study["df"].iloc[1]
-    assert np.isclose(float(tr.functions["cost"](x)), row.cost, rtol=1e-5)  # CSV: 6 digits
+    assert np.isclose(v["cost"] - v["force_regularization"], row.cost, rtol=1e-5)
     # the closed-form solve's motion and forces are a feasible point of this problem
     P_cf = trajectory.load(study["cf"]).control_points
-    x_cf = tr.full_x(P_cf)
-    g_cf = np.asarray(tr.functions["g"](x_cf)).ravel()
-    assert np.abs(g_cf[tr.slices["balance"]]).max() < 1e-10
-    warm = nlp.Solver(qp_problem).solve(P_cf)
+    x_cf = tr.x_of(P_cf)
+    v_cf = tr.evaluate(x_cf, False)
+    assert np.abs(v_cf["g"][tr.slices["balance"]]).max() < 1e-10
+    warm = ipopt.solve(tr, x_cf, qp_problem.scenario.solver)
     assert warm.success
-    reg_cf = float(tr.functions["force_regularization"](x_cf))
     # this problem's cost of that point: ∫ΣΓ² of the exact product Taylor_n(J)ᵀ·F instead
-    # of the closed-form NLP's truncated one — close, not equal
-    cf_cost = float(tr.functions["cost"](x_cf))
+    # of the closed-form NLP's own polynomial — close, not equal
+    cf_cost = v_cf["cost"] - v_cf["force_regularization"]
     assert abs(cf_cost / study["df"].iloc[0].cost - 1) < 0.05
-    assert warm.cost + warm.extras["force_regularization"] <= cf_cost + reg_cf
-    print(f"closed form {cf_cost:.1f} (+ reg {reg_cf:.1f}); qp from it {warm.cost:.1f} "
-          f"(+ reg {warm.extras['force_regularization']:.1f})")
+    assert warm.cost <= v_cf["cost"] * (1 + 1e-9)
+    print(f"closed form {cf_cost:.1f} (+ reg {v_cf['force_regularization']:.1f}); qp from it "
+          f"{warm.cost:.1f} (incl. reg)")
 
 
 @pytest.mark.slow
@@ -181,7 +182,7 @@ def test_qp_forces_verification_is_consistent(study, qp_problem):
     at_start = tau < 1e-12
     assert at_start.sum() >= pb.n_intervals and np.abs(r[at_start]).max() < 1e-6
     # local order: log-log slope of the worst residual against τ on (0.05 h, 0.5 h)
-    h = pb.h
+    h = float(pb.edges[1] - pb.edges[0])
     bins = np.linspace(0.05, 0.5, 10) * h
     worst = np.array([np.abs(r[np.abs(tau - b) < 1.5e-3]).max() for b in bins])
     slope = np.polyfit(np.log(bins), np.log(worst), 1)[0]
@@ -201,10 +202,9 @@ def test_qp_forces_verification_is_consistent(study, qp_problem):
     assert np.isclose(v.max_violation["torque"], row.qp_viol_torque_Nm, rtol=1e-5, atol=1e-9)
     # at the interval starts (r = 0, F* = F) the NLP's torque rows (Bernstein coefficient
     # 0 = the value at the start) equal that torque
-    tr = pb.nlp
-    g = np.asarray(tr.functions["g"](tr.x_from(traj.control_points, fp.coefficients))).ravel()
-    N, k, na = tr.torque_layout
-    gam0 = g[tr.torque_slice].reshape(N, k, na)[:, 0] * tr.torque_limit
+    tr = Transcription(pb)
+    x = tr.x_of(traj.control_points, tr.forces_from_points(fp.coefficients))
+    gam0 = tr.by_name["torque"].rows_of(tr.evaluation(x, False))[:, 0]
     assert np.abs(gam0 - tf(pb.edges[:-1])).max() < 1e-8 * np.abs(gam0).max()
 
 
@@ -243,7 +243,7 @@ def _dense_torques(traj, fp, s):
 
 
 def test_qp_forces_refused_with_grid_and_file_checks(tmp_path):
-    with pytest.raises(InputError, match=r"^constraints\.forces"):
+    with pytest.raises(ScenarioError, match=r"^constraints\.forces"):
         problem.build(scenario.load(FLEX, quick=True).with_overrides(
             constraints={"method": "grid", "forces": "qp_forces"}))
     with pytest.raises(InputError, match="not found"):
