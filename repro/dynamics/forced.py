@@ -184,7 +184,7 @@ class ForcedTorquePolynomials:
         return list(ph.points)
 
     def _inputs(self, P: np.ndarray, F: np.ndarray, gr: dict) -> tuple[np.ndarray, np.ndarray]:
-        d, n, c = self.degree, self.order, self.n_comp
+        d = self.degree
         idx, k = gr["idx"], gr["k"]
         W = P[self.first_ctrl[idx, None] + np.arange(d + 1)[None, :]].reshape(idx.size, -1)
         if k:

@@ -72,7 +72,8 @@ class SampledDynamics(TorquePolynomials):
         self._cheb_WB = np.einsum("ikj,ijcs->ikcjs", self.cheb_W, Bs).reshape(
             M, d + 1, 3)
         self._node_phase = self.interval_phase.copy()
-        self._groups = [(None if p < 0 else self.phases[p], np.flatnonzero(self.interval_phase == p))
+        self._groups = [(None if p < 0 else self.phases[p],
+                         np.flatnonzero(self.interval_phase == p))
                         for p in range(-1, len(self.phases))]
         self._groups = [(ph, i) for ph, i in self._groups if i.size]
         self._csr_pattern = None

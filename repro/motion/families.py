@@ -658,7 +658,7 @@ class ForceVariableRows(RowFamily):
         fp = prob.forced
         cm = prob.contact_model
         mu, fmin = prob.scenario.physics["mu"], prob.scenario.physics["fmin"]
-        N, n1, c = fp.n_intervals, fp.order + 1, fp.n_comp
+        N, n1 = fp.n_intervals, fp.order + 1
         rows, cols, vals, lbs, slot, out_names, coef = [], [], [], [], [], [], []
         r0 = 0
         for i in range(N):

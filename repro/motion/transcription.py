@@ -148,7 +148,6 @@ class Transcription:
         if self.qp:
             from repro.bounds.bernstein import bernstein_gram
 
-            n1 = prob.order + 1
             self._Gf = np.stack([bernstein_gram(prob.order, hi) for hi in h])  # (N, n1, n1)
         kk = np.arange(k1)
         self.H = h[:, None, None] ** (kk[:, None] + kk[None, :] + 1) / (

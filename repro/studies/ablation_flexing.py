@@ -3,7 +3,8 @@
 Base: the shipped ``flexing-hrp2`` scenario on its coarse ``[quick]`` spline (9 knot
 spans of 1/3 s, the resolution of ``make flexing``: one solve takes 2-6 min here; the
 file's own 15 spans take about 22 min).  Every case runs the whole chain
-(:func:`repro.motion.pipeline.run_scenario`: the motion transcription :mod:`repro.motion.transcription`
+(:func:`repro.motion.pipeline.run_scenario`: the motion transcription
+:mod:`repro.motion.transcription`
 solved by IPOPT, the dense 1 kHz verification with Pinocchio, the rigorous certificate of
 the torque limits, sphere-pair self-collision):
 

@@ -16,7 +16,7 @@ import pytest
 
 from repro import trajectory
 from repro.errors import OverdeterminedError, ScenarioError
-from repro.motion import problem, scenario, solve
+from repro.motion import problem, scenario
 from repro.motion.transcription import Transcription
 from repro.verification import verify
 
