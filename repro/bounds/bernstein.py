@@ -402,9 +402,11 @@ def eq6_residuals(a: Any, value: Any, n_e: int | None = None,
 
 
 def bernstein_gram(order: int, h: float) -> np.ndarray:
-    """Gram matrix ∫_0^h b_i(τ) b_j(τ) dτ of the degree-n Bernstein basis on [0, h] [s]:
-    h·C(n, i)·C(n, j) / ((2n + 1)·C(2n, i + j)) (exact; the cost of a polynomial given by
-    its Bernstein coefficients p is pᵀ G p)."""
+    """Gram matrix ∫_0^h b_i(τ) b_j(τ) dτ of the degree-n Bernstein basis on [0, h] [s].
+
+    Closed form h·C(n, i)·C(n, j) / ((2n + 1)·C(2n, i + j)) (exact; the integral of the
+    square of a polynomial given by its Bernstein coefficients p is pᵀ G p).
+    """
     import math
 
     n = int(order)

@@ -100,21 +100,34 @@ class ContactModel:
     def stance(self, targets: np.ndarray, normal: Sequence[np.ndarray], mu: float,
                beta: Sequence[float], alpha: Sequence[float],
                names: Sequence[str]) -> StanceMap:  # pragma: no cover - abstract
-        """The closed form of k contact points at world ``targets`` (k, 3) [m] with unit
-        world normals ``normal`` (k, 3), friction μ, weights β, α per point."""
+        """The closed form of a stance (Eqs. 9-15) in the model's wrench subspace.
+
+        Args:
+            targets: (k, 3) world positions of the k contact points [m].
+            normal: (k, 3) unit world normals (into the robot).
+            mu: friction coefficient [-].
+            beta: Eq. 9 weight β per point.
+            alpha: Eq. 9 tangential weight α per point.
+            names: a label per point.
+        """
         raise NotImplementedError
 
     def cone_rows(self, K_local: np.ndarray, mu: float, fmin: float
                   ) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - abstract
-        """Rows A (r, n_w) and lower bounds lb (r,) with A · D2_red >= lb ⇔ every point's
-        force is in the model's cone and F_n >= fmin [N]; per point: the cone facets,
-        then F_n."""
+        """Cone rows of a stance on the reduced wrench.
+
+        Returns rows A (r, n_w) and lower bounds lb (r,) with A · D2_red >= lb ⇔ every
+        point's force F = K_local · D2_red is in the model's cone and F_n >= fmin [N];
+        per point: the cone facets, then F_n.
+        """
         raise NotImplementedError
 
     def cone_rows_on_forces(self, k: int, mu: float, fmin: float
                             ) -> tuple[np.ndarray, np.ndarray]:
-        """The same rows on the local forces themselves (c k,) (forces as variables):
-        A (r, c k), lb (r,)."""
+        """The cone rows on the local forces (c k,) themselves (forces as variables).
+
+        Returns A (r, c k) and lb (r,).
+        """
         return self.cone_rows(np.eye(self.n_components * k), mu, fmin)
 
     def pose_rows(self, kind: str) -> tuple[int, ...]:  # pragma: no cover - abstract
@@ -122,8 +135,10 @@ class ContactModel:
         raise NotImplementedError
 
     def pose_scales(self, kind: str, length: float) -> np.ndarray:
-        """Tolerance multiplier of each kept pose row (1 for positions [m], 1 / L for
-        orientation rows [-], L = ``length`` [m])."""
+        """Tolerance multiplier of each kept pose row.
+
+        1 for position rows [m], 1 / L for orientation rows [-], L = ``length`` [m].
+        """
         rows = self.pose_rows(kind)
         return np.array([1.0 if (kind == "point" or r < 3) else 1.0 / length for r in rows])
 
@@ -138,6 +153,7 @@ class PlanarContacts(ContactModel):
     cone = "exact planar Coulomb cone μF_n ∓ F_t >= 0"
 
     def stance(self, targets, normal, mu, beta, alpha, names) -> StanceMap:
+        """See :meth:`ContactModel.stance`."""
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         k = targets.shape[0]
         cs, rots = [], []
@@ -165,6 +181,7 @@ class PlanarContacts(ContactModel):
         return StanceMap(K, Kw, R, grasp_matrix_2d(cs), tuple(cs))
 
     def cone_rows(self, K_local, mu, fmin):
+        """See :meth:`ContactModel.cone_rows`."""
         K = np.asarray(K_local, dtype=float)
         if K.ndim != 2 or K.shape[0] % 2:
             raise InputError(f"K_local: expected (2k, n), got {K.shape}")
@@ -176,6 +193,7 @@ class PlanarContacts(ContactModel):
         return np.array(A), np.array(lb)
 
     def pose_rows(self, kind):
+        """See :meth:`ContactModel.pose_rows`."""
         return (0, 2, 4) if kind == "placement" else (0, 2)
 
 
@@ -197,6 +215,7 @@ class SpatialContacts(ContactModel):
         self.cone = f"inscribed {self.facets}-facet pyramid (inside the exact Coulomb cone)"
 
     def stance(self, targets, normal, mu, beta, alpha, names) -> StanceMap:
+        """See :meth:`ContactModel.stance`."""
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         cs = tuple(Contact.from_normal(targets[j], normal[j], mu, beta[j], alpha[j],
                                        name=names[j]) for j in range(targets.shape[0]))
@@ -206,6 +225,7 @@ class SpatialContacts(ContactModel):
         return StanceMap(K, Kw, R, grasp_matrix(cs), cs)
 
     def cone_rows(self, K_local, mu, fmin):
+        """See :meth:`ContactModel.cone_rows`."""
         K = np.asarray(K_local, dtype=float)
         if K.ndim != 2 or K.shape[0] % 3:
             raise InputError(f"K_local: expected (3k, n), got {K.shape}")
@@ -221,6 +241,7 @@ class SpatialContacts(ContactModel):
         return np.array(A), np.array(lb)
 
     def pose_rows(self, kind):
+        """See :meth:`ContactModel.pose_rows`."""
         return (0, 1, 2, 3, 4, 5) if kind == "placement" else (0, 1, 2)
 
 
@@ -231,13 +252,16 @@ class FixedBase(ContactModel):
     cone = "none"
 
     def stance(self, targets, normal, mu, beta, alpha, names) -> StanceMap:
+        """See :meth:`ContactModel.stance`."""
         raise ScenarioError("contacts: a fixed-base robot has no floating base whose "
                             "balance contact forces would keep")
 
     def cone_rows(self, K_local, mu, fmin):
+        """See :meth:`ContactModel.cone_rows`."""
         return np.zeros((0, 0)), np.zeros(0)
 
     def pose_rows(self, kind):
+        """See :meth:`ContactModel.pose_rows`."""
         return ()
 
 

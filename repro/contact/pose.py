@@ -243,8 +243,10 @@ class _NumericPose:
 
     def evaluate_batch(self, Q: np.ndarray, jacobian: bool
                        ) -> tuple[np.ndarray, np.ndarray | None]:
-        """Residuals (M, n_rows) and Jacobians (M, n_rows, nv) at M configurations: the
-        Pinocchio calls per configuration, the residual algebra vectorised."""
+        """Residuals (M, n_rows) and Jacobians (M, n_rows, nv) at M configurations.
+
+        The Pinocchio calls run per configuration, the residual algebra is vectorised.
+        """
         m, d = self.m, self.d
         M = Q.shape[0]
         jids = sorted({it[1] for it in self.items})

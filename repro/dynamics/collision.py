@@ -224,8 +224,10 @@ class _NumericKinematics:
 
     def evaluate_batch(self, Q: np.ndarray, jacobian: bool
                        ) -> tuple[np.ndarray, np.ndarray | None]:
-        """Distances (M, n_pairs) and Jacobians (M, n_pairs, nv) at M configurations:
-        Pinocchio per configuration, the distance algebra vectorised."""
+        """Distances (M, n_pairs) and Jacobians (M, n_pairs, nv) at M configurations.
+
+        Pinocchio runs per configuration, the distance algebra is vectorised.
+        """
         m, d = self.m, self.d
         M = Q.shape[0]
         jids = np.unique(self.jid)

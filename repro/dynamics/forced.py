@@ -1,6 +1,7 @@
-"""Per-interval Taylor polynomials of the joint torques with the contact forces as
-*inputs* (forces as decision variables), and their Jacobian w.r.t. the control points
-and the force coefficients.
+"""Per-interval Taylor polynomials of the joint torques with the contact forces as inputs.
+
+The forces are decision variables of the NLP (``qp_forces``); the Jacobian is w.r.t. the
+control points and the force coefficients.
 
 On interval i = [e_i, e_{i+1}] (length h_i, local time τ ∈ [0, h_i] [s]) the forces of
 the interval's contact points are polynomials of degree n given by their Bernstein
@@ -194,8 +195,12 @@ class ForcedTorquePolynomials:
         return W.T, Fi.T
 
     def values(self, P: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(gamma (N, k_g, n_act) [N·m / s^k], wrench (N, n + 1, 6)) for control points P
-        (n_ctrl, nq) and force Bernstein coefficients F (N, n + 1, k_max, c) [N]."""
+        """Coefficients of Γ (N, k_g, n_act) [N·m / s^k] and of D2 (N, n + 1, 6).
+
+        Args:
+            P: control points (n_ctrl, nq) [m, rad].
+            F: force Bernstein coefficients (N, n + 1, k_max, c) [N].
+        """
         N, n = self.n_intervals, self.order
         G = np.empty((N, self.k_gamma, self.n_act))
         Wr = np.empty((N, n + 1, 6))
@@ -208,9 +213,11 @@ class ForcedTorquePolynomials:
         return G, Wr
 
     def jacobian_blocks(self, P: np.ndarray, F: np.ndarray):
-        """Values, and the blocks of gamma and wrench w.r.t. the window
-        (N, k, r, degree + 1, nq) and of gamma w.r.t. the forces (N, k_g, n_act, n + 1,
-        k_max, c) (module docstring)."""
+        """Values and Jacobian blocks (module docstring).
+
+        Returns Γ and D2 coefficients, their blocks w.r.t. the window (N, k, r, degree + 1,
+        nq), and the blocks of Γ w.r.t. the forces (N, k_g, n_act, n + 1, k_max, c).
+        """
         N, n, c = self.n_intervals, self.order, self.n_comp
         d1, nq = self.degree + 1, self.nq
         kg, na = self.k_gamma, self.n_act

@@ -121,8 +121,11 @@ class ConfigurationPolynomials:
         return np.einsum("ijc,icq->ijq", self._B, W)
 
     def _nodes(self, Q: np.ndarray, jacobian: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        """(Y (N, k, n_out), JY (N, k, n_out, nq) or None) at the node configurations Q:
-        the evaluator's batched form ``fn.batch(Q (M, nq), jacobian)`` when it has one."""
+        """Values Y (N, k, n_out) and Jacobians JY (N, k, n_out, nq) at node configurations.
+
+        Uses the evaluator's batched form ``fn.batch(Q (M, nq), jacobian)`` when it has one;
+        JY is None without ``jacobian``.
+        """
         S, k = Q.shape[:2]
         batch = getattr(self.fn, "batch", None)
         if batch is not None:

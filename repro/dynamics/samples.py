@@ -1,5 +1,6 @@
-"""The true values of the motion's quantities at sample times, with their Jacobians:
-the evaluators of the ``grid`` constraint method (the sampling baseline).
+"""The true values of the motion's quantities at sample times, with their Jacobians.
+
+These are the evaluators of the ``grid`` constraint method (the sampling baseline).
 
 Where the polynomial evaluators (:class:`repro.dynamics.TorquePolynomials`,
 :class:`repro.dynamics.kinematic_polynomials.ConfigurationPolynomials`) return per
@@ -81,8 +82,10 @@ class SampledDynamics(TorquePolynomials):
 
 
 class SampledKinematics(ConfigurationPolynomials):
-    """A kinematic function of q at sample times and its Jacobian blocks (layout of
-    :meth:`ConfigurationPolynomials.jacobian_blocks` with one coefficient per sample).
+    """A kinematic function of q at sample times and its Jacobian blocks.
+
+    The layout is that of :meth:`ConfigurationPolynomials.jacobian_blocks` with one
+    coefficient per sample.
 
     Build with :meth:`pose` (contact pose residuals) or :meth:`distances` (sphere pairs).
     """

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from repro.bounds import certificate_summary, certify
-from repro.bounds.taylor_model import _bernstein_intervals, enclose
+from repro.bounds.enclosure import _bernstein_intervals, enclose
 from repro.errors import InputError
 from repro.scalars.intervals import Interval
 
@@ -110,7 +110,7 @@ def quantities(prob, tr) -> list[Quantity]:
     """The quantities of the polynomial row families of a transcription (torque, force
     on the closed form, drift, collision), for the margin loop.  Their callables take the
     :class:`repro.motion.ipopt.Solution` (its control points, its force variables)."""
-    from repro.bounds.taylor_model import spline_of_time
+    from repro.bounds.splines import spline_of_time
     from repro.dynamics import split
     from repro.trajectory import from_solution
 
