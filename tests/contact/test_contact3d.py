@@ -129,5 +129,14 @@ def test_bad_targets():
     robot = models.load("hrp2")
     with pytest.raises(InputError, match="targets"):
         c3.pose_residuals(robot, robot.q0, [])
-    with pytest.raises(InputError, match="3D"):
-        c3.targets_at(models.load("hrp2_2d"), models.load("hrp2_2d").q0, ["sole"])
+    # a planar robot's targets lie in its plane (the contact model keeps the in-plane rows)
+    r2 = models.load("hrp2_2d")
+    t, = c3.targets_at(r2, r2.q0, ["sole"])
+    assert t.kind == "placement" and abs(t.position[1]) < 1e-12
+    assert np.allclose(c3.pose_residuals(r2, r2.q0, [t]), 0.0, atol=1e-12)
+    # a target from explicit points: the least-squares placement (2 points: about y)
+    w = r2.contact_points(r2.q0, "sole") + np.array([0.05, 0.0, 0.0])
+    tp = c3.target_from_points(r2, "sole", w)
+    assert np.allclose(np.asarray(tp.position), np.asarray(t.position) + [0.05, 0, 0], atol=1e-9)
+    with pytest.raises(InputError, match="rigid"):
+        c3.target_from_points(r2, "sole", w * 2.0)

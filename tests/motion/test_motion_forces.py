@@ -91,9 +91,15 @@ def test_balance_rows_and_start_point(qp_problem):
     fb = tr.forces_by_point(tr.forces_of(x0))  # Bernstein coefficient 0 = value at start
     traj = trajectory.from_solution(pb, pb.x0)
     s = verify.sample(traj)
+    # the verification's points are every robot contact point: map the motion's onto them
+    from repro import models
+
+    vpts = verify._stances(traj, models.load(traj.robot)).points
+    idx = [next(j for j, (cf, _, loc) in enumerate(vpts)
+                if cf == pt.contact_frame and np.allclose(loc, pt.local)) for pt in pb.points]
     for i in range(N):
         m = int(np.argmin(np.abs(s.t - pb.edges[i]) + 10.0 * (s.phase != pb.interval_phase[i])))
-        assert np.allclose(fb[i, 0], s.forces[m], atol=1e-6 * 560)
+        assert np.allclose(fb[i, 0], s.forces[m][idx], atol=1e-6 * 560)
 
 
 def test_bernstein_gram_is_the_integral():
