@@ -36,6 +36,10 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # derivative_path = "auto" (by method: CasADi jets for taylor / taylor_model,
         # Pinocchio for chebyshev / grid), "casadi" or "pinocchio" (chebyshev and grid
         # have both, Taylor polynomials CasADi only)
+        # exchange = ["torque", "force"]: those rows enter the NLP only when they come
+        # within exchange_activation (scaled row units: 0.1 = 10 % of a torque limit, 0.1 m g
+        # of a force row) of a bound at the current iterate, re-solved until no row outside
+        # the set is violated (like the collision rows' exchange); [] imposes them all
         # contact = "bernstein" (drift bounds on the coefficients) | "edges" (equalities
         # at the interval edges) | "eq6" (the paper's Eq. 6 literally: over-determined,
         # refused at build with the numbers) | "none"
@@ -77,6 +81,9 @@ COSTS = ("torque", "acceleration")
 HESSIANS = ("exact", "limited-memory", "gauss-newton")
 #: Self-collision rows (:mod:`repro.motion.families`, exchange: :mod:`repro.motion.solve`).
 COLLISION_MODES = ("none", "all", "exchange")
+#: Row families the exchange method may manage besides the collision rows
+#: (``constraints.exchange``; :mod:`repro.motion.solve`).
+EXCHANGE_FAMILIES = ("torque", "force")
 #: Derivative path of the torque polynomials (:data:`repro.motion.problem.METHOD_PATHS`).
 DERIVATIVE_PATHS = ("auto", "casadi", "pinocchio")
 DERIVATIVE_TESTS = ("none", "first-order", "second-order", "only-second-order")
@@ -95,6 +102,7 @@ DEFAULTS: dict[str, Any] = {
         "margin_rounds": 5, "margin_inflate": 1.25, "certify_order": 6,
         "certify_max_depth": 6, "collision": "exchange", "collision_activation": 0.05,
         "collision_margin": 0.0, "collision_rounds": 4, "drift_continuation": [],
+        "exchange": [], "exchange_activation": 0.1,
         "derivative_path": "auto",
     },
     "cost": {"kind": "torque"},
@@ -345,6 +353,13 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     c["collision_margin"] = _num(c["collision_margin"], "constraints.collision_margin",
                                  nonneg=True)
     c["collision_rounds"] = _int(c["collision_rounds"], "constraints.collision_rounds", 1)
+    ex = c["exchange"]
+    if not isinstance(ex, list | tuple) or any(e not in EXCHANGE_FAMILIES for e in ex):
+        raise ScenarioError(f"constraints.exchange: expected a list of row families among "
+                            f"{', '.join(EXCHANGE_FAMILIES)}, got {ex!r}")
+    c["exchange"] = list(dict.fromkeys(ex))
+    c["exchange_activation"] = _num(c["exchange_activation"], "constraints.exchange_activation",
+                                    positive=True)
     dc = c["drift_continuation"]
     if not isinstance(dc, (list, tuple)):
         raise ScenarioError(f"constraints.drift_continuation: expected a list of tolerances "

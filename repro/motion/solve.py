@@ -65,9 +65,13 @@ class _Chain:
         self.active = None
         self.drift_stage: float | None = None
         self.tightening: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.row_active: dict[str, np.ndarray] = {}
 
-    def transcription(self) -> Transcription:
-        tr = Transcription(self.prob, self.active, self.drift_stage)
+    def transcription(self, full: bool = False) -> Transcription:
+        """The transcription of the current state of the loops (``full``: every torque and
+        force row, for the exchange method's check)."""
+        tr = Transcription(self.prob, self.active, self.drift_stage, check=not full,
+                           row_active=None if full else self.row_active)
         if self.tightening:
             for fam, (lo, hi) in self.tightening.items():
                 if fam in tr.by_name:
@@ -96,10 +100,30 @@ class _Chain:
         self.sols.append(sol)
         return sol
 
+    def _row_distances(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Scaled distance of every row of the exchanged families to its nearest bound at
+        x (negative: violated)."""
+        full = self.transcription(full=True)
+        ev = full.evaluation(x, False)
+        out = {}
+        for name in self.cons["exchange"]:
+            f = full.by_name.get(name)
+            if f is not None:
+                v = f.values(ev)
+                out[name] = np.minimum(v - f.lb, f.ub - v)
+        return out
+
     def exchange(self, x: np.ndarray) -> tuple[ipopt.Solution, np.ndarray]:
+        """Solves while a row outside the exchange sets (collision pairs; the torque and
+        force rows of ``constraints.exchange``) is violated at the solution, each round
+        adding the rows within the activation distance, at most ``collision_rounds``."""
         prob, cons = self.prob, self.cons
+        ex = bool(cons["exchange"])
+        if ex and not self.row_active:
+            thr = float(cons["exchange_activation"])
+            self.row_active = {k: d <= thr for k, d in self._row_distances(x).items()}
         mode = cons["collision"]
-        rounds = int(cons["collision_rounds"]) if mode == "exchange" else 1
+        rounds = int(cons["collision_rounds"]) if (mode == "exchange" or ex) else 1
         sol = None
         for _ in range(rounds):
             tr = self.transcription()
@@ -110,6 +134,7 @@ class _Chain:
                    "iterations": sol.iterations, "solve_time_s": sol.solve_time,
                    "cost": sol.cost, "rows": tr.ng, "collision_rows": sl.stop - sl.start,
                    "drift_stage_m": (tr.drift_tolerance)}
+            outside_any = False
             if self.active is not None:
                 mins = collision_minima(prob, sol.P)
                 outside = ~self.active & (mins < cons["collision_margin"] - 1e-6)
@@ -117,14 +142,23 @@ class _Chain:
                 rec["min_distance_m"] = float(mins.min())
                 self.active = self.active | (~self.active
                                              & (mins < cons["collision_activation"]))
-                self.records.append(rec)
-                if not outside.any():
-                    sol.extras["exchange"] = "converged"
-                    break
-                sol.extras["exchange"] = "rows violated outside the set"
-            else:
-                self.records.append(rec)
+                outside_any |= bool(outside.any())
+            if ex:
+                thr = float(cons["exchange_activation"])
+                for name, d in self._row_distances(x).items():
+                    m = self.row_active[name]
+                    out = ~m & (d < -1e-6)
+                    rec[f"{name}_rows_active"] = int(m.sum())
+                    rec[f"{name}_violated_outside_set"] = int(out.sum())
+                    self.row_active[name] = m | (d <= thr)
+                    outside_any |= bool(out.any())
+            self.records.append(rec)
+            if self.active is None and not ex:
                 break
+            if not outside_any:
+                sol.extras["exchange"] = "converged"
+                break
+            sol.extras["exchange"] = "rows violated outside the set"
             if not sol.success:
                 break
         return sol, x

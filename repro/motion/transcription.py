@@ -72,6 +72,8 @@ class Transcription:
             (None: none; the solver's exchange method manages it).
         drift_tolerance: ε [m] overriding the scenario's (continuation stages).
         check: run the equality count / rank check (:meth:`check_equalities`).
+        row_active: family name -> bool mask over its rows: only those rows enter g (the
+            exchange method of ``constraints.exchange``); absent families: every row.
 
     Attributes:
         families: the row families in g order; slices: family name -> slice of g;
@@ -82,7 +84,8 @@ class Transcription:
     ORDER = ("velocity", "torque", "force", "drift", "collision")
 
     def __init__(self, prob: Problem, collision_active: np.ndarray | None = None,
-                 drift_tolerance: float | None = None, check: bool = True):
+                 drift_tolerance: float | None = None, check: bool = True,
+                 row_active: dict[str, np.ndarray] | None = None):
         self.prob = prob
         sc = prob.scenario
         cons = sc.constraints
@@ -135,6 +138,12 @@ class Transcription:
             self.families.append(fam.CollisionRows(prob, T_kin, collision_active,
                                                    cons["collision_margin"]))
         self.by_name = {f.name: f for f in self.families}
+        self.row_active = {k: np.asarray(v, dtype=bool) for k, v in (row_active or {}).items()
+                           if k in self.by_name}
+        for k, m in self.row_active.items():
+            if m.shape != (self.by_name[k].n_rows,):
+                raise InputError(f"row_active[{k!r}]: expected {self.by_name[k].n_rows} rows, "
+                                 f"got {m.shape}")
         self._assemble()
         self.n_equalities = 0
         self.equality_rank = 0
@@ -167,16 +176,27 @@ class Transcription:
         self.slices: dict[str, slice] = {}
         self._keep: dict[str, np.ndarray] = {}
         r0 = 0
+        self._row_sel: dict[str, np.ndarray] = {}
         for f in self.families:
             rows, cols = f.pattern()
             k = self.free[cols] if cols.size else np.zeros(0, bool)
+            n = f.n_rows
+            act = self.row_active.get(f.name)
+            if act is not None:  # a subset of the rows: renumber them
+                new = np.full(n, -1)
+                new[act] = np.arange(int(act.sum()))
+                k = k & act[rows]
+                rows = new[rows]
+                self._row_sel[f.name] = np.flatnonzero(act)
+                n = int(act.sum())
             self._keep[f.name] = np.flatnonzero(k)
             R.append(r0 + rows[k])
             C.append(self.col_map[cols[k]])
-            lb.append(f.lb)
-            ub.append(f.ub)
-            self.slices[f.name] = slice(r0, r0 + f.n_rows)
-            r0 += f.n_rows
+            sel = self._row_sel.get(f.name)
+            lb.append(f.lb if sel is None else f.lb[sel])
+            ub.append(f.ub if sel is None else f.ub[sel])
+            self.slices[f.name] = slice(r0, r0 + n)
+            r0 += n
         self.ng = r0
         self.lbg = np.concatenate(lb) if lb else np.zeros(0)
         self.ubg = np.concatenate(ub) if ub else np.zeros(0)
@@ -243,16 +263,33 @@ class Transcription:
                 f"redundant rows (e.g. every point of a rigid contact instead of its pose). "
                 f"Use constraints.contact_coordinates = 'pose'")
 
+    def _sel(self, f, v: np.ndarray) -> np.ndarray:
+        s = self._row_sel.get(f.name)
+        return v if s is None else v[s]
+
     def refresh_bounds(self) -> None:
         """Re-read every family's bounds (after a family's ``set_slot_bounds``)."""
-        self.lbg = np.concatenate([f.lb for f in self.families]) if self.families \
-            else np.zeros(0)
-        self.ubg = np.concatenate([f.ub for f in self.families]) if self.families \
-            else np.zeros(0)
+        self.lbg = np.concatenate([self._sel(f, f.lb) for f in self.families]) \
+            if self.families else np.zeros(0)
+        self.ubg = np.concatenate([self._sel(f, f.ub) for f in self.families]) \
+            if self.families else np.zeros(0)
+
+    def all_rows(self, ev: fam.Evaluation) -> dict[str, np.ndarray]:
+        """Every row of every family (the inactive ones of the exchange too), scaled, with
+        the families' own bounds: name -> (values, lb, ub)."""
+        return {f.name: (f.values(ev), f.lb, f.ub) for f in self.families}
 
     def summary(self) -> pd.DataFrame:
-        """The row families (family, kind, rows, unit, description)."""
-        return pd.DataFrame([f.describe() for f in self.families])
+        """The row families (family, kind, rows, rows imposed (the exchange method's set;
+        = rows otherwise), unit, description)."""
+        recs = []
+        for f in self.families:
+            d = f.describe()
+            sl = self.slices[f.name]
+            d["rows_imposed"] = sl.stop - sl.start
+            recs.append(d)
+        cols = ["family", "kind", "rows", "rows_imposed", "unit", "description"]
+        return pd.DataFrame(recs, columns=cols)
 
     # ------------------------------------------------------------------ variables
     def P_of(self, x: np.ndarray) -> np.ndarray:
@@ -382,8 +419,8 @@ class Transcription:
         CSC order, the cost gradient and the Gauss–Newton Hessian (free × free)."""
         ev = self.evaluation(x, jacobian)
         out: dict[str, Any] = {"P": ev.P}
-        out["g"] = (np.concatenate([f.values(ev) for f in self.families]) if self.families
-                    else np.zeros(0))
+        out["g"] = (np.concatenate([self._sel(f, f.values(ev)) for f in self.families])
+                    if self.families else np.zeros(0))
         if jacobian:
             parts = [f.jacobian(ev)[self._keep[f.name]] for f in self.families]
             out["jac"] = np.concatenate(parts)[self._perm] if parts else np.zeros(0)
@@ -547,7 +584,7 @@ class Transcription:
         for f in self.families:
             sl = self.slices[f.name]
             v = np.maximum(g[sl] - self.ubg[sl], self.lbg[sl] - g[sl])
-            lab = f.labels()
+            lab = {key: self._sel(f, val) for key, val in f.labels().items()}
             for j in np.argsort(v)[::-1][:k]:
                 if v[j] <= 0:
                     break

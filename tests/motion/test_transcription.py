@@ -67,8 +67,8 @@ def test_families_of_both_contact_models(cheb):
     pts = sum(len(cheb.interval_stance[i].contacts) for i in range(cheb.n_intervals))
     assert f.n_rows == pts * n1 * per_point
     s = tr.summary()
-    assert list(s.columns) == ["family", "kind", "rows", "unit", "description"]
-    assert int(s.rows.sum()) == tr.ng
+    assert list(s.columns) == ["family", "kind", "rows", "rows_imposed", "unit", "description"]
+    assert int(s.rows.sum()) == int(s.rows_imposed.sum()) == tr.ng
 
 
 @pytest.mark.slow
@@ -263,3 +263,28 @@ def test_qp_forces_rows_and_closed_form_start():
         fd = (tr.evaluate(x + e, False)["g"] - tr.evaluate(x - e, False)["g"]) / (2 * h)
         an = J[:, [c]].toarray().ravel()
         assert np.max(np.abs(fd - an)) <= 1e-5 * max(1.0, np.abs(an).max())
+
+
+def test_exchange_sets_of_torque_and_force_rows(cheb):
+    """constraints.exchange = [torque, force]: only the rows within the activation distance
+    of a bound enter g; those that do are the full transcription's rows, and the Jacobian
+    of the reduced set equals central differences."""
+    sc = cheb.scenario.with_overrides(constraints={"exchange": ["torque", "force"]})
+    pb = problem.build(sc)
+    full = Transcription(pb)
+    x = full.x_of(_point(pb, 17, 0.005))
+    ev = full.evaluation(x, False)
+    masks = {}
+    for name in ("torque", "force"):
+        f = full.by_name[name]
+        v = f.values(ev)
+        masks[name] = np.minimum(v - f.lb, f.ub - v) <= 0.1
+        assert 0 < masks[name].sum() < f.n_rows
+    tr = Transcription(pb, row_active=masks)
+    s = tr.summary().set_index("family")
+    for name in ("torque", "force"):
+        assert s.loc[name, "rows_imposed"] == masks[name].sum() < s.loc[name, "rows"]
+        a = tr.evaluate(x, False)["g"][tr.slices[name]]
+        b = full.evaluate(x, False)["g"][full.slices[name]][masks[name]]
+        assert np.array_equal(a, b)
+    _check_columns(tr, x, n_cols=3)
