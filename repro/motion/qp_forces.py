@@ -187,17 +187,25 @@ def load(path: str | Path) -> ForcePolynomials:
 
 def from_solution(prob, sol) -> ForcePolynomials:
     """The force polynomials of a ``qp_forces`` solve (``sol.extras["forces"]``: (N, n + 1,
-    n_points, c) Bernstein coefficients over the problem's contact points)."""
+    n_points, c) Bernstein coefficients over the problem's contact points), written over
+    every contact point of the robot (the layout of the verification; zeros and inactive
+    for the points no contact of the scenario uses)."""
     if "forces" not in sol.extras:
         raise InputError("sol: not a qp_forces solution (no force variables)")
-    N, npt = prob.n_intervals, len(prob.points)
-    act = np.zeros((N, npt), dtype=bool)
+    robot = prob.robot
+    allp = [(name, cf.frame, np.asarray(p, dtype=float))
+            for name, cf in robot.contact_frames.items() for p in np.atleast_2d(cf.points)]
+    where = [next(j for j, (n, _, loc) in enumerate(allp)
+                  if n == pt.contact_frame and np.allclose(loc, pt.local)) for pt in prob.points]
+    Fm = np.asarray(sol.extras["forces"], dtype=float)
+    N = prob.n_intervals
+    F = np.zeros((N, Fm.shape[1], len(allp), Fm.shape[3]))
+    F[:, :, where] = Fm
+    act = np.zeros((N, len(allp)), dtype=bool)
     for i in range(N):
-        act[i, prob.phases[prob.interval_phase[i]].point_index] = True
-    pts = [{"contact_frame": p.contact_frame, "frame": p.frame, "local": p.local.tolist()}
-           for p in prob.points]
-    return ForcePolynomials(prob.robot.name, prob.edges, prob.order, sol.extras["forces"], act,
-                            pts)
+        act[i, [where[p] for p in prob.phases[prob.interval_phase[i]].point_index]] = True
+    pts = [{"contact_frame": n, "frame": f, "local": loc.tolist()} for n, f, loc in allp]
+    return ForcePolynomials(robot.name, prob.edges, prob.order, F, act, pts)
 
 
 # --------------------------------------------------------------------------- stances of a file

@@ -333,14 +333,21 @@ class Transcription:
             out[i, :, idx] = np.moveaxis(F[i, :, :len(idx)], 1, 0)
         return out
 
-    def forces_from_points(self, Fp: np.ndarray) -> np.ndarray:
-        """Inverse of :meth:`forces_by_point`: (N, n + 1, k_max, c) from (N, n + 1,
-        n_points, c) [N] (e.g. a saved forces file's coefficients)."""
+    def forces_from_points(self, Fp: np.ndarray, points: list | None = None) -> np.ndarray:
+        """Inverse of :meth:`forces_by_point`: (N, n + 1, k_max, c) from coefficients over
+        points [N] — the problem's contact points, or the ``points`` of a forces file
+        (dicts with ``contact_frame`` and ``local``, e.g. every point of the robot)."""
         prob = self.prob
+        Fp = np.asarray(Fp, dtype=float)
+        if points is not None:
+            where = [next(j for j, p in enumerate(points)
+                          if p["contact_frame"] == pt.contact_frame
+                          and np.allclose(p["local"], pt.local)) for pt in prob.points]
+            Fp = Fp[:, :, where]
         F = np.zeros(self.layout.index.shape)
         for i in range(F.shape[0]):
             idx = prob.phases[prob.interval_phase[i]].point_index
-            F[i, :, :len(idx)] = np.asarray(Fp)[i][:, idx]
+            F[i, :, :len(idx)] = Fp[i][:, idx]
         return F
 
     def x_of(self, P: np.ndarray, forces: np.ndarray | None = None) -> np.ndarray:

@@ -143,7 +143,7 @@ def test_qp_solution_satisfies_its_rows(study, qp_problem):
     tr = Transcription(qp_problem)
     traj = trajectory.load(study["qp"])
     fp = qp_forces.load(study["qp"])
-    x = tr.x_of(traj.control_points, tr.forces_from_points(fp.coefficients))
+    x = tr.x_of(traj.control_points, tr.forces_from_points(fp.coefficients, fp.points))
     v = tr.evaluate(x, False)
     g = v["g"]
     assert np.abs(g[tr.slices["balance"]]).max() < 1e-8
@@ -209,7 +209,7 @@ def test_qp_forces_verification_is_consistent(study, qp_problem):
     # at the interval starts (r = 0, F* = F) the NLP's torque rows (Bernstein coefficient
     # 0 = the value at the start) equal that torque
     tr = Transcription(pb)
-    x = tr.x_of(traj.control_points, tr.forces_from_points(fp.coefficients))
+    x = tr.x_of(traj.control_points, tr.forces_from_points(fp.coefficients, fp.points))
     gam0 = tr.by_name["torque"].rows_of(tr.evaluation(x, False))[:, 0]
     assert np.abs(gam0 - tf(pb.edges[:-1])).max() < 1e-8 * np.abs(gam0).max()
 
