@@ -290,7 +290,8 @@ def solve(tr, x0: np.ndarray, opts: dict[str, Any], log: Path | None = None,
     if tr.qp:
         extras_qp = {"forces": tr.forces_by_point(tr.forces_of(xs)),
                      "force_regularization": v.get("force_regularization", 0.0)}
-    return Solution(status, cls, cls != "failed", tr.P_of(xs), v["cost"],
+    cost = v["cost"] - v.get("force_regularization", 0.0)  # the motion's ∫‖Γ‖² alone
+    return Solution(status, cls, cls != "failed", tr.P_of(xs), cost,
                     int(st.get("iter_count", -1)), wall, t_fun, max(t_ipopt - t_fun, 0.0),
                     tr.violations(v["g"]), str(log),
                     extras={"timing": timing, "x": xs, "g": v["g"],

@@ -60,6 +60,7 @@ kinematics for the polynomial methods, the sampled values for ``grid``.
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -156,7 +157,8 @@ class Phase:
     """A contact phase: [start, end] [s], its contacts and its intervals.
 
     Attributes:
-        stance: the closed-form map of the phase at the nominal β (no ramp).
+        stance: the closed-form map of the phase at the nominal β (no ramp); None for a
+            phase without contact (fixed-base robots).
         point_index: the motion points (:attr:`Problem.points`) of its stance, in order.
     """
 
@@ -165,7 +167,7 @@ class Phase:
     contacts: tuple[str, ...]
     intervals: np.ndarray
     point_index: list[int]
-    stance: StanceMap
+    stance: StanceMap | None
 
 
 @dataclass
@@ -207,7 +209,7 @@ class Problem:
     points: list[RobotPoint]
     contacts: dict[str, Contact]
     phases: list[Phase]
-    interval_stance: list[StanceMap]
+    interval_stance: list[StanceMap | None]
     postures: dict[str, Any]
     x0: np.ndarray
     lbx: np.ndarray
@@ -281,15 +283,15 @@ class Problem:
 
 # --------------------------------------------------------------------------- helpers
 @lru_cache(maxsize=64)
-def _posture(name: str, robot: str, params: tuple) -> Any:
+def _posture(name: str, robot: str, key: str) -> Any:
     from repro import postures
 
-    return postures.get(name, robot, **dict(params))
+    return postures.get(name, robot, **json.loads(key))
 
 
 def solve_posture(name: str, robot: str, params: dict) -> Any:
-    """A key posture (memoised per name, robot and parameters)."""
-    return _posture(name, robot, tuple(sorted(params.items())))
+    """A key posture (memoised per name, robot and parameters — target lists included)."""
+    return _posture(name, robot, json.dumps(params, sort_keys=True))
 
 
 def make_edges(spline: BSpline, per_span: int) -> np.ndarray:
@@ -486,7 +488,7 @@ def build(scenario: Scenario) -> Problem:
     post = {k: solve_posture(p.posture, robot.name, p.params)
             for k, p in scenario.postures.items()}
     for k, p in post.items():
-        if not p.balanced:
+        if getattr(p, "balance_required", True) and not p.balanced:
             raise ScenarioError(f"postures.{k}: the key posture is not statically balanced "
                                 f"(CoM margin {p.com_margin:.3g} m, force margin "
                                 f"{p.force_margin:.3g} N)")
@@ -502,10 +504,14 @@ def build(scenario: Scenario) -> Problem:
         if len(set(frames)) != len(frames):
             raise ScenarioError(f"phases[{i}].contacts: two active contacts use the same "
                                 f"robot frame ({frames})")
-        try:
-            st, idx = _stance(cm, contacts, ph.contacts, mu)
-        except DegenerateContactError as exc:
-            raise ScenarioError(f"phases[{i}].contacts: degenerate stance: {exc}") from None
+        if not ph.contacts:  # a fixed-base robot's phase: no contact, no stance
+            st, idx = None, []
+        else:
+            try:
+                st, idx = _stance(cm, contacts, ph.contacts, mu)
+            except DegenerateContactError as exc:
+                raise ScenarioError(f"phases[{i}].contacts: degenerate stance: {exc}") \
+                    from None
         ivs = np.flatnonzero((mids > ph.start) & (mids < ph.end))
         interval_phase[ivs] = i
         phases.append(Phase(ph.start, ph.end, tuple(ph.contacts), ivs, idx, st))
@@ -530,6 +536,8 @@ def build(scenario: Scenario) -> Problem:
     cphases = []
     for key, ivs in groups.items():
         ph = phases[key[0]]
+        if cache[key] is None:
+            continue
         cphases.append(ContactPhase(points=[robot.contact(contacts[k].frame)
                                             for k in ph.contacts],
                                     force_map=cache[key].K_world, intervals=ivs))

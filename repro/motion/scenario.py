@@ -512,6 +512,9 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
 
     # phases
     phases_raw = raw.get("phases")
+    fixed = rm.base == "fixed"
+    if fixed and phases_raw is None:  # an arm bolted to the world: one phase, no contact
+        phases_raw = [{"start": 0.0, "end": duration, "contacts": []}]
     if not isinstance(phases_raw, list) or not phases_raw:
         raise ScenarioError("phases: expected a non-empty array of tables [[phases]]")
     phases: list[Phase] = []
@@ -531,7 +534,12 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
         if s1 <= s0:
             raise ScenarioError(f"{where}.end: must be > start ({s0}), got {s1}")
         cl = p.get("contacts")
-        if not isinstance(cl, list) or not cl:
+        if fixed:
+            if cl not in (None, []):
+                raise ScenarioError(f"{where}.contacts: {robot} has a fixed base: no contact "
+                                    f"forces balance it (contacts must be empty)")
+            cl = []
+        elif not isinstance(cl, list) or not cl:
             raise ScenarioError(f"{where}.contacts: a multi-contact motion has at least one "
                                 f"contact in every phase (no flying phase)")
         for ck in cl:
@@ -546,7 +554,9 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
         raise ScenarioError(f"phases[{len(phases) - 1}].end: the last phase must end at the "
                             f"duration {duration}, got {prev_end}")
     if settings["physics"]["mu"] is None:
-        if rm.mu is None:
+        if fixed:
+            settings["physics"]["mu"] = 0.0  # no contact: the friction coefficient is unused
+        elif rm.mu is None:
             raise ScenarioError("physics.mu: required (the robot states no friction coefficient)")
         settings["physics"]["mu"] = float(rm.mu)
     return Scenario(name, desc, robot, duration, post, cons, phases, settings, source, quick,

@@ -222,3 +222,32 @@ def from_targets(robot: RobotModel | str, targets, reference=None, joints=None,
               "com_x": com_x, "clearance": clearance}
     return solve(robot, tg, q_ref=q_ref, margin=margin, com_x=com_x, clearance=clearance,
                  balance=balance, name="targets", params=params)
+
+
+def configuration(robot: RobotModel | str, reference: Any = None, joints: Any = None
+                  ) -> Posture:
+    """A configuration given outright: no IK, no balance.
+
+    A robot reference configuration (or the model's q0) with optional joint angles
+    overriding it [rad].
+
+    For a fixed-base robot (an arm bolted to the world) this is the only kind of key
+    posture that makes sense; for a floating base the caller states the base coordinates
+    through the reference, and nothing is checked but the joint limits.
+
+    Raises:
+        NotFoundError: an unknown reference or joint (listing the known ones).
+        InputError: a configuration outside the joint position limits.
+    """
+    r = as_robot(robot)
+    q = _q_ref(r, reference, joints)
+    if not r.in_limits(q, 1e-12):
+        raise InputError("configuration: outside the joint position limits")
+    return Posture(name="configuration", robot=r.name,
+                   params={"reference": reference, "joints": dict(joints or {})}, q=q,
+                   targets={}, reached={}, normals={}, residual=0.0, com=r.com(q),
+                   support_polygon=np.zeros((0, 2)), com_margin=float("nan"),
+                   force_margin=float("nan"), lp_forces={}, closed_form_forces=None,
+                   closed_form_cone_violation=None, min_collision_distance=None,
+                   mu=float(r.mu) if r.mu is not None else float("nan"), iterations=0,
+                   status="given", balance_required=False)

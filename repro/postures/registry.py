@@ -81,6 +81,11 @@ POSTURES: dict[str, PostureKind] = {p.name: p for p in (
         Param("com_x", "optional_number", "m", "imposed CoM x"),
         Param("clearance", "number", "m", "collision-sphere clearance", low=-1e-12, high=1.0),
     ), "a target list declared as data (repro.postures.generic)"),
+    PostureKind("configuration", generic.configuration, (
+        Param("reference", "optional_str", "-",
+              "robot reference configuration (default: the model's q0)"),
+        Param("joints", "joints", "rad", "joint angles overriding the reference"),
+    ), "a configuration given outright: no IK, no balance (fixed-base robots, given poses)"),
 )}
 
 

@@ -128,7 +128,9 @@ def test_forces_2d_quick_table(study):
     assert qp.n_constraints > cf.n_constraints  # + the balance equalities
     assert qp.force_regularization > 0 and np.isnan(cf.force_regularization)
     assert cf.qp_certificate == "not applicable" and np.isnan(cf.qp_viol_torque_Nm)
-    assert qp.qp_viol_friction_N == 0 and qp.qp_viol_unilaterality_N == 0
+    # the force rows are linear in the variables: held to IPOPT's bound relaxation (1e-8 of
+    # the rows scaled by m g, ~6e-6 N), not more
+    assert qp.qp_viol_friction_N <= 1e-5 and qp.qp_viol_unilaterality_N <= 1e-5
     for f in ("comparison", "flexing_forces"):
         assert (study["out"] / "figures" / f"forces_2d_{f}_quick.png").stat().st_size > 1e4
     assert study["summary"]["2d-flexing"]["qp_forces"]["success"]

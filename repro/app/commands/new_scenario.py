@@ -291,7 +291,7 @@ def _numerics(planar: bool, collision: bool, quick_ctrl: int | None,
          "order = 4", "intervals_per_span = 2"]
     if planar:
         L += ["drift_tolerance = 2e-5             # [m]", "", "[cost]", 'kind = "torque"', "",
-              "[solver]", "max_iter = 500", "tol = 1e-6", 'hessian = "exact"', "",
+              "[solver]", "max_iter = 500", "tol = 1e-6", 'hessian = "gauss-newton"', "",
               "[quick]", "[quick.spline]", f"n_ctrl = {quick_ctrl}", ""]
         return L
     L += ["drift_tolerance = 2e-5             # [m] band on the contacts' drift polynomials",
