@@ -312,13 +312,20 @@ class PosePolynomials:
         rows: indices of the residual rows kept (default: all, in target order; a
             planar robot keeps the rows that vary in its plane,
             :meth:`repro.contact.models.ContactModel.pose_rows`).
+        polynomial: ``"chebyshev"`` (interpolant of Pinocchio's values, default) or
+            ``"taylor"`` (the Taylor polynomial of the generic kinematics about each
+            interval start or midpoint, :class:`repro.dynamics.kinematic_taylor.
+            KinematicTaylorPolynomials`).
+        backend: ``"compiled"`` or ``"vm"`` (Taylor polynomials only).
+        expansion: ``"start"`` or ``"mid"`` (Taylor polynomials only).
 
     Attributes:
         rows: the kept rows (indices into the rows of :func:`pose_residuals`).
     """
 
     def __init__(self, robot, spline, edges, order: int, targets: Sequence[PoseTarget],
-                 rows: Sequence[int] | None = None):
+                 rows: Sequence[int] | None = None, polynomial: str = "chebyshev",
+                 backend: str = "compiled", expansion: str = "start"):
         from repro.dynamics.kinematic_polynomials import ConfigurationPolynomials
 
         self.kin = _NumericPose(robot, targets)
@@ -340,13 +347,40 @@ class PosePolynomials:
 
         fn.batch = batch
 
-        self.cheb = ConfigurationPolynomials(spline, edges, order, self.kin.c.nq,
-                                             int(sel.size), fn, self.support)
+        self.polynomial = polynomial
+        self.robot = robot
+        if polynomial == "taylor":
+            from repro.dynamics.kinematic_taylor import KinematicTaylorPolynomials
+
+            desc = {"targets": repr(self.targets), "rows": self.rows.tolist()}
+            self.cheb = KinematicTaylorPolynomials(
+                robot, spline, edges, order, lambda q: self.residuals(robot, q),
+                int(sel.size), self.support, desc, "pose residuals",
+                "vm" if backend == "vm" else ("compiled" if backend == "compiled" else "vm"),
+                expansion)
+        else:
+            self.cheb = ConfigurationPolynomials(spline, edges, order, self.kin.c.nq,
+                                                 int(sel.size), fn, self.support)
 
     @property
     def n_out(self) -> int:
         """Number of kept rows."""
         return int(self.rows.size)
+
+    def curvature(self, P, mu) -> np.ndarray:
+        """Exact curvature ∇²_{P_w} Σ μ[i, k, r] C[i, k, r] per interval (N, (d+1) nq,
+        (d+1) nq) of the kept rows' polynomials (the Taylor jets' own graph, or the
+        compiled node Hessians of the Chebyshev interpolant)."""
+        if self.polynomial == "taylor":
+            return self.cheb.curvature(P, mu)
+        if not hasattr(self, "_jet0"):
+            from repro.dynamics import jet_graphs as jg
+
+            desc = {"targets": repr(self.targets), "rows": self.rows.tolist()}
+            self._jet0 = jg.configuration_map(self.robot, 0, "pose residuals",
+                                              lambda q: self.residuals(self.robot, q),
+                                              self.n_out, desc)
+        return self.cheb.curvature(P, mu, self._jet0)
 
     def residuals(self, model, q):
         """The kept rows of :func:`pose_residuals` at q (floats or jets)."""

@@ -370,6 +370,20 @@ class DistancePolynomials:
         """(pair, coordinate) index pairs of the Jacobian blocks' S axis."""
         return self._cheb.support_entries
 
+    def curvature(self, P, mu) -> np.ndarray:
+        """Exact curvature ∇²_{P_w} Σ μ[i, k, r] C[i, k, r] per interval (N, (d+1) nq,
+        (d+1) nq): of the inner evaluator's polynomials (Taylor jets' own graph, or the
+        compiled node Hessians of the Chebyshev interpolant / the samples)."""
+        from repro.dynamics.kinematic_taylor import KinematicTaylorPolynomials
+
+        if isinstance(self._cheb, KinematicTaylorPolynomials):
+            return self._cheb.curvature(P, mu)
+        if not hasattr(self, "_jet0"):
+            from repro.dynamics import jet_graphs as jg
+
+            self._jet0 = jg.distances(self.robot, 0, self.pairs)
+        return self._cheb.curvature(P, mu, self._jet0)
+
     def evaluate(self, C: np.ndarray, t) -> np.ndarray:
         """The polynomials ``C`` (from :meth:`values`) at times t (M,) [s] -> (M, n_pairs) [m]."""
         return self._cheb.evaluate(C, t)

@@ -54,8 +54,11 @@ method          polynomial per interval           rows
                 ``grid_samples`` uniform times
 =============== ================================= ====================================
 
-The kinematic rows (drift, collision) use the Chebyshev interpolants of the Pinocchio
-kinematics for the polynomial methods, the sampled values for ``grid``.
+The kinematic rows (drift, collision) use the same kind of polynomial: the Taylor
+polynomials of the generic kinematics (CasADi jets, :mod:`repro.dynamics.kinematic_taylor`)
+for ``taylor`` and ``taylor_model`` — the paper approximates every quantity by its Taylor
+polynomial — the Chebyshev interpolants of the Pinocchio kinematics for ``chebyshev`` (and
+``taylor_model`` with ``derivative_path = "pinocchio"``), the sampled values for ``grid``.
 """
 
 from __future__ import annotations
@@ -559,7 +562,10 @@ def build(scenario: Scenario) -> Problem:
     else:
         torque = TorquePolynomials(robot, spline, edges, order, path=path, phases=cphases,
                                    polynomial=poly, expansion=cons["expansion"],
-                                   casadi_parallel=scenario.solver["casadi_parallel"])
+                                   casadi_parallel=scenario.solver["casadi_parallel"],
+                                   casadi_backend=(scenario.solver["casadi_backend"]
+                                                   if (path, poly) == ("casadi", "taylor")
+                                                   else "vm"))
     if forced is not None:
         pass
     elif (isinstance(torque, TorquePolynomials) and not isinstance(torque, _sampled())
@@ -596,7 +602,9 @@ def build(scenario: Scenario) -> Problem:
 
             pose = SampledKinematics.pose(robot, spline, edges, ts, targets, row_sel)
         else:
-            pose = PosePolynomials(robot, spline, edges, order, targets, rows=row_sel)
+            pose = PosePolynomials(robot, spline, edges, order, targets, rows=row_sel,
+                                   polynomial=poly, backend=scenario.solver["casadi_backend"],
+                                   expansion=cons["expansion"])
     pose_active = np.zeros((N, len(pose_rows)), dtype=bool)
     edge_active = np.zeros((N + 1, len(pose_rows)), dtype=bool)
     for p in phases:
@@ -617,6 +625,12 @@ def build(scenario: Scenario) -> Problem:
             dist = SampledKinematics.distances(robot, spline, edges, ts)
         else:
             dist = DistancePolynomials(robot, spline, edges, order)
+            if poly == "taylor":
+                from repro.dynamics.kinematic_taylor import KinematicTaylorPolynomials
+
+                dist._cheb = KinematicTaylorPolynomials.for_distances(
+                    robot, spline, edges, order, dist.pairs,
+                    backend=_kin_backend(scenario), expansion=cons["expansion"])
         times["collision"] = time.perf_counter() - t0
 
     x0, lbx, ubx, fixed = spline_variables(scenario, robot, spline, post)
@@ -625,6 +639,12 @@ def build(scenario: Scenario) -> Problem:
                    phases, interval_stance, post, x0, lbx, ubx, fixed, torque, pose,
                    pose_rows, pose_active, np.array(unit), dist, cost_torque, cphases, forced,
                    edge_pose, edge_active, times)
+
+
+def _kin_backend(scenario: Scenario) -> str:
+    """Backend of the kinematic jet graphs (``compiled`` or ``vm``)."""
+    return "vm" if scenario.solver["casadi_backend"] == "vm" else \
+        ("compiled" if scenario.solver["casadi_backend"] == "compiled" else "vm")
 
 
 def _pose_targets(robot, contact: Contact, coordinates: str) -> list:

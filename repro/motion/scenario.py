@@ -52,6 +52,9 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # derivative_test_tol, derivative_test_radius (IPOPT's point_perturbation_radius
         # [m, rad]: 0 = test at the start point; IPOPT's own default 10 tests at a random
         # point up to 10 m / 10 rad away, inside the bounds), derivative_test_print_all
+        # casadi_backend = "compiled" (the Taylor jets' graphs generated to C, compiled
+        # once and cached on disk, repro.dynamics.codegen; the CasADi VM when no compiler
+        # is found) | "jets" (the same graphs in the VM) | "vm" (one interval's full graph)
         # casadi_parallel = "serial" | "thread": the CasADi torque jets mapped over the
         # intervals on one thread per CPU (1.8x faster Jacobian on 2 idle cores; keep
         # "serial" when several solves share the machine, e.g. JOBS=2 sweeps)
@@ -111,7 +114,8 @@ DEFAULTS: dict[str, Any] = {
                "derivative_test_perturbation": 1e-8, "derivative_test_radius": 0.0,
                "derivative_test_print_all": False, "linear_solver": "mumps", "multistart": 0,
                "multistart_scale": 0.05, "print_level": 5, "expand": True,
-               "gauss_newton_damping": 1e-2, "casadi_parallel": "serial"},
+               "gauss_newton_damping": 1e-2, "casadi_parallel": "serial",
+               "casadi_backend": "compiled"},
     "verify": {"rate": 1000.0, "socp_every": 1, "certify_order": 6, "certify_max_depth": 6},
 }
 
@@ -383,6 +387,8 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
                             "collision rows) or 'limited-memory'")
     so["casadi_parallel"] = _choice(so["casadi_parallel"], "solver.casadi_parallel",
                                     ("serial", "thread"))
+    so["casadi_backend"] = _choice(so["casadi_backend"], "solver.casadi_backend",
+                                   ("compiled", "jets", "vm"))
     so["derivative_test"] = _choice(so["derivative_test"], "solver.derivative_test",
                                     DERIVATIVE_TESTS)
     so["derivative_test_tol"] = _num(so["derivative_test_tol"], "solver.derivative_test_tol",

@@ -514,14 +514,15 @@ class Transcription:
 
     # ------------------------------------------------------------------ curvature
     def constraint_hessian(self, x: np.ndarray, lam: np.ndarray) -> np.ndarray:
-        """Σ λ_r ∇² g_r over the drift and collision rows (free × free): exact for the
-        interpolants / samples of the kinematic rows (values y(q(t_node)) with q linear in
-        P: Σ_node B_nodeᵀ ∇²_q(μ_node · y) B_node, ∇²_q from CasADi on the generic
-        kinematics, built once).  No curvature of the torque and force rows."""
+        """Σ λ_r ∇² g_r over the drift and collision rows (free × free): exact for their
+        polynomials (Taylor jets, Chebyshev interpolants or samples of the kinematics:
+        each evaluator's ``curvature``, compiled graphs, :mod:`repro.dynamics.jet_graphs`).
+        No curvature of the torque and force rows (the Gauss–Newton Hessian)."""
         prob = self.prob
         P = self.P_of(x)
         lam = np.asarray(lam, dtype=float).ravel()
-        Hfull = np.zeros((prob.n_params + self.n_force, prob.n_params + self.n_force))
+        n_all = prob.n_params + self.n_force
+        Hfull = np.zeros((n_all, n_all))
         for name in ("drift", "collision"):
             f = self.by_name.get(name)
             if f is None:
@@ -531,47 +532,14 @@ class Transcription:
             L = np.where(rowid >= 0, lam[sl][np.maximum(rowid, 0)], 0.0)  # (S, m, n_out)
             if not np.any(L):
                 continue
-            poly = f.poly
-            cheb = poly.cheb if hasattr(poly, "cheb") else poly._cheb
-            Wm, Bn = cheb._W, cheb._B  # (S, k, j), (S, j, c)
-            mu = np.einsum("imr,ikm,ikj->ijr", L, f.T, Wm) * f.scale_rows[None, None, :]
-            Q = cheb.node_configurations(P)  # (S, j, nq)
-            fh = self._kin_hessian(name, Q.shape[0] * Q.shape[1])
-            Hq = np.asarray(fh(Q.reshape(-1, self.nq).T, mu.reshape(-1, mu.shape[-1]).T))
-            Hq = Hq.reshape(self.nq, -1, self.nq).transpose(1, 0, 2).reshape(
-                Q.shape[0], Q.shape[1], self.nq, self.nq)
-            first = np.asarray(cheb.first_ctrl)
+            mu = np.einsum("imr,ikm->ikr", L, f.T) * f.scale_rows[None, None, :]
+            blocks = f.poly.curvature(P, mu)  # (S, W, W)
+            first = np.asarray(f.poly.first_ctrl)
             Wd = self.d1 * self.nq
-            blocks = np.einsum("ijc,ijd,ijab->icadb", Bn, Bn, Hq).reshape(Q.shape[0], Wd, Wd)
-            for i in range(Q.shape[0]):
+            for i in range(blocks.shape[0]):
                 a = first[i] * self.nq
                 Hfull[a:a + Wd, a:a + Wd] += blocks[i]
         return Hfull[np.ix_(self.free, self.free)]
-
-    def _kin_hessian(self, name: str, n_nodes: int):
-        """CasADi map over nodes of (q, μ) -> ∇²_q (μ · y(q)) for the kept pose residual
-        rows (``drift``) or the sphere-pair distances (``collision``); built once."""
-        import casadi as ca
-
-        cache = self.__dict__.setdefault("_kh", {})
-        key = (name, n_nodes)
-        if key not in cache:
-            from repro.dynamics.collision import distances
-            from repro.scalars import taylor
-
-            prob = self.prob
-            q = ca.SX.sym("q", self.nq)
-            jet = taylor.Jet(np.array([[q[i] for i in range(self.nq)]], dtype=object))
-            if name == "drift":
-                y = prob.pose.residuals(prob.robot, jet)
-            else:
-                y = distances(prob.robot, jet, prob.distances.pairs)
-            c = np.asarray(y.coefficients)[0]
-            Y = ca.vertcat(*[c[k] for k in range(c.shape[-1])])
-            lam = ca.SX.sym("mu", Y.shape[0])
-            H = ca.hessian(ca.dot(lam, Y), q)[0]
-            cache[key] = ca.Function(f"hess_{name}", [q, lam], [ca.densify(H)]).map(n_nodes)
-        return cache[key]
 
     # ------------------------------------------------------------------ reporting
     def violations(self, g: np.ndarray) -> dict[str, float]:
