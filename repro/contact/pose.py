@@ -368,9 +368,10 @@ class PosePolynomials:
         return int(self.rows.size)
 
     def curvature(self, P, mu) -> np.ndarray:
-        """Exact curvature ∇²_{P_w} Σ μ[i, k, r] C[i, k, r] per interval (N, (d+1) nq,
-        (d+1) nq) of the kept rows' polynomials (the Taylor jets' own graph, or the
-        compiled node Hessians of the Chebyshev interpolant).
+        """Exact curvature ∇²_{P_w} Σ μ[i, k, r] C[i, k, r] per interval.
+
+        Returns (N, (d+1) nq, (d+1) nq) blocks of the kept rows' polynomials (the Taylor
+        jets' own graph, or the compiled node Hessians of the Chebyshev interpolant).
         """
         if self.polynomial == "taylor":
             return self.cheb.curvature(P, mu)

@@ -371,9 +371,11 @@ class DistancePolynomials:
         return self._cheb.support_entries
 
     def curvature(self, P, mu) -> np.ndarray:
-        """Exact curvature ∇²_{P_w} Σ μ[i, k, r] C[i, k, r] per interval (N, (d+1) nq,
-        (d+1) nq): of the inner evaluator's polynomials (Taylor jets' own graph, or the
-        compiled node Hessians of the Chebyshev interpolant / the samples).
+        """Exact curvature ∇²_{P_w} Σ μ[i, k, r] C[i, k, r] per interval.
+
+        Returns (N, (d+1) nq, (d+1) nq) blocks of the inner evaluator's polynomials
+        (Taylor jets' own graph, or the compiled node Hessians of the Chebyshev
+        interpolant / the samples).
         """
         from repro.dynamics.kinematic_taylor import KinematicTaylorPolynomials
 
