@@ -1,7 +1,7 @@
 """Contact forces as decision variables (``constraints.forces = "qp_forces"``): the force
 polynomials of a motion, their file, their torques and their independent verification.
 
-The NLP (:mod:`repro.motion.nlp`) gives every contact point a polynomial force per
+The NLP (:mod:`repro.motion.transcription`) gives every contact point a polynomial force per
 interval of the constraint grid: the Bernstein coefficients of its local components
 (F_t, F_n) [N], of the Taylor order n of the torque evaluator, are decision variables
 (scaled by m·g).  On every interval of a phase it imposes
@@ -186,14 +186,26 @@ def load(path: str | Path) -> ForcePolynomials:
 
 
 def from_solution(prob, sol) -> ForcePolynomials:
-    """The force polynomials of a ``qp_forces`` solve (``sol.extras["forces"]``)."""
+    """The force polynomials of a ``qp_forces`` solve (``sol.extras["forces"]``: (N, n + 1,
+    n_points, c) Bernstein coefficients over the problem's contact points), written over
+    every contact point of the robot (the layout of the verification; zeros and inactive
+    for the points no contact of the scenario uses)."""
     if "forces" not in sol.extras:
         raise InputError("sol: not a qp_forces solution (no force variables)")
-    act = np.stack([prob.phases[k].active for k in prob.interval_phase])
-    pts = [{"contact_frame": p.contact_frame, "frame": p.frame, "local": p.local.tolist()}
-           for p in prob.points]
-    return ForcePolynomials(prob.robot.name, prob.edges, prob.order, sol.extras["forces"], act,
-                            pts)
+    robot = prob.robot
+    allp = [(name, cf.frame, np.asarray(p, dtype=float))
+            for name, cf in robot.contact_frames.items() for p in np.atleast_2d(cf.points)]
+    where = [next(j for j, (n, _, loc) in enumerate(allp)
+                  if n == pt.contact_frame and np.allclose(loc, pt.local)) for pt in prob.points]
+    Fm = np.asarray(sol.extras["forces"], dtype=float)
+    N = prob.n_intervals
+    F = np.zeros((N, Fm.shape[1], len(allp), Fm.shape[3]))
+    F[:, :, where] = Fm
+    act = np.zeros((N, len(allp)), dtype=bool)
+    for i in range(N):
+        act[i, [where[p] for p in prob.phases[prob.interval_phase[i]].point_index]] = True
+    pts = [{"contact_frame": n, "frame": f, "local": loc.tolist()} for n, f, loc in allp]
+    return ForcePolynomials(robot.name, prob.edges, prob.order, F, act, pts)
 
 
 # --------------------------------------------------------------------------- stances of a file

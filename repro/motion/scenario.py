@@ -28,22 +28,34 @@ marked *required*; defaults in :data:`DEFAULTS`)::
     [[phases]]     start = 0.0; end = 1.0; contacts = ["feet"]
     [constraints]  method = "taylor"; order = 4; intervals_per_span = 2; ...
         # forces = "closed_form" (Eq. 9, one constant map per phase) or "qp_forces"
-        # (force polynomials per interval as decision variables, repro.motion.qp_forces;
+        # (force polynomials per interval as decision variables, repro.dynamics.forced;
         # methods taylor / taylor_model); force_regularization = w_F [m²]: the cost
         # gains w_F ∫ Σ_i ‖F_i‖² dt (qp_forces only)
         # expansion = "start" (the paper: Taylor about each interval's start) or "mid"
-        # (about its midpoint; 3D robots, method taylor)
+        # (about its midpoint; method taylor)
         # derivative_path = "auto" (by method: CasADi jets for taylor / taylor_model,
-        # Pinocchio for chebyshev / grid), "casadi" or "pinocchio" (3D robots; chebyshev
-        # and grid have both, Taylor polynomials CasADi only; the planar NLP: CasADi only)
-    [cost]         kind = "torque"
-    [solver]       max_iter = 300; tol = 1e-6; hessian = "exact"; ...
+        # Pinocchio for chebyshev / grid), "casadi" or "pinocchio" (chebyshev and grid
+        # have both, Taylor polynomials CasADi only)
+        # exchange = ["torque", "force"]: those rows enter the NLP only when they come
+        # within exchange_activation (scaled row units: 0.1 = 10 % of a torque limit, 0.1 m g
+        # of a force row) of a bound at the current iterate, re-solved until no row outside
+        # the set is violated (like the collision rows' exchange); [] imposes them all
+        # contact = "bernstein" (drift bounds on the coefficients) | "edges" (equalities
+        # at the interval edges) | "eq6" (the paper's Eq. 6 literally: over-determined,
+        # refused at build with the numbers) | "none"
+    [cost]         kind = "torque" | "acceleration"
+    [solver]       max_iter = 300; tol = 1e-6; hessian = "gauss-newton"; ...
+        # hessian = "gauss-newton" (the cost's Gauss-Newton Hessian plus the exact
+        # curvature of the contact and collision rows) or "limited-memory" (L-BFGS)
         # IPOPT's derivative checker: derivative_test = "first-order" | "second-order" |
         # "only-second-order"; derivative_test_perturbation (relative step h),
         # derivative_test_tol, derivative_test_radius (IPOPT's point_perturbation_radius
         # [m, rad]: 0 = test at the start point; IPOPT's own default 10 tests at a random
         # point up to 10 m / 10 rad away, inside the bounds), derivative_test_print_all
-        # casadi_parallel = "serial" | "thread": the 3D CasADi torque jets mapped over the
+        # casadi_backend = "compiled" (the Taylor jets' graphs generated to C, compiled
+        # once and cached on disk, repro.dynamics.codegen; the CasADi VM when no compiler
+        # is found) | "jets" (the same graphs in the VM) | "vm" (one interval's full graph)
+        # casadi_parallel = "serial" | "thread": the CasADi torque jets mapped over the
         # intervals on one thread per CPU (1.8x faster Jacobian on 2 idle cores; keep
         # "serial" when several solves share the machine, e.g. JOBS=2 sweeps)
     [quick]        # overrides applied by load(..., quick=True), same keys
@@ -70,9 +82,12 @@ CONTACT_COORDINATES = ("pose", "points")
 FORCE_MODES = ("closed_form", "qp_forces")
 COSTS = ("torque", "acceleration")
 HESSIANS = ("exact", "limited-memory", "gauss-newton")
-#: Self-collision rows of the 3D transcription (:mod:`repro.motion.problem3d`).
+#: Self-collision rows (:mod:`repro.motion.families`, exchange: :mod:`repro.motion.solve`).
 COLLISION_MODES = ("none", "all", "exchange")
-#: Derivative path of the torque polynomials (3D: :data:`repro.motion.problem3d.PATHS`).
+#: Row families the exchange method may manage besides the collision rows
+#: (``constraints.exchange``; :mod:`repro.motion.solve`).
+EXCHANGE_FAMILIES = ("torque", "force")
+#: Derivative path of the torque polynomials (:data:`repro.motion.problem.METHOD_PATHS`).
 DERIVATIVE_PATHS = ("auto", "casadi", "pinocchio")
 DERIVATIVE_TESTS = ("none", "first-order", "second-order", "only-second-order")
 
@@ -90,15 +105,17 @@ DEFAULTS: dict[str, Any] = {
         "margin_rounds": 5, "margin_inflate": 1.25, "certify_order": 6,
         "certify_max_depth": 6, "collision": "exchange", "collision_activation": 0.05,
         "collision_margin": 0.0, "collision_rounds": 4, "drift_continuation": [],
+        "exchange": [], "exchange_activation": 0.1,
         "derivative_path": "auto",
     },
     "cost": {"kind": "torque"},
-    "solver": {"max_iter": 300, "tol": 1e-6, "acceptable_tol": 1e-4, "hessian": "exact",
+    "solver": {"max_iter": 300, "tol": 1e-6, "acceptable_tol": 1e-4, "hessian": "gauss-newton",
                "derivative_test": "none", "derivative_test_tol": 1e-4,
                "derivative_test_perturbation": 1e-8, "derivative_test_radius": 0.0,
                "derivative_test_print_all": False, "linear_solver": "mumps", "multistart": 0,
                "multistart_scale": 0.05, "print_level": 5, "expand": True,
-               "gauss_newton_damping": 1e-2, "casadi_parallel": "serial"},
+               "gauss_newton_damping": 1e-2, "casadi_parallel": "serial",
+               "casadi_backend": "compiled"},
     "verify": {"rate": 1000.0, "socp_every": 1, "certify_order": 6, "certify_max_depth": 6},
 }
 
@@ -340,6 +357,13 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     c["collision_margin"] = _num(c["collision_margin"], "constraints.collision_margin",
                                  nonneg=True)
     c["collision_rounds"] = _int(c["collision_rounds"], "constraints.collision_rounds", 1)
+    ex = c["exchange"]
+    if not isinstance(ex, list | tuple) or any(e not in EXCHANGE_FAMILIES for e in ex):
+        raise ScenarioError(f"constraints.exchange: expected a list of row families among "
+                            f"{', '.join(EXCHANGE_FAMILIES)}, got {ex!r}")
+    c["exchange"] = list(dict.fromkeys(ex))
+    c["exchange_activation"] = _num(c["exchange_activation"], "constraints.exchange_activation",
+                                    positive=True)
     dc = c["drift_continuation"]
     if not isinstance(dc, (list, tuple)):
         raise ScenarioError(f"constraints.drift_continuation: expected a list of tolerances "
@@ -355,8 +379,16 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     so["tol"] = _num(so["tol"], "solver.tol", positive=True)
     so["acceptable_tol"] = _num(so["acceptable_tol"], "solver.acceptable_tol", positive=True)
     so["hessian"] = _choice(so["hessian"], "solver.hessian", HESSIANS)
+    if so["hessian"] == "exact":
+        raise ScenarioError("solver.hessian: 'exact' needs second derivatives of the whole-body "
+                            "dynamics, which the motion transcription does not have (Pinocchio "
+                            "gives none on the composite base); use 'gauss-newton' (the cost's "
+                            "Gauss-Newton Hessian with the exact curvature of the contact and "
+                            "collision rows) or 'limited-memory'")
     so["casadi_parallel"] = _choice(so["casadi_parallel"], "solver.casadi_parallel",
                                     ("serial", "thread"))
+    so["casadi_backend"] = _choice(so["casadi_backend"], "solver.casadi_backend",
+                                   ("compiled", "jets", "vm"))
     so["derivative_test"] = _choice(so["derivative_test"], "solver.derivative_test",
                                     DERIVATIVE_TESTS)
     so["derivative_test_tol"] = _num(so["derivative_test_tol"], "solver.derivative_test_tol",
@@ -486,6 +518,9 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
 
     # phases
     phases_raw = raw.get("phases")
+    fixed = rm.base == "fixed"
+    if fixed and phases_raw is None:  # an arm bolted to the world: one phase, no contact
+        phases_raw = [{"start": 0.0, "end": duration, "contacts": []}]
     if not isinstance(phases_raw, list) or not phases_raw:
         raise ScenarioError("phases: expected a non-empty array of tables [[phases]]")
     phases: list[Phase] = []
@@ -505,7 +540,12 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
         if s1 <= s0:
             raise ScenarioError(f"{where}.end: must be > start ({s0}), got {s1}")
         cl = p.get("contacts")
-        if not isinstance(cl, list) or not cl:
+        if fixed:
+            if cl not in (None, []):
+                raise ScenarioError(f"{where}.contacts: {robot} has a fixed base: no contact "
+                                    f"forces balance it (contacts must be empty)")
+            cl = []
+        elif not isinstance(cl, list) or not cl:
             raise ScenarioError(f"{where}.contacts: a multi-contact motion has at least one "
                                 f"contact in every phase (no flying phase)")
         for ck in cl:
@@ -520,7 +560,9 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
         raise ScenarioError(f"phases[{len(phases) - 1}].end: the last phase must end at the "
                             f"duration {duration}, got {prev_end}")
     if settings["physics"]["mu"] is None:
-        if rm.mu is None:
+        if fixed:
+            settings["physics"]["mu"] = 0.0  # no contact: the friction coefficient is unused
+        elif rm.mu is None:
             raise ScenarioError("physics.mu: required (the robot states no friction coefficient)")
         settings["physics"]["mu"] = float(rm.mu)
     return Scenario(name, desc, robot, duration, post, cons, phases, settings, source, quick,

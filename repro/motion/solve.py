@@ -1,0 +1,330 @@
+"""Solve a motion problem: the outer loops around the one IPOPT driver.
+
+``solve(problem)`` runs, for every robot and every constraint method:
+
+1. **continuation** on the drift tolerance (``constraints.drift_continuation``: looser
+   bands first, each warm-starting the next, solved to tol 1e-3 only; a numerical
+   device, not a parameter of the motion);
+2. **exchange method** for the collision rows (``constraints.collision = "exchange"``):
+   the (slot, pair) rows start with those whose smallest coefficient at the initial
+   guess is below ``collision_activation`` [m]; after each solve every pair on every
+   slot is evaluated, rows below the activation distance join the set, and the problem
+   is re-solved (warm start) while a row outside the set is violated, at most
+   ``collision_rounds`` solves (``"all"`` imposes every row from the start);
+3. **margin loop** (``method = "taylor_model"``): every row family built on polynomials
+   (torques, the closed-form forces through D2, contact drift, collision distances)
+   tightened per interval by the rigorous margins of its polynomial
+   (:mod:`repro.motion.margins`), re-solved until the certificate of every family proves
+   its limits at the solution;
+4. **multi-start** (``solver.multistart = k > 0``): k further runs of the chain from the
+   initial guess plus seeded Gaussian noise (``numpy.random.default_rng(seed)``, σ =
+   ``multistart_scale`` [m, rad]) on the free control points; the best successful one is
+   returned and every start recorded.
+
+The returned :class:`repro.motion.ipopt.Solution` is the last run's, with iterations and
+times summed over every run, ``rounds`` a table of the runs, and ``success`` False unless
+the last IPOPT run succeeded, no collision row outside the set is violated and (for
+``taylor_model``) the certificate proved every row.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from repro.errors import ScenarioError, SolverError
+from repro.motion import ipopt
+from repro.motion.problem import Problem
+from repro.motion.transcription import Transcription, slot_transforms
+
+
+def collision_minima(prob: Problem, P: np.ndarray) -> np.ndarray:
+    """(S, n_pairs) smallest coefficient of every sphere-pair distance on every slot at
+    control points P [m] (Bernstein coefficients of the interpolants; samples for grid)."""
+    C = prob.distances.values(P)
+    _, T = slot_transforms(prob)
+    return np.einsum("ikm,ikr->imr", T, C).min(axis=1)
+
+
+class _Chain:
+    """One run of continuation + exchange (+ margin loop) from one start."""
+
+    def __init__(self, prob: Problem, opts: dict[str, Any], log_dir: Path,
+                 show_progress: bool, tag: str = ""):
+        self.prob, self.opts, self.log_dir = prob, opts, log_dir
+        self.show_progress, self.tag = show_progress, tag
+        self.cons = prob.scenario.constraints
+        self.records: list[dict] = []
+        self.sols: list[ipopt.Solution] = []
+        self.cost_ref: float | None = None
+        self.active = None
+        self.drift_stage: float | None = None
+        self.tightening: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.row_active: dict[str, np.ndarray] = {}
+
+    def transcription(self, full: bool = False) -> Transcription:
+        """The transcription of the current state of the loops (``full``: every torque and
+        force row, for the exchange method's check)."""
+        tr = Transcription(self.prob, self.active, self.drift_stage, check=not full,
+                           row_active=None if full else self.row_active)
+        if self.tightening:
+            for fam, (lo, hi) in self.tightening.items():
+                if fam in tr.by_name:
+                    tr.by_name[fam].tighten(lo, hi)
+            tr.refresh_bounds()
+            bad = [f.name for f in tr.families if np.any(f.lb > f.ub)]
+            if bad:
+                raise SolverError(f"taylor_model: the margins leave no room between the "
+                                  f"limits of {', '.join(bad)}: refine the intervals or raise "
+                                  f"the order", "margin_infeasible")
+        return tr
+
+    def run(self, tr: Transcription, x: np.ndarray) -> ipopt.Solution:
+        o = self.opts
+        if self.drift_stage is not None:
+            # an intermediate continuation stage only has to bring the motion within the
+            # looser band for the next stage to start near-feasible: stop at the first
+            # iterate that is feasible (rows to 1e-3, scaled) with a modest optimality error
+            # (0.1) instead of converging (measured on flexing-hrp2 quick: the converging
+            # stage oscillated for 200+ iterations around an optimum the next stage leaves)
+            o = {**o, "tol": max(o["tol"], 1e-3), "acceptable_tol": 1e-1,
+                 "acceptable_iter": 1, "acceptable_constr_viol_tol": 1e-3}
+        n = len(self.sols) + 1
+        log = self.log_dir / f"ipopt{self.tag}_{n:02d}.log"
+        sol = ipopt.solve(tr, x, o, log, self.show_progress, self.cost_ref)
+        self.sols.append(sol)
+        return sol
+
+    def _row_distances(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Scaled distance of every row of the exchanged families to its nearest bound at
+        x (negative: violated)."""
+        full = self.transcription(full=True)
+        ev = full.evaluation(x, False)
+        out = {}
+        for name in self.cons["exchange"]:
+            f = full.by_name.get(name)
+            if f is not None:
+                v = f.values(ev)
+                out[name] = np.minimum(v - f.lb, f.ub - v)
+        return out
+
+    def exchange(self, x: np.ndarray) -> tuple[ipopt.Solution, np.ndarray]:
+        """Solves while a row outside the exchange sets (collision pairs; the torque and
+        force rows of ``constraints.exchange``) is violated at the solution, each round
+        adding the rows within the activation distance, at most ``collision_rounds``."""
+        prob, cons = self.prob, self.cons
+        ex = bool(cons["exchange"])
+        if ex and not self.row_active:
+            thr = float(cons["exchange_activation"])
+            self.row_active = {k: d <= thr for k, d in self._row_distances(x).items()}
+        mode = cons["collision"]
+        rounds = int(cons["collision_rounds"]) if (mode == "exchange" or ex) else 1
+        sol = None
+        for _ in range(rounds):
+            tr = self.transcription()
+            sol = self.run(tr, x)
+            x = sol.extras["x"]
+            sl = tr.slices.get("collision", slice(0, 0))
+            rec = {"solve": len(self.sols), "status": sol.status,
+                   "iterations": sol.iterations, "solve_time_s": sol.solve_time,
+                   "cost": sol.cost, "rows": tr.ng, "collision_rows": sl.stop - sl.start,
+                   "drift_stage_m": (tr.drift_tolerance)}
+            outside_any = False
+            if self.active is not None:
+                mins = collision_minima(prob, sol.P)
+                outside = ~self.active & (mins < cons["collision_margin"] - 1e-6)
+                rec["violated_outside_set"] = int(outside.sum())
+                rec["min_distance_m"] = float(mins.min())
+                self.active = self.active | (~self.active
+                                             & (mins < cons["collision_activation"]))
+                outside_any |= bool(outside.any())
+            if ex:
+                thr = float(cons["exchange_activation"])
+                for name, d in self._row_distances(x).items():
+                    m = self.row_active[name]
+                    out = ~m & (d < -1e-6)
+                    rec[f"{name}_rows_active"] = int(m.sum())
+                    rec[f"{name}_violated_outside_set"] = int(out.sum())
+                    self.row_active[name] = m | (d <= thr)
+                    outside_any |= bool(out.any())
+            self.records.append(rec)
+            if self.active is None and not ex:
+                break
+            if not outside_any:
+                sol.extras["exchange"] = "converged"
+                break
+            sol.extras["exchange"] = "rows violated outside the set"
+            if not sol.success:
+                break
+        return sol, x
+
+    def solve(self, x: np.ndarray) -> ipopt.Solution:
+        prob, cons = self.prob, self.cons
+        if prob.distances is not None:
+            mins0 = collision_minima(prob, prob.x0)
+            self.active = ((mins0 < cons["collision_activation"])
+                           if cons["collision"] == "exchange" else np.ones_like(mins0, bool))
+        if self.cost_ref is None:
+            self.cost_ref = max(Transcription(prob, self.active).evaluate(x, False)["cost"],
+                                1e-12)
+        for stage in sorted(cons["drift_continuation"], reverse=True):
+            self.drift_stage = stage
+            _, x = self.exchange(x)
+        self.drift_stage = None
+        if prob.method == "taylor_model":
+            sol = self._margin_loop(x)
+        else:
+            sol, _ = self.exchange(x)
+        return self._totals(sol)
+
+    # ------------------------------------------------------------------ taylor_model
+    def _margin_loop(self, x: np.ndarray) -> ipopt.Solution:
+        """Every polynomial family (torque, closed-form force, drift, collision) tightened
+        by the rigorous margins of its polynomial (:mod:`repro.motion.margins`), re-solved
+        until the certificate of every family proves its limits at the solution, at most
+        ``constraints.margin_rounds`` solves.  Margins only grow (the elementwise maximum
+        of ``margin_inflate`` × the measured ones); round 0 is the plain rows."""
+        from repro.motion import margins as mg
+
+        prob, cons = self.prob, self.cons
+        order, depth = cons["certify_order"], cons["certify_max_depth"]
+        inflate = float(cons["margin_inflate"])
+        tr0 = self.transcription()
+        qs = mg.quantities(prob, tr0)
+        acc: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        rounds, sol, status = [], None, "not_certified"
+        for r in range(int(cons["margin_rounds"])):
+            self.tightening = {k: v for k, v in acc.items()}
+            try:
+                sol, x = self.exchange(x)
+            except SolverError as exc:
+                if exc.status != "margin_infeasible":
+                    raise
+                status = "margin_infeasible"
+                break
+            if not sol.success:
+                status = "solver_failed"
+                break
+            cert = mg.certify_all(prob, qs, sol, order, depth)
+            rec = {"round": r, "solve": len(self.sols)}
+            ok = True
+            for fam, c in cert.items():
+                s = c["summary"]
+                rec[f"{fam}_status"] = s["status"]
+                for k in ("proved", "violated", "undecided"):
+                    rec[f"{fam}_{k}"] = s[k]
+                ok &= s["status"] == "proved"
+            if ok:
+                status = "certified"
+                rounds.append(rec)
+                break
+            for q in qs:
+                if cert[q.family]["summary"]["status"] == "proved" and q.family in acc:
+                    continue
+                lo, hi = mg.polynomial_margin(q.function(sol), prob.edges, q.coefficients(sol),
+                                              max(order, prob.order))
+                lo, hi = inflate * lo, inflate * hi
+                if q.family in acc:
+                    lo, hi = np.minimum(acc[q.family][0], lo), np.maximum(acc[q.family][1], hi)
+                acc[q.family] = (lo, hi)
+                rec[f"{q.family}_margin"] = float(max(hi.max(), -lo.min()))
+            rounds.append(rec)
+        sol = sol if sol is not None else self.sols[-1]
+        sol.extras["margin_loop"] = status
+        sol.extras["margin_rounds"] = pd.DataFrame(rounds)
+        sol.extras["margin_max"] = {k: float(max(v[1].max(), -v[0].min()))
+                                    for k, v in acc.items()}
+        if status != "certified":
+            sol.success = False
+            sol.status = f"{sol.status}; margin loop {status}"
+        return sol
+
+    def _totals(self, sol: ipopt.Solution) -> ipopt.Solution:
+        sols = self.sols
+        sol.rounds = pd.DataFrame(self.records)
+        sol.iterations = int(sum(s.iterations for s in sols))
+        sol.solve_time = float(sum(s.solve_time for s in sols))
+        sol.t_function = float(sum(s.t_function for s in sols))
+        sol.t_linear_algebra = float(sum(s.t_linear_algebra for s in sols))
+        sol.extras["t_construct"] = float(sum(s.extras["t_construct"] for s in sols))
+        sol.extras["t_setup"] = float(sum(s.extras["t_setup"] for s in sols))
+        sol.extras["solves"] = len(sols)
+        sol.extras["cost_ref"] = self.cost_ref
+        sol.extras["statuses"] = [s.status for s in sols]
+        if sol.extras.get("exchange") == "rows violated outside the set":
+            sol.success = False
+            sol.status = f"{sol.status}; exchange method did not converge"
+        return sol
+
+
+def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool = False,
+          seed: int = 0, **overrides: Any) -> ipopt.Solution:
+    """Solve a problem with its scenario's method and solver settings (module docstring).
+
+    Args:
+        prob: from :func:`repro.motion.problem.build`.
+        log_dir: where the IPOPT logs go (default: a temporary directory).
+        show_progress: IPOPT's iteration table on the console.
+        seed: multi-start seed.
+        overrides: solver options overriding the scenario's (same keys).
+
+    Raises:
+        ScenarioError: ``solver.hessian = "exact"`` (the callback transcription has no
+            second derivatives of the whole-body dynamics).
+    """
+    opts = {**prob.scenario.solver, **overrides}
+    if opts["hessian"] == "exact":
+        raise ScenarioError("solver.hessian: 'exact' needs second derivatives of the "
+                            "whole-body dynamics, which the transcription does not have "
+                            "(Pinocchio gives none on the composite base); use "
+                            "'gauss-newton' (with the exact curvature of the kinematic rows) "
+                            "or 'limited-memory'")
+    log_dir = Path(log_dir) if log_dir is not None else Path(tempfile.mkdtemp(
+        prefix="repro_ipopt_"))
+    log_dir.mkdir(parents=True, exist_ok=True)
+    tr0 = Transcription(prob)
+    x0 = tr0.x_of(prob.x0)
+    chain = _Chain(prob, opts, log_dir, show_progress)
+    sol = chain.solve(x0.copy())
+    k = int(opts["multistart"])
+    if k <= 0:
+        return sol
+    rng = np.random.default_rng(seed)
+    scale = float(opts["multistart_scale"])
+    sols, starts = [sol], [x0.copy()]
+    nxp = tr0.nx_p
+    for s in range(k):
+        xs = x0.copy()
+        xs[:nxp] += rng.normal(0.0, scale, nxp)
+        if tr0.qp:  # the forces start at the closed form of the perturbed motion
+            xs = tr0.x_of(tr0.P_of(xs))
+        starts.append(xs)
+        ch = _Chain(prob, opts, log_dir, show_progress, tag=f"_start{s + 1:02d}")
+        ch.cost_ref = chain.cost_ref
+        sols.append(ch.solve(xs))
+    costs = [si.cost if si.success else math.nan for si in sols]
+    ok = [c for c in costs if not math.isnan(c)]
+    okw = [i for i, si in enumerate(sols) if si.success]
+    best = min(okw, key=lambda i: sols[i].cost) if okw else 0
+    out = sols[best]
+    out.multistart_costs = costs
+    out.extras["multistart"] = {
+        "seed": int(seed), "scale": scale, "starts": len(sols), "best": int(best),
+        "runs": [{"start": i, "distance": float(np.linalg.norm(st - x0)),
+                  "status": si.status, "success": bool(si.success),
+                  "iterations": int(si.iterations), "cost": float(si.cost)}
+                 for i, (st, si) in enumerate(zip(starts, sols, strict=True))],
+        "cost_spread": float(max(ok) - min(ok)) if ok else math.nan,
+        "cost_std": float(np.std(ok)) if ok else math.nan, "successful": len(ok)}
+    out.extras["multistart_starts"] = np.array(starts)
+    out.solve_time = float(sum(si.solve_time for si in sols))
+    out.extras["t_construct"] = float(sum(si.extras.get("t_construct", 0.0) for si in sols))
+    return out
+
+
+__all__ = ["collision_minima", "solve"]
