@@ -169,9 +169,9 @@ class _Fn(ca.Callback):
 
 
 def callbacks(tr, oracle: Oracle, gauss_newton: bool, damping: float,
-              kinematic_curvature: bool = True) -> dict[str, _Fn]:
-    """The CasADi callbacks (f, g and, for Gauss–Newton, the Lagrangian Hessian) of a
-    transcription, sharing ``oracle``."""
+              kinematic_curvature: bool = True, exact: bool = False) -> dict[str, _Fn]:
+    """The CasADi callbacks (f, g and, for Gauss–Newton or the exact Hessian, the
+    Lagrangian Hessian) of a transcription, sharing ``oracle``."""
     nx, ng = tr.nx, tr.ng
     sp = ca.Sparsity(ng, nx, tr.indptr.tolist(), tr.indices.tolist())
     dx = ca.Sparsity.dense(nx, 1)
@@ -189,6 +189,12 @@ def callbacks(tr, oracle: Oracle, gauss_newton: bool, damping: float,
     tril = np.tril_indices(nx)  # row-major lower = column-major upper of a symmetric matrix
 
     def hess(x, p, lam_f, lam_g):
+        if exact:
+            t0 = time.perf_counter()
+            Hm = tr.lagrangian_hessian(x, float(lam_f[0]) / oracle.cost_ref, lam_g)
+            oracle.t["hessian"] += time.perf_counter() - t0
+            oracle.n["hessian"] += 1
+            return Hm[tril]
         Hm = oracle(x, True)["hess"] * (float(lam_f[0]) / oracle.cost_ref)
         if kinematic_curvature:
             t0 = time.perf_counter()
@@ -202,7 +208,7 @@ def callbacks(tr, oracle: Oracle, gauss_newton: bool, damping: float,
                     lambda x: oracle(x, False)["cost"] / oracle.cost_ref, jac=grad_f),
            "g": _Fn("g_motion", [dx], ca.Sparsity.dense(ng, 1),
                     lambda x: oracle(x, False)["g"], jac=jac_g, jac_sparsity=sp)}
-    if gauss_newton:
+    if gauss_newton or exact:
         cbs["hess"] = _Fn("hess_motion", [dx, ca.Sparsity(0, 1), one,
                                           ca.Sparsity.dense(ng, 1)],
                           triu, hess, names_in=["x", "p", "lam_f", "lam_g"],
@@ -249,9 +255,9 @@ def solve(tr, x0: np.ndarray, opts: dict[str, Any], log: Path | None = None,
         log: IPOPT log file (default: a temporary file).
         cost_ref: cost scale (default: the cost at x0).
     """
-    if opts["hessian"] not in ("gauss-newton", "limited-memory"):
-        raise SolverError(f"solver.hessian: {opts['hessian']!r} is not offered by the "
-                          "callback transcription (gauss-newton, limited-memory)")
+    if opts["hessian"] not in ("gauss-newton", "limited-memory", "exact"):
+        raise SolverError(f"solver.hessian: {opts['hessian']!r} is not offered "
+                          "(gauss-newton, limited-memory, exact)")
     if log is None:
         log = Path(tempfile.mkdtemp(prefix="repro_ipopt_")) / "ipopt.log"
     lbx, ubx = tr.bounds_x()
@@ -260,11 +266,12 @@ def solve(tr, x0: np.ndarray, opts: dict[str, Any], log: Path | None = None,
         cost_ref = max(tr.evaluate(x0, False)["cost"], 1e-12)
     oracle = Oracle(tr, cost_ref)
     gn = opts["hessian"] == "gauss-newton"
-    cbs = callbacks(tr, oracle, gn, float(opts["gauss_newton_damping"]))
+    exact = opts["hessian"] == "exact"
+    cbs = callbacks(tr, oracle, gn, float(opts["gauss_newton_damping"]), exact=exact)
     X = ca.MX.sym("x", tr.nx)
     o = {"ipopt": ipopt_options(opts, log, show_progress), "print_time": False,
          "error_on_fail": False}
-    if gn:
+    if gn or exact:
         o["hess_lag"] = cbs["hess"]
     tc = time.perf_counter()
     solver = ca.nlpsol("motion", "ipopt", {"x": X, "f": cbs["f"](X), "g": cbs["g"](X)}, o)

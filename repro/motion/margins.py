@@ -129,6 +129,11 @@ def quantities(prob, tr) -> list[Quantity]:
         tau = np.asarray(robot.torque_limit, dtype=float)
 
         def torque_function(sol):
+            if robot.base == "fixed":  # Γ = M q̈ + h: the RNEA along the spline
+                from repro.dynamics import rnea
+
+                qt = q_of(sol)
+                return lambda t: rnea(robot.model, *qt(t))
             traj = from_solution(prob, sol.P)
             if qp:
                 from repro.motion import qp_forces

@@ -362,7 +362,9 @@ def spline_variables(scenario: Scenario, robot, spline: BSpline, post: dict
         ubx[:, nb:] = robot.upper
     fixed = np.zeros((spline.n_ctrl, nq), dtype=bool)
     b = scenario.boundary
-    n_fix = 3 if b["rest"] else 1
+    # rest: q, q̇, q̈ given at the ends (3 control points of a clamped spline), "velocity":
+    # q and q̇ = 0 (2 points), false: q only (1 point)
+    n_fix = {True: 3, "velocity": 2, False: 1}[b["rest"]]
     for side, rows in (("start", range(n_fix)), ("end", range(spline.n_ctrl - n_fix,
                                                                 spline.n_ctrl))):
         if b[side] is None:
@@ -478,11 +480,10 @@ def build(scenario: Scenario) -> Problem:
     spline = BSpline(sc["degree"], sc["n_ctrl"], scenario.duration)
     cons = scenario.constraints
     method = cons["method"]
-    if cons["expansion"] != "start" and method != "taylor":
-        raise ScenarioError(f"constraints.expansion: {cons['expansion']!r} is offered for "
-                            f"method 'taylor' only (method {method!r}: the Chebyshev "
-                            "interpolant and the samples have no expansion point; "
-                            "taylor_model's margins are about the start)")
+    if cons["expansion"] != "start" and method not in ("taylor", "taylor_model"):
+        raise ScenarioError(f"constraints.expansion: {cons['expansion']!r} is a property of "
+                            f"the Taylor polynomial (methods taylor, taylor_model); method "
+                            f"{method!r} has no expansion point")
     edges = make_edges(spline, cons["intervals_per_span"])
     N = len(edges) - 1
     check_switches(scenario, edges)

@@ -19,7 +19,7 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # a target list (repro.postures.generic): time = 1.0; reference = "<key>" or a
         # robot reference configuration; targets = [{ contact = "r_hand", position = [...],
         # normal = [...] }, ...]; joints = { ... }; balance = true; margin = 0.02
-    [boundary]     start = "<key>"; end = "<key>"; rest = true
+    [boundary]     start = "<key>"; end = "<key>"; rest = true   # or "velocity", false
     [contacts.<key>]                     # a contact: robot contact frame + where
         frame = "sole"; posture = "<key>"          # points where the posture puts them
         # or: points = [[x, z], ...] explicit world points [m] (2D) / [[x, y, z], ...] (3D)
@@ -46,7 +46,10 @@ marked *required*; defaults in :data:`DEFAULTS`)::
     [cost]         kind = "torque" | "acceleration"
     [solver]       max_iter = 300; tol = 1e-6; hessian = "gauss-newton"; ...
         # hessian = "gauss-newton" (the cost's Gauss-Newton Hessian plus the exact
-        # curvature of the contact and collision rows) or "limited-memory" (L-BFGS)
+        # curvature of the contact and collision rows), "exact" (the Lagrangian's, through
+        # the compiled curvature graphs of every evaluator: where they are small enough,
+        # e.g. hrp2_2d, fixed-base arms, any robot with method chebyshev; refused with the
+        # reason otherwise) or "limited-memory" (L-BFGS)
         # IPOPT's derivative checker: derivative_test = "first-order" | "second-order" |
         # "only-second-order"; derivative_test_perturbation (relative step h),
         # derivative_test_tol, derivative_test_radius (IPOPT's point_perturbation_radius
@@ -326,7 +329,9 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
         ph[k] = _num(ph[k], f"physics.{k}", positive=True)
     ph["fmin"] = _num(ph["fmin"], "physics.fmin", nonneg=True)
     b = s["boundary"]
-    b["rest"] = _bool(b["rest"], "boundary.rest")
+    if b["rest"] not in (True, False, "velocity"):
+        raise ScenarioError(f"boundary.rest: expected true (q̇ = q̈ = 0 at both ends), "
+                            f"\"velocity\" (q̇ = 0 only) or false, got {b['rest']!r}")
     c = s["constraints"]
     c["method"] = _choice(c["method"], "constraints.method", METHODS)
     c["order"] = _int(c["order"], "constraints.order", 1)
@@ -379,12 +384,6 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     so["tol"] = _num(so["tol"], "solver.tol", positive=True)
     so["acceptable_tol"] = _num(so["acceptable_tol"], "solver.acceptable_tol", positive=True)
     so["hessian"] = _choice(so["hessian"], "solver.hessian", HESSIANS)
-    if so["hessian"] == "exact":
-        raise ScenarioError("solver.hessian: 'exact' needs second derivatives of the whole-body "
-                            "dynamics, which the motion transcription does not have (Pinocchio "
-                            "gives none on the composite base); use 'gauss-newton' (the cost's "
-                            "Gauss-Newton Hessian with the exact curvature of the contact and "
-                            "collision rows) or 'limited-memory'")
     so["casadi_parallel"] = _choice(so["casadi_parallel"], "solver.casadi_parallel",
                                     ("serial", "thread"))
     so["casadi_backend"] = _choice(so["casadi_backend"], "solver.casadi_backend",
@@ -564,7 +563,8 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
             settings["physics"]["mu"] = 0.0  # no contact: the friction coefficient is unused
         elif rm.mu is None:
             raise ScenarioError("physics.mu: required (the robot states no friction coefficient)")
-        settings["physics"]["mu"] = float(rm.mu)
+        else:
+            settings["physics"]["mu"] = float(rm.mu)
     return Scenario(name, desc, robot, duration, post, cons, phases, settings, source, quick,
                     robot_table)
 

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from repro.errors import ScenarioError, SolverError
+from repro.errors import SolverError
 from repro.motion import ipopt
 from repro.motion.problem import Problem
 from repro.motion.transcription import Transcription, slot_transforms
@@ -274,16 +274,12 @@ def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool 
         overrides: solver options overriding the scenario's (same keys).
 
     Raises:
-        ScenarioError: ``solver.hessian = "exact"`` (the callback transcription has no
-            second derivatives of the whole-body dynamics).
+        ScenarioError: ``solver.hessian = "exact"`` where an evaluator has no curvature
+            graph or it would be too large (the message says which).
     """
     opts = {**prob.scenario.solver, **overrides}
     if opts["hessian"] == "exact":
-        raise ScenarioError("solver.hessian: 'exact' needs second derivatives of the "
-                            "whole-body dynamics, which the transcription does not have "
-                            "(Pinocchio gives none on the composite base); use "
-                            "'gauss-newton' (with the exact curvature of the kinematic rows) "
-                            "or 'limited-memory'")
+        Transcription(prob, check=False).check_exact_hessian()
     log_dir = Path(log_dir) if log_dir is not None else Path(tempfile.mkdtemp(
         prefix="repro_ipopt_"))
     log_dir.mkdir(parents=True, exist_ok=True)

@@ -541,6 +541,88 @@ class Transcription:
                 Hfull[a:a + Wd, a:a + Wd] += blocks[i]
         return Hfull[np.ix_(self.free, self.free)]
 
+    def check_exact_hessian(self) -> None:
+        """Whether the exact Lagrangian Hessian is available (``solver.hessian = "exact"``):
+        every evaluator whose rows enter g (and the cost's) must give its curvature, and
+        its Hessian graphs must be small enough (:class:`repro.errors.GraphTooLargeError`
+        is raised by the evaluators before building one).
+
+        Raises:
+            ScenarioError: naming what has no curvature, or is too large, and why.
+        """
+        from repro.errors import GraphTooLargeError, ScenarioError
+
+        prob = self.prob
+        if self.qp:
+            raise ScenarioError("solver.hessian: 'exact' is not offered with forces as "
+                                "variables (the forced torque polynomials have no curvature "
+                                "graph); use 'gauss-newton'")
+        P = prob.x0
+        try:
+            for ev in {id(e): e for e in (prob.torque, self.cost_poly)}.values():
+                ev.curvature(P, np.zeros((ev.n_intervals, ev.order + 1, ev.n_out)))
+        except GraphTooLargeError as exc:
+            raise ScenarioError(f"solver.hessian: 'exact' needs the Hessian of the "
+                                f"{prob.robot.name} dynamics' jets, too large here ({exc}); use "
+                                f"'gauss-newton', or method 'chebyshev' whose curvature is of "
+                                f"order 0") from None
+
+    def lagrangian_hessian(self, x: np.ndarray, lam_f: float, lam: np.ndarray
+                           ) -> np.ndarray:
+        """The exact Hessian of the Lagrangian λ_f f + Σ λ_r g_r (free × free): the cost's
+        (its Gauss–Newton part plus the curvature of its Γ polynomials weighted by 2 H γ),
+        the torque and force rows' (the curvature of the [Γ ; D2] polynomials weighted by
+        the multipliers mapped to their coefficients), the kinematic rows'
+        (:meth:`constraint_hessian`).  f is scaled by ``1 / cost_ref`` by the caller
+        (``lam_f`` includes it)."""
+        prob = self.prob
+        P = self.P_of(x)
+        lam = np.asarray(lam, dtype=float).ravel()
+        v = self.evaluate(x, True)
+        H = lam_f * v["hess"] + self.constraint_hessian(x, lam)
+        n_all = prob.n_params + self.n_force
+        Hd = np.zeros((n_all, n_all))
+
+        def scatter(ev, blocks):
+            first = np.asarray(ev.first_ctrl)
+            Wd = self.d1 * self.nq
+            for i in range(blocks.shape[0]):
+                a = first[i] * self.nq
+                Hd[a:a + Wd, a:a + Wd] += blocks[i]
+
+        na = self.n_act
+        tq = prob.torque
+        mu = np.zeros((tq.n_intervals, tq.order + 1, tq.n_out))
+        f = self.by_name.get("torque")
+        if f is not None:
+            L = np.zeros(f.n_rows)
+            sel = self._row_sel.get("torque")
+            lt = lam[self.slices["torque"]]
+            L[sel if sel is not None else slice(None)] = lt
+            L = L.reshape(f.S, f.m, f.na) / f.tau
+            mu[..., :na] += np.einsum("imr,ikm->ikr", L, f.T)
+        f = self.by_name.get("force")
+        if f is not None:
+            L = np.zeros(f.n_rows)
+            sel = self._row_sel.get("force")
+            L[sel if sel is not None else slice(None)] = lam[self.slices["force"]]
+            for A, slots, r0, na_ in f.groups:
+                Ls = L[r0:r0 + slots.size * f.m * na_].reshape(slots.size, f.m, na_)
+                w = np.einsum("ima,ar->imr", Ls, A)  # weights of the Bernstein rows of D2
+                mu[np.ix_(slots, np.arange(mu.shape[1]), f.wrows)] += np.einsum(
+                    "imr,ikm->ikr", w, f.T[slots])
+        if self.cost_kind == "torque":
+            C = self.cost_poly.values(P).coefficients[..., :na]
+            mc = np.zeros((C.shape[0], C.shape[1], self.cost_poly.n_out))
+            mc[..., :na] = 2.0 * lam_f * np.matmul(self.H, C)
+            if self.cost_poly is tq:
+                mu += mc
+            else:
+                scatter(self.cost_poly, self.cost_poly.curvature(P, mc))
+        if np.any(mu):
+            scatter(tq, tq.curvature(P, mu))
+        return H + Hd[np.ix_(self.free, self.free)]
+
     # ------------------------------------------------------------------ reporting
     def violations(self, g: np.ndarray) -> dict[str, float]:
         """Largest scaled bound violation per family (0 = satisfied)."""

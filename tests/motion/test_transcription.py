@@ -288,3 +288,40 @@ def test_exchange_sets_of_torque_and_force_rows(cheb):
         b = full.evaluate(x, False)["g"][full.slices[name]][masks[name]]
         assert np.array_equal(a, b)
     _check_columns(tr, x, n_cols=3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["taylor", "chebyshev"])
+def test_exact_lagrangian_hessian_matches_differences(method):
+    """solver.hessian = "exact" on the planar robot: the Lagrangian Hessian (cost, torque,
+    force, drift rows through the evaluators' curvature graphs) equals central differences
+    of the Lagrangian's gradient; the 3D humanoid refuses it for Taylor rows, naming why."""
+    sc = scenario.shipped("2d-flexing", quick=True).with_overrides(
+        constraints={"method": method}, solver={"hessian": "exact"})
+    pb = problem.build(sc)
+    tr = Transcription(pb)
+    tr.check_exact_hessian()
+    x = tr.x_of(_point(pb, 31, 0.01))
+    rng = np.random.default_rng(8)
+    lam = rng.standard_normal(tr.ng)
+    lam_f = 0.7
+    H = tr.lagrangian_hessian(x, lam_f, lam)
+    assert np.allclose(H, H.T, atol=1e-8 * np.abs(H).max())
+
+    def grad(z):
+        v = tr.evaluate(z, True)
+        return lam_f * v["grad"] + _jac(tr, v).T @ lam
+
+    h = 1e-6
+    for c in rng.choice(tr.nx, 4, replace=False):
+        e = np.zeros(tr.nx)
+        e[c] = h
+        fd = (grad(x + e) - grad(x - e)) / (2 * h)
+        assert np.max(np.abs(fd - H[:, c])) <= 1e-5 * max(1.0, np.abs(H[:, c]).max())
+    if method == "taylor":
+        from repro.errors import ScenarioError as SE
+
+        p3 = problem.build(scenario.shipped("flexing-hrp2", quick=True).with_overrides(
+            constraints={"method": "taylor"}, solver={"hessian": "exact"}))
+        with pytest.raises(SE, match="too large"):
+            Transcription(p3).check_exact_hessian()
