@@ -191,7 +191,7 @@ def test_overdetermined_contact_modes_raise_with_the_numbers():
 def test_bad_settings_name_the_field(cheb):
     sc = cheb.scenario
     with pytest.raises(ScenarioError, match="solver.hessian"):
-        sc.with_overrides(solver={"hessian": "exact"})
+        sc.with_overrides(solver={"hessian": "newton"})
     with pytest.raises(ScenarioError, match="derivative_path"):
         problem.build(sc.with_overrides(constraints={"method": "taylor",
                                                      "derivative_path": "pinocchio"}))
