@@ -6,11 +6,12 @@ and :func:`repro.peers.drake.available` says whether it is installed.
 
 Modules: :mod:`~repro.peers.problems` (the fixed-base problems, defined once),
 :mod:`~repro.peers.urdf` (URDF writer from the Pinocchio model repro uses),
-:mod:`~repro.peers.fixed_base` (the ``repro`` side: a small fixed-base NLP with
-the paper's Taylor-Bernstein torque rows, optionally made rigorous by the
-Taylor-model margin loop), :mod:`~repro.peers.verify` (one independent
+:mod:`~repro.peers.verify` (one independent
 verification for every solution: Pinocchio on a dense grid, certificate),
 :mod:`~repro.peers.drake` (Drake's ``KinematicTrajectoryOptimization``).
+The ``repro`` side is the one motion core (:mod:`repro.motion`) on a fixed-base scenario
+of the problem
+(:mod:`repro.studies._peer_core`).
 """
 
 from repro.peers.problems import PeerProblem, ankle_rooted_chain, get, names

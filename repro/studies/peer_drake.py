@@ -8,7 +8,8 @@ Issue 11.  The same fixed-base problems (:mod:`repro.peers.problems`: planar
   ∫ Σ q̈² dt, duration fixed) with ``AddEffortBoundsAtNormalizedTimes`` at N
   uniform sample times, N from fewer than the control points to many more,
   with Drake's default solver (SNOPT) and with IPOPT;
-* by ``repro`` (:mod:`repro.peers.fixed_base`, IPOPT through CasADi) with the
+* by ``repro`` (the one motion core, :mod:`repro.motion`, through
+  :mod:`repro.studies._peer_core`: IPOPT through CasADi, exact Hessian) with the
   paper's Taylor-Bernstein rows (``taylor``) and their rigorous version
   (``taylor_model``: limits tightened by the Taylor-model remainder margins
   until the certificate proves them).  Main setting: order-4 Taylor polynomials
@@ -34,12 +35,12 @@ import pandas as pd
 
 from repro.errors import ReproError
 from repro.peers import drake as dk
-from repro.peers import fixed_base as fb
 from repro.peers import problems as pp
 from repro.peers.verify import dense_torques, verify
 from repro.results.plotting import plt, savefig
 from repro.results.progress import progress
 from repro.results.tables import write_table
+from repro.studies import _peer_core as core
 
 NAME = "peer-drake"
 DESCRIPTION = ("Drake KinematicTrajectoryOptimization (effort bounds at N samples) vs repro "
@@ -50,7 +51,9 @@ FULL = {"problems": ["arm2", "arm3", "hrp2_lean"], "samples": [4, 8, 16, 32, 64,
         "drake_solvers": ["default", "ipopt"], "order": 4, "per_span": 2,
         "expansion": "mid", "rate": 10_000.0, "certify_order": 6, "certify_max_depth": 6,
         "max_rounds": 6, "inflate": 1.25, "n_ctrl": {}, "timing_repeats": 3,
-        "repro_ipopt": {"mu_strategy": "adaptive"},
+        # extra [solver] fields of the core's scenario for the repro solves (the core's
+        # IPOPT already runs mu_strategy = adaptive)
+        "repro_ipopt": {},
         # the paper's own expansion point (interval start), finer intervals; solved once
         "paper_variant": {"expansion": "start", "per_span": 4}}
 QUICK = {**FULL, "problems": ["arm2", "hrp2_lean"], "samples": [4, 16],
@@ -229,23 +232,20 @@ def run(ctx) -> dict:
         if name in cfg["n_ctrl"]:
             prob = prob.with_settings(n_ctrl=cfg["n_ctrl"][name])
         probs.append(prob)
-        # repro: one NLP, both methods; Drake: one plant, every (solver, N)
-        nlp = fb.FixedBaseNLP(prob, cfg["order"], cfg["per_span"], cfg["expansion"],
-                              ipopt_options=cfg["repro_ipopt"])
+        # repro: the one motion core (a fixed-base scenario of the problem), both methods;
+        # Drake: one plant, every (solver, N)
         pc = dk.build_plant(prob)
         rkw = dict(max_rounds=cfg["max_rounds"], inflate=cfg["inflate"],
                    certify_order=cfg["certify_order"],
-                   certify_max_depth=cfg["certify_max_depth"], nlp=nlp)
-        jobs = [(partial(fb.solve, prob, m, cfg["order"], cfg["per_span"], cfg["expansion"],
-                         **rkw), True) for m in ("taylor", "taylor_model")]
+                   certify_max_depth=cfg["certify_max_depth"], solver=cfg["repro_ipopt"])
+        jobs = [(partial(core.solve_peer, prob, m, cfg["order"], cfg["per_span"],
+                         cfg["expansion"], **rkw), True) for m in ("taylor", "taylor_model")]
         jobs += [(partial(dk.solve, prob, int(N), sv, pc), sv == "default")
                  for sv in cfg["drake_solvers"] for N in cfg["samples"]]
         pv = cfg["paper_variant"]
         if pv:
-            nlp_p = fb.FixedBaseNLP(prob, cfg["order"], pv["per_span"], pv["expansion"],
-                                    ipopt_options=cfg["repro_ipopt"])
-            jobs += [(partial(fb.solve, prob, m, cfg["order"], pv["per_span"], pv["expansion"],
-                              **{**rkw, "nlp": nlp_p}), False)
+            jobs += [(partial(core.solve_peer, prob, m, cfg["order"], pv["per_span"],
+                              pv["expansion"], **rkw), False)
                      for m in ("taylor", "taylor_model")]
         times: list[list[float]] = [[] for _ in jobs]
         first: list = [None] * len(jobs)
@@ -262,7 +262,8 @@ def run(ctx) -> dict:
             s.extra["solve_times"] = times[k]
             s.solve_time = float(np.median(times[k]))
             sols.append(s)
-            row = _row(prob, s, verify(prob, s.P, nlp.edges, **vkw))
+            # every solution certified on the main repro setting's intervals (job 0)
+            row = _row(prob, s, verify(prob, s.P, first[0].extra["edges"], **vkw))
             row["timing_runs"] = len(times[k])
             row["solve_time_min_s"] = float(np.min(times[k]))
             rows.append(row)
@@ -272,7 +273,8 @@ def run(ctx) -> dict:
             "position/velocity violations, boundary error, cost ∫Σq̈² dt [rad²/s³] by "
             "Gauss-Legendre; certificate = repro.bounds.certify (Taylor models of order "
             f"{cfg['certify_order']}, depth {cfg['certify_max_depth']}) on the repro "
-            "intervals. build_time = problem construction (CasADi graph + IPOPT for repro; "
+            "intervals. build_time = problem construction (repro: the motion core's problem, "
+            "evaluators and transcription; "
             "URDF parse is shared and excluded for Drake), solve_time = solver call(s) "
             "(taylor_model: every round, margins and in-loop certificates), the median of "
             "timing_runs solves (repro and Drake with its default solver repeated, interleaved; "

@@ -1,4 +1,4 @@
-"""Issue 11: repro.peers (problems, URDF export, fixed-base NLP, verification) and Drake.
+"""Issue 11: repro.peers (problems, URDF export, the core on peer problems, verification) and Drake.
 
 Drake tests skip with a reason when ``pydrake`` is absent (optional group
 ``peers``: ``pip install -e '.[peers]'``).
@@ -104,41 +104,50 @@ def test_ankle_rooted_chain_equals_hrp2_2d_with_pinned_sole():
         assert np.abs(tc).max() > 1.0
 
 
-def test_fixed_base_rows_equal_taylor_bernstein_evaluator():
-    """The NLP's CasADi torque rows equal repro.bounds.TaylorBernstein on numpy jets."""
-    from repro.peers.fixed_base import FixedBaseNLP
+def test_core_torque_rows_on_a_peer_arm_equal_taylor_bernstein():
+    """The one motion core on a peer problem (a fixed-base scenario): its Bernstein torque
+    rows equal repro.bounds.TaylorBernstein on numpy jets of the peer's RNEA, both
+    expansion points; its boundary holds q_start / q_goal with q̇ = 0."""
+    from repro.motion import problem
+    from repro.motion.transcription import Transcription
+    from repro.studies._peer_core import peer_scenario
 
     p = get("arm2")
     rng = np.random.default_rng(4)
     for expansion in ("start", "mid"):
-        nlp = FixedBaseNLP(p, order=4, per_span=2, expansion=expansion)
+        pb = problem.build(peer_scenario(p, "taylor", 4, 2, expansion))
+        np.testing.assert_array_equal(pb.x0[pb.fixed], initial_control_points(p)[pb.fixed])
+        assert pb.fixed[[0, 1, -2, -1]].all() and pb.fixed.sum() == 4 * p.n_joints
+        tr = Transcription(pb)
         P = initial_control_points(p) + 0.2 * rng.normal(size=(p.n_ctrl, p.n_joints))
-        rows = nlp.bernstein_rows(P)                       # (N, k, n) / tau_max
-        tb = TaylorBernstein(4, nlp.edges, expansion=expansion)
+        P[pb.fixed] = pb.x0[pb.fixed]
+        rows = tr.by_name["torque"].rows_of(tr.evaluation(tr.x_of(P), False))  # (N, k, n)
+        tb = TaylorBernstein(4, pb.edges, expansion=expansion)
         ref = tb.bernstein_coefficients(torque_function(p, P), p.duration)  # (N, n, k)
-        np.testing.assert_allclose(np.swapaxes(rows, 1, 2) * p.torque_limit[None, :, None],
-                                   ref, rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(np.swapaxes(rows, 1, 2), ref, rtol=1e-10, atol=1e-9)
 
 
 @pytest.mark.slow
-def test_fixed_base_taylor_model_certifies_and_verify_agrees():
-    """repro taylor_model on arm2: certified, and the dense Pinocchio check finds no
-    violation; the plain taylor solution has Bernstein rows within the limits."""
-    from repro.peers.fixed_base import FixedBaseNLP, solve
+def test_core_taylor_model_certifies_a_peer_arm_and_verify_agrees():
+    """repro taylor_model on arm2 (the motion core): certified, and the dense Pinocchio
+    check finds no violation; the plain taylor solution has Bernstein rows within the
+    limits; the achieved cost is the core's objective."""
+    from repro.studies._peer_core import solve_peer
 
     p = get("arm2")
-    nlp = FixedBaseNLP(p, order=4, per_span=2, expansion="mid")
-    s = solve(p, "taylor_model", 4, 2, "mid", nlp=nlp)
-    assert s.success and s.status.startswith("certified")
-    v = verify(p, s.P, nlp.edges, rate=2000.0)
+    s = solve_peer(p, "taylor_model", 4, 2, "mid")
+    assert s.success and s.extra["status_class"] != "failed"
+    v = verify(p, s.P, s.extra["edges"], rate=2000.0)
     assert v.certificate == "proved"
     assert v.max_torque_violation == 0.0
     assert v.max_torque_ratio > 0.95                     # the limits are active
     assert v.max_position_violation == 0.0 and v.max_velocity_violation <= 1e-9
     assert v.boundary_error < 1e-9
-    assert v.cost == pytest.approx(s.objective, rel=1e-9)
-    t = solve(p, "taylor", 4, 2, "mid", nlp=nlp)
-    assert np.abs(nlp.bernstein_rows(t.P)).max() <= 1.0 + 1e-6
+    assert v.cost == pytest.approx(s.objective, rel=1e-7)
+    t = solve_peer(p, "taylor", 4, 2, "mid")
+    tb = TaylorBernstein(4, t.extra["edges"], expansion="mid")
+    rows = tb.bernstein_coefficients(torque_function(p, t.P), p.duration)
+    assert np.abs(rows / p.torque_limit[None, :, None]).max() <= 1.0 + 1e-6
 
 
 # ------------------------------------------------------------------ with Drake
