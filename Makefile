@@ -23,7 +23,7 @@ CONSTRAINTS = $(if $(wildcard $(LOCK)),-c $(LOCK))
 # (replay targets: see the end of the file)
 .PHONY: help venv lock all test test-fast lint clean check check-reference report ablations ablations-hrp2 paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
-        bench-dynamics 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d \
+        bench-dynamics bench-motion 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d \
         animations
 
 help: ## list every target with what it does
@@ -93,6 +93,7 @@ paper: ## everything at full resolution + ablations + report (long)
 	$(MAKE) all
 	$(MAKE) replay
 	$(MAKE) flexing-full
+	$(MAKE) bench-motion
 	$(MAKE) forces-2d
 	$(MAKE) ablations
 	$(MAKE) ablations-hrp2
@@ -153,6 +154,14 @@ paper_results/bench_contact/run.json: experiments/bench_contact.py $(PKG) $(STAM
 bench-dynamics: paper_results/bench_dynamics/run.json ## benchmark: generic/jet RNEA and derivative paths
 paper_results/bench_dynamics/run.json: experiments/bench_dynamics.py $(PKG) $(STAMP)
 	$(RUN) experiments/bench_dynamics.py
+
+# Benchmark (issue 20): motion solves on the one core, per-iteration split, rows imposed,
+# the verdict, and the ratio to the pre-core stacks (revision e8b79ab from git history,
+# run in the same session).  In `make paper` (the HRP-2 rows at the scenario's resolution
+# are minutes each).  Figure figures/bench_motion.png.
+bench-motion: paper_results/bench_motion/run.json ## benchmark: motion solves (per-iteration split, rows, ratio to the pre-core code)
+paper_results/bench_motion/run.json: experiments/bench_motion.py $(PKG) $(STAMP)
+	$(RUN) experiments/bench_motion.py
 
 # The 2D multi-contact case studies (issue 8; reconstructions of the companion
 # Humanoids 2010 paper): scenario experiments/scenarios/<case>.toml -> NLP ->

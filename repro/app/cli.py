@@ -65,6 +65,23 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+class _StderrHandler(logging.StreamHandler):
+    """A stream handler on whatever ``sys.stderr`` is when a record is emitted.
+
+    ``logging.StreamHandler(sys.stderr)`` keeps the stream of the moment it was made: a
+    later ``main()`` call in the same process (tests, notebooks) whose stderr was swapped
+    and closed meanwhile would log "I/O operation on closed file" errors.
+    """
+
+    @property  # type: ignore[override]
+    def stream(self):  # noqa: D102
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _value) -> None:
+        pass
+
+
 def configure_logging(verbose: bool = False, quiet: bool = False,
                       log_file: str | Path | None = None) -> logging.Logger:
     """Send the ``repro`` logger to stderr and, with ``log_file``, to that file too.
@@ -79,7 +96,7 @@ def configure_logging(verbose: bool = False, quiet: bool = False,
             h.close()
     logger.setLevel(logging.DEBUG)
     logger.propagate = False
-    console = logging.StreamHandler(sys.stderr)
+    console = _StderrHandler()
     console.setLevel(logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO)
     console.setFormatter(logging.Formatter("%(levelname).1s %(name)s: %(message)s"))
     console._repro_cli = True  # type: ignore[attr-defined]
