@@ -243,9 +243,65 @@ def ipopt_options(opts: dict[str, Any], log: Path, show_progress: bool) -> dict[
     return ip
 
 
+class _Iteration(ca.Callback):
+    """IPOPT's iteration callback feeding a live progress line.
+
+    ``live`` has the :class:`repro.results.progress.SolveProgress` protocol
+    (``on_iteration(it, objective, inf_pr, inf_du)``).  The primal infeasibility is
+    computed here from the iterate (max bound violation of the scaled rows and of the
+    variables, the quantity of IPOPT's ``inf_pr`` column up to its own scaling); the
+    callback receives no dual infeasibility (shown as ``-``).
+    """
+
+    def __init__(self, nx: int, ng: int, lbg, ubg, lbx, ubx, live):
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.live, self.it = int(nx), int(ng), live, 0
+        self.lbg, self.ubg = np.asarray(lbg, float), np.asarray(ubg, float)
+        self.lbx, self.ubx = np.asarray(lbx, float), np.asarray(ubx, float)
+        self.construct("iteration", {})
+
+    def get_n_in(self):  # noqa: D102
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):  # noqa: D102
+        return 1
+
+    def get_name_in(self, i):  # noqa: D102
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):  # noqa: D102
+        return "ret"
+
+    def get_sparsity_in(self, i):  # noqa: D102
+        n = ca.nlpsol_out(i)
+        size = {"x": self.nx, "f": 1, "g": self.ng, "lam_x": self.nx, "lam_g": self.ng,
+                "lam_p": 0}[n]
+        return ca.Sparsity.dense(size, 1)
+
+    def eval(self, arg):  # noqa: D102
+        x = np.asarray(arg[0]).ravel()
+        g = np.asarray(arg[2]).ravel()
+        pr = 0.0
+        if g.size:
+            pr = max(pr, float(np.max(np.maximum(self.lbg - g, g - self.ubg), initial=0.0)))
+        pr = max(pr, float(np.max(np.maximum(self.lbx - x, x - self.ubx), initial=0.0)))
+        try:
+            self.live.on_iteration(self.it, float(arg[1]), pr, None)
+        except Exception:  # noqa: BLE001 - a progress display must never break a solve
+            pass
+        self.it += 1
+        return [0]
+
+
 def solve(tr, x0: np.ndarray, opts: dict[str, Any], log: Path | None = None,
-          show_progress: bool = False, cost_ref: float | None = None) -> Solution:
+          show_progress: bool = False, cost_ref: float | None = None,
+          live: Any = None) -> Solution:
     """One IPOPT run of a transcription from x0 (free variables).
+
+    A live line (iteration, objective, primal infeasibility, elapsed, and where the
+    IPOPT log is) is shown on an interactive terminal when IPOPT's own table is not
+    (:class:`repro.results.progress.SolveProgress`; quiet in CI and in pipes), or on
+    ``live`` when given (any object with its ``start`` / ``on_iteration`` / ``finish``).
 
     Args:
         tr: a :class:`repro.motion.transcription.Transcription`.
@@ -254,6 +310,7 @@ def solve(tr, x0: np.ndarray, opts: dict[str, Any], log: Path | None = None,
             ``"limited-memory"``).
         log: IPOPT log file (default: a temporary file).
         cost_ref: cost scale (default: the cost at x0).
+        live: a progress line (default: one on an interactive terminal, see above).
     """
     if opts["hessian"] not in ("gauss-newton", "limited-memory", "exact"):
         raise SolverError(f"solver.hessian: {opts['hessian']!r} is not offered "
@@ -273,6 +330,19 @@ def solve(tr, x0: np.ndarray, opts: dict[str, Any], log: Path | None = None,
          "error_on_fail": False}
     if gn or exact:
         o["hess_lag"] = cbs["hess"]
+    if live is None and not show_progress:
+        from repro.results.progress import SolveProgress, interactive
+
+        if interactive():
+            sc = getattr(getattr(tr, "prob", None), "scenario", None)
+            label = (f"{sc.name} {sc.constraints['method']}" if sc is not None
+                     else "motion")
+            live = SolveProgress(label, log_file=log)
+    it_cb = None
+    if live is not None:
+        it_cb = _Iteration(tr.nx, tr.ng, tr.lbg, tr.ubg, lbx, ubx, live)
+        o["iteration_callback"] = it_cb
+        live.start()
     tc = time.perf_counter()
     solver = ca.nlpsol("motion", "ipopt", {"x": X, "f": cbs["f"](X), "g": cbs["g"](X)}, o)
     t_construct = time.perf_counter() - tc
@@ -288,6 +358,8 @@ def solve(tr, x0: np.ndarray, opts: dict[str, Any], log: Path | None = None,
     xs = np.asarray(res["x"]).ravel()
     status = str(st.get("return_status", "unknown"))
     cls = status_class(status)
+    if live is not None:
+        live.finish(status)
     text = log.read_text() if log.exists() else ""
     timing = parse_timing(text)
     t_fun = timing.get("function_evaluations", oracle.t["values"] + oracle.t["jacobian"])
