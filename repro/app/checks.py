@@ -39,7 +39,12 @@ repository — or that records no fingerprint — is *stale*, and the check fail
 naming the result and the files that changed (``repro check --stale-only`` runs
 this part alone, in about a second; ``repro check NAME ...``, a selection of
 checks, runs only those).  Regenerate the result (its make target) to
-clear it.
+clear it.  A stale result listed in :data:`PENDING` (``paper_results/checks/
+pending_regeneration.json``: result → make target and the reason it was not
+regenerated at the commit that changed it) is reported as *pending* instead — printed
+on every check, marked stale in the report — and does not fail the check; a listed
+result that is fresh again fails it until its entry is removed, so the list can only
+shrink.
 
 A check whose reference is missing fails (``make check-reference`` records it),
 except checks marked ``reference_optional`` (those of components still landing),
@@ -69,6 +74,10 @@ from repro.results.runinfo import jsonable
 
 #: Committed references, relative to the repository root.
 REFERENCE = Path("paper_results") / "checks" / "reference.json"
+
+#: Stale committed results acknowledged as pending regeneration (module docstring):
+#: ``{"paper_results/<dir>/run.json": {"target": "make ...", "reason": "..."}}``.
+PENDING = Path("paper_results") / "checks" / "pending_regeneration.json"
 
 
 class CheckError(ReproError):
@@ -948,11 +957,61 @@ def staleness(root: Path | None = None) -> dict[str, list[str]]:
     return stale_results(ROOT if root is None else Path(root))
 
 
-def report_staleness(stale: dict[str, list[str]], printer: Callable[[str], None]) -> None:
-    """Print one FAIL line per stale committed result (what changed)."""
-    for rel, why in stale.items():
+def pending_regeneration(root: Path | None = None) -> dict[str, dict[str, str]]:
+    """The acknowledged stale results (:data:`PENDING`; empty when the file is absent).
+
+    Raises:
+        InputError: the file is not a JSON object of ``{result: {target, reason}}``.
+    """
+    from repro.errors import InputError
+    from repro.results.fingerprint import ROOT
+
+    path = (ROOT if root is None else Path(root)) / PENDING
+    if not path.is_file():
+        return {}
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"{PENDING}: not readable JSON ({exc})") from exc
+    if not isinstance(data, dict):
+        raise InputError(f"{PENDING}: a JSON object of result -> {{target, reason}} expected")
+    for k, v in data.items():
+        if not (isinstance(v, dict) and isinstance(v.get("target"), str)
+                and isinstance(v.get("reason"), str)):
+            raise InputError(f"{PENDING}: entry {k!r} needs string fields 'target' and "
+                             "'reason'")
+    return data
+
+
+def split_staleness(stale: dict[str, list[str]], pending: dict[str, dict[str, str]]
+                    ) -> tuple[dict[str, list[str]], dict[str, list[str]], list[str]]:
+    """(stale and not acknowledged, stale and pending, listed as pending but fresh)."""
+    bad = {k: v for k, v in stale.items() if k not in pending}
+    ack = {k: v for k, v in stale.items() if k in pending}
+    fresh = sorted(k for k in pending if k not in stale)
+    return bad, ack, fresh
+
+
+def report_staleness(stale: dict[str, list[str]], printer: Callable[[str], None],
+                     pending: dict[str, dict[str, str]] | None = None) -> int:
+    """Print one line per stale committed result (what changed); the number of failures.
+
+    A stale result listed in ``pending`` gets a PENDING line (its target and reason) and
+    does not count; an unlisted one a FAIL line; a listed result that is fresh a FAIL line
+    (remove its entry).
+    """
+    pending = pending or {}
+    bad, ack, fresh = split_staleness(stale, pending)
+    for rel, why in bad.items():
         printer(f"FAIL: stale result {rel}: " + "; ".join(why)
                 + " — regenerate it (its make target)")
+    for rel, why in ack.items():
+        p = pending[rel]
+        printer(f"PENDING: stale result {rel} (`{p['target']}`; not regenerated: "
+                f"{p['reason']}): " + "; ".join(why[:2]) + (" ..." if len(why) > 2 else ""))
+    for rel in fresh:
+        printer(f"FAIL: {rel} is listed in {PENDING} but matches the tree: remove its entry")
+    return len(bad) + len(fresh)
 
 
 def main(patterns: list[str] | None = None, reference_path: Path | str | None = None,
@@ -986,11 +1045,15 @@ def main(patterns: list[str] | None = None, reference_path: Path | str | None = 
                     f"({len(lock['differences'])} packages: "
                     + "; ".join(lock["differences"][:5]) + ") — `make venv` installs the locked "
                     "versions; results made here record the differences")
+    pending = pending_regeneration(None if root is None else Path(root)) \
+        if (stale_only or not patterns) and not list_only else {}
     if stale_only:
-        report_staleness(stale, printer)
-        printer(f"{len(stale)} stale committed result(s)" if stale else
+        n_bad = report_staleness(stale, printer, pending)
+        n_ack = len(split_staleness(stale, pending)[1])
+        printer(f"{len(stale)} stale committed result(s), {n_ack} of them pending "
+                "regeneration" if stale else
                 "every committed result matches the tree (code, scenarios, data)")
-        return 1 if stale else 0
+        return 1 if n_bad else 0
     checks = select(patterns)
     if list_only:
         printer(to_markdown(pd.DataFrame([{
@@ -1037,8 +1100,8 @@ def main(patterns: list[str] | None = None, reference_path: Path | str | None = 
         return 0
     for r in failed:
         printer(f"FAIL: {r.message}")
-    report_staleness(stale, printer)
+    n_bad = report_staleness(stale, printer, pending)
     n_skip = sum(r.skipped for r in results)
     printer(f"{len(results) - len(failed) - n_skip} passed, {len(failed)} failed, "
             f"{n_skip} skipped in {wall:.0f} s; {len(stale)} stale committed result(s)")
-    return 1 if failed or errors or stale else 0
+    return 1 if failed or errors or n_bad else 0

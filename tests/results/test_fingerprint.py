@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from repro.app import checks, report
+from repro.errors import InputError
 from repro.results import fingerprint as fp
 
 ROOT = fp.ROOT
@@ -138,3 +139,33 @@ def test_report_marks_a_claim_on_a_stale_result(tmp_path):
     assert summ["stale"] and all("paper_results/bspline_hull/run.json" in v
                                  for v in summ["stale"].values())
     assert "(**stale**)" in text and "changed repro/curves/bspline.py" in text
+
+
+def test_pending_regeneration_acknowledges_only_listed_stale_results(tmp_path, capsys):
+    root = _tree(tmp_path)
+    _result(root, "flexing", "repro.studies.flexing", "experiments/flexing.py")
+    _result(root, "bspline_hull", "repro.studies.bspline_hull", "experiments/bspline_hull.py")
+    src = root / "repro" / "motion" / "scenario.py"
+    src.write_text(src.read_text() + "\n# edited\n")
+    pending = root / checks.PENDING
+    pending.parent.mkdir(parents=True, exist_ok=True)
+    entry = {"target": "make flexing", "reason": "long solve, not rerun in this change"}
+    # the stale result listed: reported as pending, the check passes
+    pending.write_text(json.dumps({"paper_results/flexing/run.json": entry}))
+    capsys.readouterr()
+    assert checks.main(stale_only=True, root=root, printer=print) == 0
+    out = capsys.readouterr().out
+    assert "PENDING: stale result paper_results/flexing/run.json (`make flexing`" in out
+    assert "FAIL" not in out
+    # a fresh result listed as pending fails (the list can only shrink)
+    pending.write_text(json.dumps({"paper_results/flexing/run.json": entry,
+                                   "paper_results/bspline_hull/run.json": entry}))
+    assert checks.main(stale_only=True, root=root, printer=print) == 1
+    assert "bspline_hull/run.json is listed" in capsys.readouterr().out
+    # an unlisted stale result fails
+    pending.write_text("{}")
+    assert checks.main(stale_only=True, root=root, printer=print) == 1
+    # a malformed list is a named error
+    pending.write_text(json.dumps({"paper_results/flexing/run.json": {"target": 1}}))
+    with pytest.raises(InputError, match="needs string fields"):
+        checks.pending_regeneration(root)
