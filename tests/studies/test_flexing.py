@@ -37,13 +37,19 @@ def test_quick_flexing_solves_and_verifies(quick_run):
     row = df.iloc[0]
     assert bool(row["success"]), row["status"]
     assert summary["results"]["hrp2_taylor_coarse"]["success"]
-    # independent 1 kHz verification.  The rows bound the sole frame's position (3 rows of
-    # |.| <= ε) and its orientation error (ε / L): a corner moves by at most 2·sqrt(3)·ε,
-    # plus the interpolation error of the rows (20 % allowed)
-    from repro.motion import scenario
+    # independent 1 kHz verification.  The rows bound the paper's Taylor polynomial of the
+    # sole frame's position (3 rows of |.| <= ε) and of its orientation error (ε / L); the
+    # true residual escapes the polynomial by its approximation error e (measured here with
+    # Pinocchio at the solution, repro.motion.escape), so a corner moves by at most
+    # 2·sqrt(3)·(ε + e) (20 % allowed for the sampling of e)
+    from repro.motion import problem, scenario
+    from repro.motion.escape import pose_row_error
 
-    eps = scenario.shipped("flexing-hrp2", quick=True).constraints["drift_tolerance"]
-    assert 0.0 < row["drift_m"] <= 1.2 * 2 * np.sqrt(3) * eps
+    sc = scenario.shipped("flexing-hrp2", quick=True)
+    eps = sc.constraints["drift_tolerance"]
+    tr = trajectory.load(d / "hrp2_taylor" / "trajectory.json")
+    err = pose_row_error(problem.build(sc), tr.control_points)
+    assert 0.0 < row["drift_m"] <= 1.2 * 2 * np.sqrt(3) * (eps + err.max_band_units)
     assert row["viol_torque_Nm"] < 1.0
     assert row["viol_position_rad"] == 0.0 and row["viol_velocity_rad_s"] == 0.0
     assert row["min_distance_m"] > -1e-3  # no self-collision beyond 1 mm
