@@ -54,11 +54,17 @@ method          polynomial per interval           rows
                 ``grid_samples`` uniform times
 =============== ================================= ====================================
 
-The kinematic rows (drift, collision) use the same kind of polynomial: the Taylor
-polynomials of the generic kinematics (CasADi jets, :mod:`repro.dynamics.kinematic_taylor`)
-for ``taylor`` and ``taylor_model`` — the paper approximates every quantity by its Taylor
-polynomial — the Chebyshev interpolants of the Pinocchio kinematics for ``chebyshev`` (and
-``taylor_model`` with ``derivative_path = "pinocchio"``), the sampled values for ``grid``.
+The kinematic rows (drift, collision) use the same kind of polynomial by default
+(``constraints.kinematic_polynomial = "auto"``): the Taylor polynomials of the generic
+kinematics (CasADi jets, :mod:`repro.dynamics.kinematic_taylor`) for ``taylor`` and
+``taylor_model`` — the paper approximates every quantity by its Taylor polynomial (§1,
+Eq. 2), as the planar stack before the one core did — the Chebyshev interpolants of the
+Pinocchio kinematics for ``chebyshev`` (and ``taylor_model`` with ``derivative_path =
+"pinocchio"``), the sampled values for ``grid``.  ``kinematic_polynomial = "chebyshev"``
+takes the Chebyshev interpolants for any polynomial method: the choice of the 3D stack
+before the one core (its quick Fig. 1 motion drifted 0.83 mm at a sole corner against
+1.91 mm with the Taylor rows; :mod:`repro.motion.escape` measures the rows' approximation
+error behind the difference); ``"taylor"`` forces the Taylor polynomials.
 """
 
 from __future__ import annotations
@@ -112,6 +118,24 @@ def torque_path(method: str, derivative_path: str) -> tuple[str, str]:
                 "'auto'")
         return "chebyshev", poly
     return "casadi", poly
+
+
+def kinematic_polynomial(poly: str, choice: str) -> str:
+    """The polynomial of the kinematic rows (drift, collision).
+
+    From the torque rows' polynomial ``poly`` (``taylor`` / ``chebyshev`` / ``samples``)
+    and the scenario's ``constraints.kinematic_polynomial`` (module docstring).
+
+    Raises:
+        ScenarioError: a polynomial for the kinematic rows of ``grid`` (sampled values).
+    """
+    if choice == "auto":
+        return poly
+    if poly == "samples":
+        raise ScenarioError(
+            f"constraints.kinematic_polynomial = {choice!r}: the grid method imposes sampled "
+            "values, no polynomial (use 'auto')")
+    return choice
 
 
 @dataclass
@@ -550,6 +574,7 @@ def build(scenario: Scenario) -> Problem:
     t0 = time.perf_counter()
     order = cons["order"]
     path, poly = torque_path(method, cons["derivative_path"])
+    kpoly = kinematic_polynomial(poly, cons["kinematic_polynomial"])
     forced = None
     if cons["forces"] == "qp_forces":
         forced = _forced_evaluator(robot, cm, spline, edges, order, phases, contacts, method,
@@ -598,13 +623,13 @@ def build(scenario: Scenario) -> Problem:
             from repro.dynamics.samples import SampledKinematics
 
             edge_pose = SampledKinematics.pose(robot, spline, edges, edges, targets, row_sel)
-        if poly == "samples":
+        if kpoly == "samples":
             from repro.dynamics.samples import SampledKinematics
 
             pose = SampledKinematics.pose(robot, spline, edges, ts, targets, row_sel)
         else:
             pose = PosePolynomials(robot, spline, edges, order, targets, rows=row_sel,
-                                   polynomial=poly, backend=scenario.solver["casadi_backend"],
+                                   polynomial=kpoly, backend=scenario.solver["casadi_backend"],
                                    expansion=cons["expansion"])
     pose_active = np.zeros((N, len(pose_rows)), dtype=bool)
     edge_active = np.zeros((N + 1, len(pose_rows)), dtype=bool)
@@ -620,13 +645,13 @@ def build(scenario: Scenario) -> Problem:
         from repro.dynamics.collision import DistancePolynomials
 
         t0 = time.perf_counter()
-        if poly == "samples":
+        if kpoly == "samples":
             from repro.dynamics.samples import SampledKinematics
 
             dist = SampledKinematics.distances(robot, spline, edges, ts)
         else:
             dist = DistancePolynomials(robot, spline, edges, order)
-            if poly == "taylor":
+            if kpoly == "taylor":
                 from repro.dynamics.kinematic_taylor import KinematicTaylorPolynomials
 
                 dist._cheb = KinematicTaylorPolynomials.for_distances(

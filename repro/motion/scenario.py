@@ -101,6 +101,7 @@ DEFAULTS: dict[str, Any] = {
     "boundary": {"start": None, "end": None, "rest": True},
     "constraints": {
         "method": "taylor", "order": 4, "intervals_per_span": 2, "expansion": "start",
+        "kinematic_polynomial": "auto",
         "grid_samples": 61, "position_limits": True, "velocity_limits": True,
         "torque_limits": True, "friction": True, "forces": "closed_form",
         "force_regularization": 1e-4,
@@ -337,6 +338,9 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     c["order"] = _int(c["order"], "constraints.order", 1)
     c["intervals_per_span"] = _int(c["intervals_per_span"], "constraints.intervals_per_span", 1)
     c["expansion"] = _choice(c["expansion"], "constraints.expansion", ("start", "mid"))
+    c["kinematic_polynomial"] = _choice(c["kinematic_polynomial"],
+                                        "constraints.kinematic_polynomial",
+                                        ("auto", "taylor", "chebyshev"))
     c["grid_samples"] = _int(c["grid_samples"], "constraints.grid_samples", 2)
     for k in ("position_limits", "velocity_limits", "torque_limits", "friction"):
         c[k] = _bool(c[k], f"constraints.{k}")
