@@ -223,8 +223,9 @@ class PiecewisePolynomial:
         p' inside the piece (closed form up to degree 3, ``numpy.roots`` above).  The
         enclosure bisects each piece with the mean-value form
         ``p(I) ⊆ p(m) + p'(I)·(I − m)`` (intersected with Horner's natural interval
-        extension) until it lies within ``2^-44`` (relative) of the attained extrema or
-        ``max_depth`` bisections.
+        extension) until it lies within ``2^-44`` (relative) of the attained extrema, or
+        ``max_depth`` bisections, or 4096 live pieces (the enclosures are rigorous at any
+        stop, only less tight).
         """
         if self.C.dtype == object:
             raise InputError("ranges: needs numeric coefficients")
@@ -310,7 +311,7 @@ def _interval_horner(C: np.ndarray, x: Any) -> Any:
 
 
 def _enclosure(C: np.ndarray, h: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-               max_depth: int) -> tuple[np.ndarray, np.ndarray]:
+               max_depth: int, max_pieces: int = 4096) -> tuple[np.ndarray, np.ndarray]:
     from repro.scalars.intervals import Interval
 
     M, k1 = C.shape
@@ -333,8 +334,8 @@ def _enclosure(C: np.ndarray, h: np.ndarray, lo: np.ndarray, hi: np.ndarray,
         elo = np.maximum(mv.lo, nat.lo)
         ehi = np.minimum(mv.hi, nat.hi)
         done = (ehi <= hi[idx] + eps[idx]) & (elo >= lo[idx] - eps[idx])
-        if depth == max_depth:
-            done[:] = True
+        if depth == max_depth or 2 * int((~done).sum()) > max_pieces:
+            done[:] = True  # budget spent: the current enclosures (still rigorous)
         np.minimum.at(acc_lo, idx[done], elo[done])
         np.maximum.at(acc_hi, idx[done], ehi[done])
         keep = ~done

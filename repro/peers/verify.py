@@ -1,37 +1,77 @@
-"""One independent verification for every solution, whatever tool produced it.
+"""The one verification (:func:`repro.verification.verify.verify`) applied to the
+fixed-base problems of :mod:`repro.peers.problems`, whatever tool produced the solution.
 
-:func:`verify` takes the control points of a solution and measures, with code
-that neither optimiser uses to constrain torques:
+:func:`verify` takes the control points of a solution, writes them as a fixed-base
+:class:`repro.trajectory.Trajectory` (one phase, no contact; base convention
+``fixed``) of a :class:`FixedBaseRobot` built from the problem, and runs the same
+verification as every other motion — neither optimiser's code is used:
 
-* the trajectory from ``scipy.interpolate.BSpline`` on the problem's clamped
-  uniform knots (q, q̇, q̈ by scipy's own derivative splines);
-* the torques from Pinocchio's C++ ``pinocchio.rnea`` at every time of a
-  dense uniform grid (default 10 kHz, endpoints and every knot included):
-  maximum violation of |τ_j| <= τ_max,j in N·m and in % of that joint's limit;
-* position and velocity violations on the same grid [rad], [rad/s];
-* the boundary conditions (rest to rest) [rad], [rad/s];
-* the cost ∫_0^T Σ q̈² dt by Gauss-Legendre quadrature on every knot span
-  (exact for the piecewise polynomial q̈²) [rad²/s³];
-* the certificate of the torque limits, :func:`repro.bounds.certify` on
-  the Taylor models of τ(t) (generic RNEA on interval jets of the spline,
-  :func:`repro.bounds.spline_of_time`), on the given interval edges:
-  ``proved`` (a guarantee for every t), ``violated`` (a violation proved at
-  some t) or ``undecided``.
+* the dense samples (default 10 kHz, endpoints and every knot included): the trajectory
+  from ``scipy.interpolate.BSpline``, the torques from Pinocchio's ``pinocchio.rnea``:
+  maximum violation of |τ_j| <= τ_max,j in N·m and in % of that joint's limit; position
+  and velocity violations [rad], [rad/s];
+* the certificates of every family: the torque limits by :func:`repro.bounds.certify`
+  on Taylor models of τ(t) (generic RNEA on interval jets of the spline) on the given
+  interval edges (``proved`` a guarantee for every t within the tolerance of
+  :mod:`repro.trajectory.tolerances`, ``violated`` a violation proved at some t, or
+  ``undecided``); positions and velocities by the exact per-span ranges;
+
+and adds what is specific to these problems: the boundary conditions (rest to rest)
+[rad], [rad/s] and the cost ∫_0^T Σ q̈² dt by Gauss-Legendre quadrature on every knot
+span (exact for the piecewise polynomial q̈²) [rad²/s³].
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
-import pinocchio as pin
+import pandas as pd
 from scipy.interpolate import BSpline as ScipyBSpline
 
 from repro.errors import InputError
 from repro.peers.problems import PeerProblem
 
-__all__ = ["Verification", "verify", "torque_function", "dense_torques", "interval_edges"]
+__all__ = ["FixedBaseRobot", "Verification", "dense_torques", "interval_edges",
+           "torque_function", "trajectory_of", "verify"]
+
+
+@dataclass
+class FixedBaseRobot:
+    """A fixed-base robot of a peer problem, in the shape the verification reads."""
+
+    name: str
+    model: Any
+    joint_names: list[str]
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity_limit: np.ndarray
+    torque_limit: np.ndarray
+    base: str = "fixed"
+    n_base: int = 0
+    contact_frames: dict[str, Any] = field(default_factory=dict)
+    collision_spheres: dict[str, Any] = field(default_factory=dict)
+    collision_pairs: list[tuple[str, str]] = field(default_factory=list)
+    parameters: pd.DataFrame = field(default_factory=pd.DataFrame)
+
+    @classmethod
+    def of(cls, prob: PeerProblem) -> FixedBaseRobot:
+        return cls(prob.name, prob.model, list(prob.joint_names), prob.lower, prob.upper,
+                   prob.velocity_limit, prob.torque_limit)
+
+    @property
+    def nq(self) -> int:
+        return self.model.nq
+
+    @property
+    def n_actuated(self) -> int:
+        return self.model.nv
+
+    @property
+    def total_mass(self) -> float:
+        return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))
 
 
 @dataclass
@@ -47,10 +87,13 @@ class Verification:
         max_position_violation [rad], max_velocity_violation [rad/s].
         boundary_error: max deviation from rest-to-rest conditions [rad, rad/s].
         cost: ∫ Σ q̈² dt [rad²/s³]; duration [s].
-        certificate: ``proved`` / ``violated`` / ``undecided`` (or ``not run``).
+        certificate: the torque family's certificate: ``proved`` / ``violated`` /
+            ``undecided`` (or ``not run``).
         certificate_counts: verdict -> number of (interval, joint) rows.
-        certificate_excess: largest proved violation [N·m] (0 if none).
-        certificate_time: time of the certificate [s]; verify_time: dense check [s].
+        certificate_excess: largest proved violation beyond the limit [N·m] (0 if none).
+        certificate_time: time of the certificates [s]; verify_time: dense check [s].
+        verdict: the one verification's verdict (``pass`` / ``fail: families``).
+        result: the full :class:`repro.verification.result.Verification`.
     """
 
     rate: float
@@ -69,6 +112,8 @@ class Verification:
     certificate_excess: float
     certificate_time: float
     verify_time: float
+    verdict: str = ""
+    result: Any = None
 
 
 def interval_edges(prob: PeerProblem, per_span: int) -> np.ndarray:
@@ -81,48 +126,52 @@ def interval_edges(prob: PeerProblem, per_span: int) -> np.ndarray:
     return e
 
 
-def _scipy_spline(prob: PeerProblem, P: np.ndarray) -> ScipyBSpline:
+def _checked(prob: PeerProblem, P: np.ndarray) -> np.ndarray:
     P = np.asarray(P, dtype=float)
     if P.shape != (prob.n_ctrl, prob.n_joints) or not np.all(np.isfinite(P)):
         raise InputError(f"P: expected finite control points of shape "
                          f"({prob.n_ctrl}, {prob.n_joints}), got {P.shape}")
-    return ScipyBSpline(np.asarray(prob.spline.knots), P, prob.degree, extrapolate=False)
+    return P
+
+
+def trajectory_of(prob: PeerProblem, P: np.ndarray, edges: np.ndarray | None = None) -> Any:
+    """The fixed-base :class:`repro.trajectory.Trajectory` of control points P."""
+    from repro.trajectory import Trajectory, robot_record
+
+    P = _checked(prob, P)
+    rec = robot_record(FixedBaseRobot.of(prob))
+    names = list(prob.joint_names)
+    e = None if edges is None else np.asarray(edges, dtype=float)
+    return Trajectory(prob.name, names, names, prob.degree,
+                      np.asarray(prob.spline.knots, dtype=float).copy(), P.copy(),
+                      float(prob.duration),
+                      [{"start": 0.0, "end": float(prob.duration), "contacts": []}],
+                      {"mu": 0.0, "forces": "closed_form"}, e, prob.name, "",
+                      None, base="fixed", model=rec["model"], limits=rec["limits"])
 
 
 def dense_torques(prob: PeerProblem, P: np.ndarray, rate: float = 10_000.0):
-    """(t [s], q [rad], q̇ [rad/s], q̈ [rad/s²], τ [N·m]) on the dense grid, by scipy and
-    Pinocchio.  The grid is uniform at ``rate`` [Hz] plus every knot."""
+    """(t [s], q [rad], q̇ [rad/s], q̈ [rad/s²], τ [N·m]) on the dense grid of the one
+    verification's sampler (uniform at ``rate`` [Hz] plus every knot; scipy + Pinocchio)."""
+    from repro.trajectory.functions import MotionFunctions
+    from repro.verification import sampler
+
     if not np.isfinite(rate) or rate <= 0:
         raise InputError(f"rate must be a positive frequency [Hz], got {rate!r}")
-    T = prob.duration
-    n = int(np.ceil(T * rate)) + 1
-    t = np.union1d(np.linspace(0.0, T, n), prob.spline.breakpoints)
-    s = _scipy_spline(prob, P)
-    q, qd, qdd = s(t), s.derivative(1)(t), s.derivative(2)(t)
-    # scipy leaves t = T undefined with extrapolate=False only beyond T; guard anyway
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd))):
-        raise InputError("P: the spline is not finite on [0, T]")
-    model = prob.model
-    data = model.createData()
-    tau = np.empty_like(q)
-    for i in range(t.size):
-        tau[i] = pin.rnea(model, data, q[i], qd[i], qdd[i])
-    return t, q, qd, qdd, tau
+    mf = MotionFunctions(trajectory_of(prob, P), FixedBaseRobot.of(prob))
+    s = sampler.sample(mf, max(float(rate), 1000.0)) if rate >= 1000.0 else \
+        sampler.sample_at(mf, np.union1d(np.linspace(0.0, prob.duration,
+                                                     int(np.ceil(prob.duration * rate)) + 1),
+                                         prob.spline.breakpoints))
+    return s.t, s.q, s.v, s.a, s.gamma
 
 
 def torque_function(prob: PeerProblem, P: np.ndarray):
     """τ(t) [N·m] as a function of a time batch (floats, float jets, interval jets):
-    the generic RNEA of :mod:`repro.dynamics` on :func:`repro.bounds.spline_of_time`."""
-    from repro.bounds import spline_of_time
-    from repro.dynamics import rnea
+    :meth:`repro.trajectory.functions.MotionFunctions.torques` of the fixed-base motion."""
+    from repro.trajectory.functions import MotionFunctions
 
-    q_of_t = spline_of_time(prob.spline, np.asarray(P, dtype=float), 2)
-
-    def f(t):
-        q, qd, qdd = q_of_t(t)
-        return rnea(prob.model, q, qd, qdd)
-
-    return f
+    return MotionFunctions(trajectory_of(prob, P), FixedBaseRobot.of(prob)).torques
 
 
 def verify(prob: PeerProblem, P: np.ndarray, edges: np.ndarray | None = None,
@@ -135,50 +184,50 @@ def verify(prob: PeerProblem, P: np.ndarray, edges: np.ndarray | None = None,
         P: control points.
         edges: interval edges [s] of the certificate (must refine the knot spans;
             default: the knot spans).
-        rate: dense-grid rate [Hz].
-        certificate: run :func:`repro.bounds.certify`.
-        certify_order, certify_max_depth: its Taylor-model order and bisection depth.
+        rate: dense-grid rate [Hz] (>= 1000).
+        certificate: run the certificates.
+        certify_order, certify_max_depth: Taylor-model order and bisection depth.
     """
-    from repro.bounds import certificate_summary, certify
+    from repro.verification import verify as one
 
+    if not np.isfinite(rate) or rate < 1000.0:
+        raise InputError(f"rate: the dense verification samples at >= 1000 Hz, got {rate!r}")
+    traj = trajectory_of(prob, P, edges)
+    robot = FixedBaseRobot.of(prob)
     t0 = time.perf_counter()
-    t, q, qd, qdd, tau = dense_torques(prob, P, rate)
+    res = one.verify(traj, rate=rate, certify_order=certify_order,
+                     certify_max_depth=certify_max_depth, certificate=certificate,
+                     robot=robot)
+    s = res.samples
     lim = prob.torque_limit
-    excess = np.abs(tau) - lim[None, :]
-    viol = np.maximum(excess, 0.0).max(axis=0)          # per joint [N·m]
-    pct = 100.0 * viol / lim
-    ratio = np.abs(tau) / lim[None, :]
+    excess = np.abs(s.gamma) - lim[None, :]
+    viol = np.maximum(excess, 0.0).max(axis=0)
     rel = excess / lim[None, :]
     i_worst = np.unravel_index(np.argmax(rel), rel.shape)
-    vt = float(t[i_worst[0]]) if rel[i_worst] > 0 else float("nan")
-    pos = max(float(np.max(q - prob.upper[None, :])), float(np.max(prob.lower[None, :] - q)), 0.0)
+    vt = float(s.t[i_worst[0]]) if rel[i_worst] > 0 else float("nan")
+    q, qd = s.q, s.v
+    pos = max(float(np.max(q - prob.upper[None, :])), float(np.max(prob.lower[None, :] - q)),
+              0.0)
     vel = max(float(np.max(np.abs(qd) - prob.velocity_limit[None, :])), 0.0)
     bnd = max(float(np.abs(q[0] - prob.q_start).max()), float(np.abs(q[-1] - prob.q_goal).max()),
               float(np.abs(qd[0]).max()), float(np.abs(qd[-1]).max()))
     # cost: Gauss-Legendre on every span, exact for the polynomial q̈² (degree 2(k-2))
-    s2 = _scipy_spline(prob, P).derivative(2)
+    s2 = ScipyBSpline(np.asarray(prob.spline.knots), _checked(prob, P), prob.degree).derivative(2)
     x, w = np.polynomial.legendre.leggauss(prob.degree + 1)
     bp = np.asarray(prob.spline.breakpoints)
     a, b = bp[:-1], bp[1:]
     tq = (0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * x[None, :]).ravel()
     wq = (0.5 * (b - a)[:, None] * w[None, :]).ravel()
     cost = float(np.sum(wq[:, None] * s2(tq) ** 2))
-    t_dense = time.perf_counter() - t0
-    verdict, counts, cexcess, t_cert = "not run", {}, 0.0, 0.0
-    if certificate:
-        t1 = time.perf_counter()
-        e = np.asarray(bp if edges is None else edges, dtype=float)
-        cert = certify(torque_function(prob, P), e, -lim, lim, order=certify_order,
-                       max_depth=certify_max_depth)
-        summ = certificate_summary(cert)
-        verdict = summ["status"]
-        counts = {k: summ[k] for k in ("proved", "violated", "undecided")}
-        cexcess = summ["max_excess"]
-        t_cert = time.perf_counter() - t1
+    tc = res.families["torque"].certificate
+    t_cert = float(sum(f.certificate.time_s for f in res.families.values()))
+    t_all = time.perf_counter() - t0
+    cexcess = float(tc.worst_value) if tc.status == "violated" else 0.0
     return Verification(
-        rate=float(rate), n_points=int(t.size), max_torque_violation=float(viol.max()),
-        max_torque_violation_pct=float(pct.max()), max_torque_ratio=float(ratio.max()),
+        rate=float(rate), n_points=int(s.t.size), max_torque_violation=float(viol.max()),
+        max_torque_violation_pct=float((100.0 * viol / lim).max()),
+        max_torque_ratio=float((np.abs(s.gamma) / lim[None, :]).max()),
         violation_time=vt, max_position_violation=pos, max_velocity_violation=vel,
-        boundary_error=bnd, cost=cost, duration=float(prob.duration), certificate=verdict,
-        certificate_counts=counts, certificate_excess=float(cexcess),
-        certificate_time=t_cert, verify_time=t_dense)
+        boundary_error=bnd, cost=cost, duration=float(prob.duration),
+        certificate=tc.status, certificate_counts=dict(tc.counts), certificate_excess=cexcess,
+        certificate_time=t_cert, verify_time=t_all - t_cert, verdict=res.verdict, result=res)

@@ -132,8 +132,27 @@ class Trajectory:
         """The directory of the file (where a forces file is looked up), or None."""
         return None if self.path is None else Path(self.path).parent
 
+    def complete(self, robot: Any = None) -> Trajectory:
+        """Fill the version-2 records a motion built in code may lack (base convention,
+        model fingerprint and limits of ``robot`` — default ``repro.models.load(robot)`` —,
+        default tolerances); returns self."""
+        from repro.trajectory.tolerances import DEFAULTS
+
+        if self.base is None or self.model is None or self.limits is None:
+            if robot is None:
+                from repro import models
+
+                robot = models.load(self.robot)
+            rec = robot_record(robot)
+            self.base = self.base or rec["base"]
+            self.model = self.model or rec["model"]
+            self.limits = self.limits or rec["limits"]
+        if self.tolerances is None:
+            self.tolerances = DEFAULTS.to_dict()
+        return self
+
     def to_json(self) -> dict[str, Any]:
-        """The version-2 JSON document (a dict)."""
+        """The version-2 JSON document (a dict; :meth:`complete` fills missing records)."""
         base = self.base
         if base is None:
             raise InputError("base: unknown (a version 1 motion); set it (e.g. from the "
@@ -155,7 +174,9 @@ class Trajectory:
 
     def save(self, directory: str | Path) -> Path:
         """Validate, then write ``trajectory.npz`` and ``trajectory.json`` (version 2) into
-        ``directory``; returns the JSON path (also stored in :attr:`path`).
+        ``directory``; returns the JSON path (also stored in :attr:`path`).  Records a
+        motion lacks are filled in the file by :meth:`complete` (the registry's robot
+        model); the object itself is not changed.
 
         Raises:
             InputError: the motion does not satisfy the schema / consistency checks
@@ -166,7 +187,9 @@ class Trajectory:
         d = Path(directory)
         if d.exists() and not d.is_dir():
             raise InputError(f"directory: {str(d)!r} is a file")
-        doc = json.loads(json.dumps(self.to_json(), default=_default))
+        from dataclasses import replace
+
+        doc = json.loads(json.dumps(replace(self).complete().to_json(), default=_default))
         validate(doc)
         _check_consistency(doc)
         d.mkdir(parents=True, exist_ok=True)
@@ -174,7 +197,6 @@ class Trajectory:
         p = d / "trajectory.json"
         p.write_text(json.dumps(doc, indent=1), encoding="utf-8")
         self.path = p
-        self.version = VERSION
         return p
 
 

@@ -51,7 +51,7 @@ from repro.curves.evaluate import SplineEvaluator
 from repro.curves.partition import Partition
 from repro.errors import InputError
 
-__all__ = ["MotionFunctions", "load_robot"]
+__all__ = ["MotionFunctions", "check", "load_robot"]
 
 
 def load_robot(traj: Any) -> Any:
@@ -59,6 +59,45 @@ def load_robot(traj: Any) -> Any:
     from repro import models
 
     return models.load(traj.robot)
+
+
+def check(traj: Any, robot: Any) -> None:
+    """The parts of an in-memory trajectory the functions read, against its robot
+    (coordinates, control points, phases); InputError naming the field."""
+    from repro.trajectory.file import BASE_COORDINATES
+
+    base = getattr(robot, "base", "fixed")
+    names = [*BASE_COORDINATES[base], *robot.joint_names]
+    if list(traj.coordinates) != names:
+        raise InputError(f"coordinates: expected the {len(names)} coordinates of "
+                         f"{getattr(robot, 'name', 'the robot')} (base {BASE_COORDINATES[base]} "
+                         "then its joint names)")
+    if getattr(traj, "base", None) is not None and traj.base != base:
+        raise InputError(f"base: the file's convention {traj.base!r} is not the robot's "
+                         f"{base!r}")
+    P = np.asarray(traj.control_points)
+    if P.ndim != 2 or P.shape[1] != robot.model.nq or not np.all(np.isfinite(P)):
+        raise InputError(f"control_points: expected finite (n_ctrl, {robot.model.nq}), got "
+                         f"{P.shape}")
+    T = float(traj.duration)
+    tol = 1e-9 * T
+    if not isinstance(traj.phases, list) or not traj.phases:
+        raise InputError("phases: at least one phase is needed")
+    prev = 0.0
+    for i, ph in enumerate(traj.phases):
+        if not isinstance(ph, dict):
+            raise InputError(f"phases[{i}]: expected a table")
+        for k in ("start", "end", "contacts"):
+            if k not in ph:
+                raise InputError(f"phases[{i}].{k}: missing")
+        s, e = float(ph["start"]), float(ph["end"])
+        if abs(s - prev) > tol or not e > s:
+            raise InputError(f"phases[{i}].start/end: phases must be contiguous and "
+                             f"increasing from 0 s, got [{s}, {e}] after {prev}")
+        prev = e
+    if abs(prev - T) > tol:
+        raise InputError(f"phases[-1].end: the last phase must end at the duration {T} s, "
+                         f"got {prev}")
 
 
 def _is_jet(x: Any) -> bool:
@@ -118,12 +157,9 @@ class MotionFunctions:
         self.robot = robot if robot is not None else load_robot(traj)
         self.base = getattr(self.robot, "base", "fixed")
         self.n_base = int(self.robot.n_base) if hasattr(self.robot, "n_base") else 0
+        check(traj, self.robot)
         sp = traj.spline()
         P = np.asarray(traj.control_points, dtype=float)
-        if P.shape[1] != self.robot.model.nq:
-            raise InputError(f"control_points: {P.shape[1]} coordinates, the robot "
-                             f"{getattr(self.robot, 'name', '')!r} has nq = "
-                             f"{self.robot.model.nq}")
         self.spline = SplineEvaluator(sp, P, 2)
         self.stance = stance(traj, self.robot, drift_tolerance)
         knots = self.spline.partition.edges

@@ -82,7 +82,9 @@ class Samples:
     :class:`DriftSamples` per phase with contacts; distances (m, n_pairs) [m] and
     pair_labels; environment (m, n_rows) [m] and environment_labels; left (m,) True for
     the left-limit copies at a discontinuity; interval (m,) ramp / force interval of
-    each sample (-1 if none).
+    each sample (-1 if none); for a qp_forces motion (``local`` is then the corrected
+    F*), optimiser (m, n_pts, 3) the optimiser's own local forces F and residual (m, 6)
+    D2 + W·F, the balance they miss [N·m, N].
 
     Forces of inactive points are 0.
     """
@@ -112,6 +114,8 @@ class Samples:
     environment_labels: list[str] = field(default_factory=list)
     left: np.ndarray | None = None
     interval: np.ndarray | None = None
+    optimiser: np.ndarray | None = None
+    residual: np.ndarray | None = None
 
 
 # --------------------------------------------------------------------------- D2 helpers
@@ -285,6 +289,7 @@ def sample_at(mf: Any, t: Any, phase: Any = None, left: Any = None) -> Samples:
     n_pts = st.n_points
     act = st.active[ph] if n_pts else np.zeros((M, 0), dtype=bool)
     wc = None
+    F_opt = resid = None
     if base == "fixed":
         d2 = None
         F = np.zeros((M, n_pts, 3))
@@ -305,7 +310,7 @@ def sample_at(mf: Any, t: Any, phase: Any = None, left: Any = None) -> Samples:
             qp = mf._qp
             ii = _intervals(qp["partition"], t, ph, left, qp["first"], qp["last"])
             interval = ii
-            F = _corrected(mf, t, ii, ph, d2, K, F)
+            F, F_opt, resid = _corrected(mf, t, ii, ph, d2, K)
     Fw = np.einsum("mpab,mpb->mpa", st.R[ph], F) if n_pts else F
     drift = np.full((M, n_pts), np.nan)
     ext = np.zeros((M, model.nv))
@@ -347,12 +352,13 @@ def sample_at(mf: Any, t: Any, phase: Any = None, left: Any = None) -> Samples:
                    point_names=list(st.point_names), forces_world=fw_legacy, wrench=d2,
                    wrench_centroidal=wc, local=F, world=Fw, drift_rows=rows, distances=dist,
                    pair_labels=labels, environment=env, environment_labels=env_labels,
-                   left=left, interval=interval)
+                   left=left, interval=interval, optimiser=F_opt, residual=resid)
 
 
 def _corrected(mf: Any, t: np.ndarray, ii: np.ndarray, ph: np.ndarray, d2: np.ndarray,
-               K: np.ndarray, F_cf: np.ndarray) -> np.ndarray:
-    """F* = F + K (D2 + W F) of a qp_forces motion at the samples (local (t1, t2, n))."""
+               K: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(F*, F, r): the corrected forces F* = F + K r, the optimiser's F and the balance
+    residual r = D2 + W F of a qp_forces motion at the samples (local (t1, t2, n))."""
     qp = mf._qp
     st = mf.stance
     fp = mf.forces_poly
@@ -364,7 +370,7 @@ def _corrected(mf: Any, t: np.ndarray, ii: np.ndarray, ph: np.ndarray, d2: np.nd
         F[:, p, 2] = Fp[:, j, 1]
     F = np.where(st.active[ph][..., None], F, 0.0)
     r = d2 + np.einsum("mjk,mk->mj", st.W[ph], F.reshape(M, -1))
-    return F + np.einsum("mkj,mj->mk", K, r).reshape(M, n_pts, 3)
+    return F + np.einsum("mkj,mj->mk", K, r).reshape(M, n_pts, 3), F, r
 
 
 def _drift_rows(mf: Any, ph: np.ndarray, Rp: dict, pp: dict) -> list[DriftSamples]:

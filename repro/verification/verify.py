@@ -109,7 +109,7 @@ def torque_function(traj: Any, robot: Any = None, forces: Any = None) -> TorqueF
 def certificate_edges(traj: Any) -> np.ndarray:
     """Edges of the certificate [s]: the knots, the contact switches and the file's
     constraint intervals, merged (:attr:`MotionFunctions.partition`)."""
-    return np.asarray(functions(traj).partition.edges)
+    return np.array(functions(traj).partition.edges)
 
 
 def horner(C: np.ndarray, x: Any, rows: Any) -> Any:

@@ -116,7 +116,8 @@ def test_samples_shapes_and_rate(flex, hrp2):
     tr, v = flex
     robot = hrp2[0]
     s = v.samples
-    m = 3001 + 2  # 1 kHz over 3 s plus the left side of the two switches
+    # 1 kHz over 3 s, the knots off that grid, plus the left side of the two switches
+    m = np.union1d(np.linspace(0.0, 3.0, 3001), tr.spline().breakpoints).size + 2
     n_pts = sum(len(c.points) for c in robot.contact_frames.values())
     assert s.t.shape == (m,) and s.d2.shape == (m, 6) and s.gamma.shape == (m, 30)
     assert s.forces.shape == (m, n_pts, 3) and s.forces_world.shape == (m, n_pts, 3)
@@ -405,15 +406,18 @@ def test_save_load_and_cli_reverify_to_the_same_numbers(flex, tmp_path, capsys):
     path = tr.save(tmp_path / "flex3d")
     tl = trajectory.load(path)
     assert np.array_equal(tl.control_points, tr.control_points)
-    assert main(["verify", str(path)]) == 0
+    # the key-posture blend is not a valid motion (drift, friction): exit code 1
+    assert not v.passed
+    assert main(["verify", str(path), "--json"]) == 1
     out = json.loads(capsys.readouterr().out)
     ref = v.to_dict()
     ref.pop("times_s")
     for k, val in ref.items():
         if isinstance(val, str):
             assert out[k] == val, k
-        else:
+        elif isinstance(val, int | float) or (isinstance(val, list) and k != "checks"):
             assert out[k] == pytest.approx(val, rel=1e-12, abs=1e-15), k
+    assert out["verdict"] == v.verdict and out["families"].keys() == v.families.keys()
     assert out["certificate"] == "proved" and out["socp"]["infeasible"] > 0
     assert out["dynamic"]["dynamic_ratio_peak"] == pytest.approx(
         report.dynamic_report(v.samples, "hrp2")["dynamic_ratio_peak"], rel=1e-12)
