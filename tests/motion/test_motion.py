@@ -200,9 +200,12 @@ def test_saved_trajectory_reverifies_through_cli(solved, capsys):
     z = np.load(solved["dir"] / "trajectory.npz")
     assert np.array_equal(tr.control_points, z["control_points"])
     assert json.loads(path.read_text())["format"] == "repro-trajectory"
-    ref = verify.verify(tr).to_dict()
-    assert main(["verify", str(path)]) == 0
+    res = verify.verify(tr)
+    ref = res.to_dict()
+    # exit code 0 only when the motion passes every family (issue 16)
+    assert main(["verify", str(path), "--json"]) == (0 if res.passed else 1)
     out = json.loads(capsys.readouterr().out)
+    assert out["verdict"] == res.verdict
     import pandas as pd
 
     row = pd.read_csv(solved["dir"] / "results.csv").iloc[0]

@@ -270,14 +270,20 @@ def test_repro_verify_reads_the_forces_file(study, capsys):
     row = study["df"].iloc[1]
     assert row.forces == "qp_forces"
     capsys.readouterr()
-    assert cli_main(["verify", str(study["qp"]), "--no-certificate"]) == 0
+    res = verify.verify(trajectory.load(study["qp"]), certificate=False)
+    assert res.forces_mode.startswith("qp_forces")  # the file's forces, corrected
+    assert cli_main(["verify", str(study["qp"]), "--no-certificate", "--json"]) == \
+        (0 if res.passed else 1)
     out = json.loads(capsys.readouterr().out)
+    assert out["verdict"] == res.verdict
     q = out["qp_forces"]
     assert np.isclose(q["max_violation_torque"], row.qp_viol_torque_Nm, rtol=1e-6, atol=1e-9)
     assert np.isclose(q["balance_force_N"], row.qp_balance_residual_N, rtol=1e-6)
     assert np.isclose(q["balance_moment_Nm"], row.qp_balance_residual_Nm, rtol=1e-6)
     # a closed-form motion has no forces file: no qp_forces entry
-    assert cli_main(["verify", str(study["cf"]), "--no-certificate"]) == 0
+    res_cf = verify.verify(trajectory.load(study["cf"]), certificate=False)
+    assert cli_main(["verify", str(study["cf"]), "--no-certificate", "--json"]) == \
+        (0 if res_cf.passed else 1)
     assert "qp_forces" not in json.loads(capsys.readouterr().out)
 
 

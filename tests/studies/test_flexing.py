@@ -63,12 +63,14 @@ def test_saved_trajectory_reverifies_to_the_same_numbers(quick_run, capsys):
     tr = trajectory.load(d / "trajectory.json")
     assert tr.robot == "hrp2" and len(tr.phases) == 3
     df = pd.read_csv(out / "paper_results" / "flexing_quick" / "results.csv")
-    v = verify.verify(tr, certificate=False).to_dict()
+    res = verify.verify(tr, certificate=False)
+    v = res.to_dict()
     # the table keeps 6 significant digits
     for key, col in (("max_violation_torque", "viol_torque_Nm"),
                      ("max_violation_friction", "viol_friction_N"), ("max_drift_m", "drift_m")):
         assert np.isclose(v[key], df[col].iloc[0], rtol=1e-5, atol=1e-12), key
-    assert main(["verify", str(d), "--no-certificate"]) == 0
+    # exit code: 0 only when the motion passes (the file's own tolerances)
+    assert main(["verify", str(d), "--no-certificate", "--json"]) == (0 if res.passed else 1)
     txt = capsys.readouterr().out
     rep = json.loads(txt[txt.index("{"):])
     for key in ("max_violation_torque", "max_violation_friction", "max_drift_m",
