@@ -111,7 +111,8 @@ def _set(path, value):
 
 
 @pytest.mark.parametrize("edit, message", [
-    (_del(["phases", 0, "contacts", 0, "targets"]), r"^phases\[0\]\.contacts\[0\]\.targets: missing"),
+    (_del(["phases", 0, "contacts", 0, "targets"]),
+     r"^phases\[0\]\.contacts\[0\]\.targets: missing"),
     (_del(["contact_model", "mu"]), r"^contact_model\.mu: missing"),
     (_set(["contact_model", "mu"], "high"), r"^contact_model\.mu: expected a number"),
     (_set(["duration"], "3.6"), r"^duration: expected a number"),
@@ -124,7 +125,8 @@ def _set(path, value):
     (_set(["model", "fingerprint", "sha256"], "xyz"), r"^model\.fingerprint\.sha256:"),
     (_set(["version"], 3), r"^version: .* has version 3"),
     (_set(["tolerances", "torqe"], 1e-3), r"^tolerances: Additional properties"),
-    (_set(["phases", 0, "contacts", 0, "normal"], [0.0, 1.0]), r"^phases\[0\]\.contacts\[0\]\.normal:"),
+    (_set(["phases", 0, "contacts", 0, "normal"], [0.0, 1.0]),
+     r"^phases\[0\]\.contacts\[0\]\.normal:"),
 ])
 def test_bad_fields_are_named(saved, tmp_path, edit, message):
     p = _edited(saved, tmp_path, edit)
