@@ -67,7 +67,8 @@ import numpy as np
 from repro.curves.bspline import BSpline
 from repro.errors import InputError
 
-__all__ = ["BASE_DESCRIPTIONS", "FORMAT", "VERSION", "Trajectory", "from_solution", "load"]
+__all__ = ["BASE_DESCRIPTIONS", "FORMAT", "VERSION", "Trajectory", "check_phases", "from_solution",
+           "load", "robot_record"]
 
 FORMAT = "repro-trajectory"
 VERSION = 2
@@ -228,6 +229,30 @@ def _default(o: Any) -> Any:
 
 
 # --------------------------------------------------------------------------- consistency
+def check_phases(phases: Any, duration: float, where: str = "") -> None:
+    """Phases are tables with start, end and contacts, contiguous from 0 to the duration
+    [s] (InputError naming ``phases[i].start/end`` or ``phases[-1].end``)."""
+    T = float(duration)
+    tol = 1e-9 * T
+    if not isinstance(phases, list) or not phases:
+        raise InputError(f"{where}phases: at least one phase is needed")
+    prev = 0.0
+    for i, ph in enumerate(phases):
+        if not isinstance(ph, dict):
+            raise InputError(f"{where}phases[{i}]: expected a table")
+        for k in ("start", "end", "contacts"):
+            if k not in ph:
+                raise InputError(f"{where}phases[{i}].{k}: missing")
+        s, e = float(ph["start"]), float(ph["end"])
+        if abs(s - prev) > tol or not e > s:
+            raise InputError(f"{where}phases[{i}].start/end: phases must be contiguous and "
+                             f"increasing from 0 s, got [{s}, {e}] after {prev}")
+        prev = e
+    if abs(prev - T) > tol:
+        raise InputError(f"{where}phases[-1].end: the last phase must end at the duration "
+                         f"{T} s, got {prev}")
+
+
 def _check_consistency(d: dict[str, Any], where: str = "") -> None:
     """Checks the schema cannot express: array shapes, knots, phases, edges (InputError)."""
     nq = len(d["coordinates"])
@@ -266,16 +291,7 @@ def _check_consistency(d: dict[str, Any], where: str = "") -> None:
             raise InputError(f"{where}limits.joint_names: differ from joint_names")
     T = float(d["duration"])
     tol = 1e-9 * T
-    prev = 0.0
-    for i, ph in enumerate(d["phases"]):
-        s, e = float(ph["start"]), float(ph["end"])
-        if abs(s - prev) > tol or not e > s:
-            raise InputError(f"{where}phases[{i}].start: phases must be contiguous and "
-                             f"increasing from 0 s, got [{s}, {e}] after {prev}")
-        prev = e
-    if abs(prev - T) > tol:
-        raise InputError(f"{where}phases[{len(d['phases']) - 1}].end: the last phase must end "
-                         f"at the duration {T} s, got {prev}")
+    check_phases(d["phases"], T, where)
     e = d.get("edges")
     if e is not None:
         if any(b <= a for a, b in zip(e[:-1], e[1:], strict=True)) or \

@@ -64,7 +64,7 @@ def load_robot(traj: Any) -> Any:
 def check(traj: Any, robot: Any) -> None:
     """The parts of an in-memory trajectory the functions read, against its robot
     (coordinates, control points, phases); InputError naming the field."""
-    from repro.trajectory.file import BASE_COORDINATES
+    from repro.trajectory.file import BASE_COORDINATES, check_phases
 
     base = getattr(robot, "base", "fixed")
     names = [*BASE_COORDINATES[base], *robot.joint_names]
@@ -79,25 +79,7 @@ def check(traj: Any, robot: Any) -> None:
     if P.ndim != 2 or P.shape[1] != robot.model.nq or not np.all(np.isfinite(P)):
         raise InputError(f"control_points: expected finite (n_ctrl, {robot.model.nq}), got "
                          f"{P.shape}")
-    T = float(traj.duration)
-    tol = 1e-9 * T
-    if not isinstance(traj.phases, list) or not traj.phases:
-        raise InputError("phases: at least one phase is needed")
-    prev = 0.0
-    for i, ph in enumerate(traj.phases):
-        if not isinstance(ph, dict):
-            raise InputError(f"phases[{i}]: expected a table")
-        for k in ("start", "end", "contacts"):
-            if k not in ph:
-                raise InputError(f"phases[{i}].{k}: missing")
-        s, e = float(ph["start"]), float(ph["end"])
-        if abs(s - prev) > tol or not e > s:
-            raise InputError(f"phases[{i}].start/end: phases must be contiguous and "
-                             f"increasing from 0 s, got [{s}, {e}] after {prev}")
-        prev = e
-    if abs(prev - T) > tol:
-        raise InputError(f"phases[-1].end: the last phase must end at the duration {T} s, "
-                         f"got {prev}")
+    check_phases(traj.phases, traj.duration)
 
 
 def _is_jet(x: Any) -> bool:

@@ -62,23 +62,9 @@ def stances(traj: Any, robot: Any) -> Stance:
 
 
 def _check_phases(traj: Any) -> None:
-    T = float(traj.duration)
-    tol = 1e-9 * T
-    prev = 0.0
-    if not isinstance(traj.phases, list) or not traj.phases:
-        raise InputError("phases: at least one contact phase is needed")
-    for i, ph in enumerate(traj.phases):
-        for k in ("start", "end", "contacts"):
-            if k not in ph:
-                raise InputError(f"phases[{i}]: lacks the field {k!r}")
-        s, e = float(ph["start"]), float(ph["end"])
-        if abs(s - prev) > tol or not e > s:
-            raise InputError(f"phases[{i}].start/end: phases must be contiguous and "
-                             f"increasing from 0 s, got [{s}, {e}] after {prev}")
-        prev = e
-    if abs(prev - T) > tol:
-        raise InputError(f"phases[-1].end: the last phase must end at the duration {T} s, "
-                         f"got {prev}")
+    from repro.trajectory.file import check_phases
+
+    check_phases(traj.phases, traj.duration)
 
 
 class TorqueFunction3D:

@@ -90,24 +90,26 @@ def _edited(saved, tmp_path, edit) -> Path:
     return p
 
 
-def _del(path):
+def _at(path, value=None, delete=False):
+    """An edit of the JSON document at ``path`` (set ``value``, or delete the entry)."""
     def f(doc):
         *head, last = path
         x = doc
         for k in head:
             x = x[k]
-        del x[last]
+        if delete:
+            del x[last]
+        else:
+            x[last] = value
     return f
+
+
+def _del(path):
+    return _at(path, delete=True)
 
 
 def _set(path, value):
-    def f(doc):
-        *head, last = path
-        x = doc
-        for k in head:
-            x = x[k]
-        x[last] = value
-    return f
+    return _at(path, value)
 
 
 @pytest.mark.parametrize("edit, message", [
@@ -135,31 +137,32 @@ def test_bad_fields_are_named(saved, tmp_path, edit, message):
         trajectory.load(p)
 
 
-def test_npz_missing_control_points(saved, tmp_path):
+def _copy_json(saved, tmp_path, name: str) -> Path:
+    """A directory holding a copy of the saved trajectory.json only."""
     _, path = saved
-    d = tmp_path / "npz"
+    d = tmp_path / name
     d.mkdir()
     (d / "trajectory.json").write_text(path.read_text(encoding="utf-8"), encoding="utf-8")
+    return d
+
+
+def test_npz_missing_control_points(saved, tmp_path):
+    d = _copy_json(saved, tmp_path, "npz")
     np.savez(d / "trajectory.npz", knots=np.zeros(3))
     with pytest.raises(InputError, match=r"^trajectory\.npz\.control_points: missing"):
         trajectory.load(d)
 
 
 def test_npz_that_is_not_an_npz(saved, tmp_path):
-    _, path = saved
-    d = tmp_path / "junk"
-    d.mkdir()
-    (d / "trajectory.json").write_text(path.read_text(encoding="utf-8"), encoding="utf-8")
+    d = _copy_json(saved, tmp_path, "junk")
     (d / "trajectory.npz").write_bytes(b"this is not a zip archive")
     with pytest.raises(InputError, match="not a readable npz archive"):
         trajectory.load(d / "trajectory.npz")
 
 
 def test_npz_that_disagrees_with_the_json(saved, tmp_path):
-    tr, path = saved
-    d = tmp_path / "disagree"
-    d.mkdir()
-    (d / "trajectory.json").write_text(path.read_text(encoding="utf-8"), encoding="utf-8")
+    tr, _ = saved
+    d = _copy_json(saved, tmp_path, "disagree")
     np.savez(d / "trajectory.npz", control_points=tr.control_points + 1e-3, knots=tr.knots)
     with pytest.raises(InputError, match=r"^control_points: trajectory\.npz and"):
         trajectory.load(d)
