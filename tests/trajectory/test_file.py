@@ -119,7 +119,7 @@ def _set(path, value):
     (_set(["contact_model", "mu"], "high"), r"^contact_model\.mu: expected a number"),
     (_set(["duration"], "3.6"), r"^duration: expected a number"),
     (_set(["phases"], []), r"^phases: must not be empty"),
-    (_set(["phases", 1, "start"], 1.5), r"^phases\[1\]\.start: phases must be contiguous"),
+    (_set(["phases", 1, "start"], 1.5), r"^phases\[1\]\.start/end: phases must be contiguous"),
     (_set(["knots"], [0.0, 1.0, 2.0, 3.0]), r"^knots: expected n_ctrl \+ degree \+ 1"),
     (_set(["control_points", 3], [0.0, 1.0]), r"^control_points: every row"),
     (_set(["base", "convention"], "spatial"), r"^base\.coordinates: the 'spatial' convention"),
