@@ -398,12 +398,18 @@ class MotionFunctions:
     # ------------------------------------------------------------------ environment
     def environment_rows(self) -> list[tuple[str, str, int, float]]:
         """(obstacle name, sphere frame, sphere index, margin [m]) of every
-        robot-sphere × obstacle row (planes and spheres; boxes are not smooth)."""
+        robot-sphere × obstacle row (planes and spheres)."""
         out = []
         spheres = getattr(self.robot, "collision_spheres", None) or {}
-        for ob in self.obstacles:
-            if ob.get("kind") == "box":
-                continue
+        for i, ob in enumerate(self.obstacles):
+            kind = ob.get("kind")
+            need = {"plane": ("point", "normal"), "sphere": ("center", "radius")}.get(kind)
+            if need is None:
+                raise InputError(f"environment[{i}].kind: {kind!r} is not verified (planes "
+                                 "and spheres are)")
+            for k in need:
+                if k not in ob:
+                    raise InputError(f"environment[{i}].{k}: missing")
             frames = ob.get("frames") or sorted(spheres)
             for fr in frames:
                 if fr not in spheres:
