@@ -382,7 +382,7 @@ def load(path: str | Path) -> Trajectory:
     return Trajectory(
         d["robot"], list(d["coordinates"]), list(d["joint_names"]), int(d["degree"]), knots,
         P, float(d["duration"]), d["phases"], d["contact_model"], edges,
-        d.get("scenario", ""), d.get("method", ""), solve if solve is not None else None,
+        d.get("scenario", ""), d.get("method", ""), solve if solve is not None else {},
         base=d["base"]["convention"] if v2 else None,
         model=d.get("model") if v2 else None,
         limits=d.get("limits") if v2 else None,

@@ -289,16 +289,31 @@ class MotionFunctions:
         """Point indices active in a phase."""
         return [int(p) for p in np.flatnonzero(self.stance.active[int(phase)])]
 
-    def contact_rows(self, phase: int, tol_unilaterality: float = 0.0,
+    def contact_points(self) -> list[int]:
+        """Point indices active in some phase."""
+        return [int(p) for p in np.flatnonzero(self.stance.active.any(axis=0))]
+
+    def contact_rows(self, phase: int | None = None, tol_unilaterality: float = 0.0,
                      tol_friction: float = 0.0, points: list[int] | None = None):
-        """f(t) -> (m, 3 n) rows that are >= 0 when the contacts of ``phase`` hold
-        F_n >= fmin − tol_u and |F_t| <= μ F_n + tol_f (module docstring), point-major:
-        ``[F_n − fmin + tol_u, μ F_n + tol_f, (μ F_n + tol_f)² − |F_t|²]`` [N, N, N²], for
-        the active points of the phase (or the point indices ``points``)."""
+        """f(t) -> (m, 3 n) rows that are >= 0 when the contacts hold F_n >= fmin − tol_u
+        and |F_t| <= μ F_n + tol_f (module docstring), point-major:
+        ``[F_n − fmin + tol_u, μ F_n + tol_f, (μ F_n + tol_f)² − |F_t|²]`` [N, N, N²].
+
+        Args:
+            phase: one phase (its active points, the phase forced), or None: every point
+                active in some phase, each time in its own phase, the rows of a point that
+                is not in contact at that time set to 1 (one function for the whole
+                motion: one certificate call).
+            tol_unilaterality, tol_friction: the tolerances [N].
+            points: the point indices (default: those of the phase / of the motion).
+        """
         from repro.scalars import taylor as tl
 
-        k = int(phase)
-        ids = self.active_points(k) if points is None else [int(p) for p in points]
+        k = None if phase is None else int(phase)
+        if points is not None:
+            ids = [int(p) for p in points]
+        else:
+            ids = self.contact_points() if k is None else self.active_points(k)
         mu, fmin = self.stance.mu, self.stance.fmin
         planar = self.base == "planar"
 
@@ -307,11 +322,16 @@ class MotionFunctions:
             _, w = self.wrench(t)
             K, _ = self.stance.maps(lo, ph)
             cols = []
-            for comps in self._local_forces(t, w, K, ids, ph, lo):
+            for p, comps in zip(ids, self._local_forces(t, w, K, ids, ph, lo), strict=True):
                 ft1, ft2, fn = comps
                 a = fn * mu + tol_friction
                 tang = ft1 * ft1 if planar else ft1 * ft1 + ft2 * ft2
-                cols += [fn + (tol_unilaterality - fmin), a, a * a - tang]
+                rows = [fn + (tol_unilaterality - fmin), a, a * a - tang]
+                if k is None:
+                    on = self.stance.active[ph, p].astype(float)
+                    if not on.all():
+                        rows = [r * on + (1.0 - on) for r in rows]
+                cols += rows
             return tl.stack(cols, axis=-1)
 
         return f

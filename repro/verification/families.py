@@ -288,20 +288,17 @@ def _contacts(mf: Any, s: Any, tols: Any, certify: bool, order: int, depth: int
     if certify and st.n_points:
         t1 = time.perf_counter()
         tu, tf = tols.unilaterality, tols.friction
-        tabs = []
-        for k in range(st.n_phases):
-            ids = mf.active_points(k)
-            if not ids:
-                continue
-            part = mf.partition.within(st.starts[k], st.ends[k])
-            df = run(mf.contact_rows(k, tu, tf), part.edges, 0.0, None, order=order,
-                     max_depth=depth)
-            df["phase"] = k
-            df["point"] = [ids[int(d) // 3] for d in df["dim"]]
-            df["row"] = [("unilaterality", "friction_sign", "friction")[int(d) % 3]
-                         for d in df["dim"]]
-            tabs.append(df)
-        df = pd.concat(tabs, ignore_index=True)
+        # one certificate call over the whole motion (rows of points out of contact at a
+        # time are 1 there); the rows of (interval, point) pairs without contact dropped
+        ids = mf.contact_points()
+        df = run(mf.contact_rows(None, tu, tf), mf.partition.edges, 0.0, None, order=order,
+                 max_depth=depth)
+        df["phase"] = st.phase_at(df["t_start"].to_numpy())
+        df["point"] = [ids[int(d) // 3] for d in df["dim"]]
+        df["row"] = [("unilaterality", "friction_sign", "friction")[int(d) % 3]
+                     for d in df["dim"]]
+        df = df[st.active[df["phase"].to_numpy(), df["point"].to_numpy()]].reset_index(
+            drop=True)
         elapsed = time.perf_counter() - t1
 
         def excess(r: Any) -> float:
@@ -323,8 +320,9 @@ def _contacts(mf: Any, s: Any, tols: Any, certify: bool, order: int, depth: int
             mN = np.where((g["lower_bound"] >= 0) & (a["lower_bound"] > 0),
                           g["lower_bound"] / (2.0 * a["upper_bound"]), np.nan)
         cf.margin = float(np.nanmin(mN)) if np.all(np.isfinite(mN)) else float("nan")
-        note = (f"repro.bounds.certify (order {order}, <= {depth} bisections) per phase of "
-                "F_n − fmin + tol and the smooth exact cone (μF_n + tol)² − |F_t|² >= 0")
+        note = (f"repro.bounds.certify (order {order}, <= {depth} bisections) of F_n − fmin + "
+                "tol and the smooth exact cone (μF_n + tol)² − |F_t|² >= 0 at every point in "
+                "contact")
         cu.note = cf.note = note
         cu.time_s = cf.time_s = 0.5 * elapsed
     limit_u = f"F_n >= fmin = {st.fmin:g} N"
