@@ -162,6 +162,21 @@ class Verification:
                          f"{c.status:<12}{c.margin:>11.3g}  {where}")
             if c.status == "violated":
                 lines.append(f"  {'':<22}certificate {c.text(f.unit)}")
+        lines.append("  (excess: beyond the limit, max over the dense samples; margin: the "
+                     "certified worst margin to limit + tolerance, >= 0 when proved)")
+        diag = []
+        if self.socp.get("samples"):
+            diag.append(f"SOCP balance (exact cones, any forces): {self.socp['infeasible']} "
+                        f"infeasible of {self.socp['samples']} samples")
+        if self.cop_margin:
+            k = min(self.cop_margin, key=self.cop_margin.get)
+            diag.append(f"min CoP margin {self.cop_margin[k]:.3g} m ({k})")
+        if "centroidal_crosscheck_force_N" in self.diagnostics:
+            diag.append("D2 base rows vs centroidal: "
+                        f"{self.diagnostics['centroidal_crosscheck_force_N']:.1e} N, "
+                        f"{self.diagnostics['centroidal_crosscheck_moment_Nm']:.1e} N·m")
+        if diag:
+            lines += ["", "diagnostics: " + "; ".join(diag)]
         if self.failing:
             lines += ["", "failing:"]
             for c in self.checks:
