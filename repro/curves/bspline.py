@@ -161,8 +161,11 @@ class BSpline:
 
     @cached_property
     def greville(self) -> np.ndarray:
-        """Greville abscissae [s] (knot averages), where control point i is drawn in a
-        control-polygon plot.  Shape ``(n_ctrl,)`` (degree 0: the span midpoints)."""
+        """Greville abscissae [s]: where each control point is drawn.
+
+        Greville abscissae [s] (knot averages), where control point i is drawn in a
+        control-polygon plot.  Shape ``(n_ctrl,)`` (degree 0: the span midpoints).
+        """
         k = self.degree
         if k == 0:
             b = self.breakpoints
@@ -256,8 +259,11 @@ class BSpline:
         return self._deriv_mats[r]
 
     def _diff_step(self, j: int) -> sp.csr_array:
-        """Sparse (n_ctrl - j, n_ctrl - j + 1) map from the control points of the
-        (j-1)-th derivative to those of the j-th."""
+        """Sparse map from the control points of the degree-j spline to its derivative's.
+
+        Sparse (n_ctrl - j, n_ctrl - j + 1) map from the control points of the
+        (j-1)-th derivative to those of the j-th.
+        """
         if j not in self._steps:
             t = self._knots
             kj = self.degree - j + 1                # degree before this differentiation
@@ -270,16 +276,22 @@ class BSpline:
         return self._steps[j]
 
     def _diff(self, P: np.ndarray, r: int) -> np.ndarray:
-        """Derivative control points by successive scaled differences (exact zeros for
-        constant control points, unlike the composed matrix)."""
+        """Derivative control points by successive scaled differences.
+
+        Derivative control points by successive scaled differences (exact zeros for
+        constant control points, unlike the composed matrix).
+        """
         Q = P
         for j in range(1, r + 1):
             Q = self._diff_step(j) @ Q
         return Q
 
     def derivative_spline(self, order: int = 1) -> BSpline:
-        """The B-spline space of d^order q/dt^order: degree ``degree - order``,
-        ``n_ctrl - order`` control points, same breakpoints (degree 0 is allowed here)."""
+        """The B-spline space of the order-th derivative.
+
+        The B-spline space of d^order q/dt^order: degree ``degree - order``,
+        ``n_ctrl - order`` control points, same breakpoints (degree 0 is allowed here).
+        """
         r = self._check_derivative(order, "order", at_most_degree=True)
         return BSpline._any_degree(self.degree - r, self.n_ctrl - r, self.duration)
 
@@ -387,8 +399,11 @@ class BSpline:
         return M
 
     def span_index(self, t) -> np.ndarray:
-        """Index of the knot span containing each time (the right one at an interior
-        knot, the last one at t = duration); integer array like ``t``."""
+        """Index of the knot span containing each time.
+
+        Index of the knot span containing each time (the right one at an interior
+        knot, the last one at t = duration); integer array like ``t``.
+        """
         t = self.check_times(t)
         idx = np.searchsorted(self.breakpoints, t, side="right") - 1
         return np.clip(idx, 0, self.n_spans - 1)

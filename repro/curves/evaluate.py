@@ -1,4 +1,6 @@
-"""One evaluator of piecewise polynomials (B-spline trajectories): values, derivatives,
+"""One evaluator of piecewise polynomials (B-spline trajectories).
+
+One evaluator of piecewise polynomials (B-spline trajectories): values, derivatives,
 Taylor jets and interval jets at times or over time intervals, and exact ranges.
 
 A trajectory q(t) of degree k on the knot spans of a
@@ -109,9 +111,12 @@ class PiecewisePolynomial:
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_bspline(cls, spline: Any, P: Any, derivative: int = 0) -> PiecewisePolynomial:
-        """The r-th derivative of the B-spline ``Σ_c P[c] B_c(t)`` of a
+        """The r-th derivative of a B-spline as a piecewise polynomial.
+
+        The r-th derivative of the B-spline ``Σ_c P[c] B_c(t)`` of a
         :class:`~repro.curves.bspline.BSpline` (P (n_ctrl,) or (n_ctrl, dim); floats or
-        an object array of CasADi scalars)."""
+        an object array of CasADi scalars).
+        """
         P = np.asarray(P)
         part = Partition(spline.breakpoints, "knots")
         if P.dtype != object:
@@ -162,9 +167,12 @@ class PiecewisePolynomial:
         return out
 
     def taylor_coefficients(self, t0: Any, order: int) -> np.ndarray:
-        """Exact Taylor coefficients about float times t0 (m,): (order + 1, m, *shape),
+        """Exact Taylor coefficients about float times t0.
+
+        Exact Taylor coefficients about float times t0 (m,): (order + 1, m, *shape),
         ``p(t0 + τ) = Σ_j c_j τ^j`` inside the span of t0 (linear in C: floats or
-        objects)."""
+        objects).
+        """
         if isinstance(order, bool) or not isinstance(order, int | np.integer) or order < 0:
             raise InputError(f"order: expected an integer >= 0, got {order!r}")
         i, tau = self._local(t0)

@@ -1,4 +1,6 @@
-"""A partition of a time range into intervals: B-spline breakpoints, constraint intervals,
+"""A partition of a time range into intervals, with the one span rule.
+
+A partition of a time range into intervals: B-spline breakpoints, constraint intervals,
 contact phases, certificate edges.
 
 A :class:`Partition` is a strictly increasing array of edges ``e_0 < e_1 < ... < e_N``
@@ -122,10 +124,12 @@ class Partition:
 
     @property
     def start(self) -> float:
+        """The first edge e_0 [s]."""
         return float(self._e[0])
 
     @property
     def end(self) -> float:
+        """The last edge e_N [s]."""
         return float(self._e[-1])
 
     @property
@@ -187,14 +191,19 @@ class Partition:
         return np.clip(a, self.start, self.end)
 
     def locate(self, t: Any) -> np.ndarray:
-        """Interval index (m,) of each time: the right interval at an interior edge, the
-        last one at the end."""
+        """Interval index of each time (the span rule).
+
+        Interval index (m,) of each time: the right interval at an interior edge, the
+        last one at the end.
+        """
         a = self.clip(t)
         i = np.searchsorted(self._e, a, side="right") - 1
         return np.clip(i, 0, self.n_intervals - 1)
 
     def locate_interval(self, a: Any, b: Any) -> np.ndarray:
-        """Interval index (m,) of each time interval ``[a_k, b_k]``: that of ``a_k``; the
+        """Interval index of each time interval (the interval that contains it).
+
+        Interval index (m,) of each time interval ``[a_k, b_k]``: that of ``a_k``; the
         interval must end by ``e_{i+1}``.
 
         Raises:
@@ -238,8 +247,11 @@ class Partition:
         return Partition(self._e[ia:ib + 1], self.name)
 
     def refines(self, other: Partition | Iterable[float], tol: float | None = None) -> bool:
-        """True if every edge of ``other`` is an edge of this partition (within ``tol``,
-        default 1e-9 of the range)."""
+        """Whether every edge of ``other`` is an edge of this partition.
+
+        True if every edge of ``other`` is an edge of this partition (within ``tol``,
+        default 1e-9 of the range).
+        """
         o = np.asarray(other.edges if isinstance(other, Partition) else list(other),
                        dtype=float)
         tol = 1e-9 * max(self.end - self.start, 1.0) if tol is None else float(tol)

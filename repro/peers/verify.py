@@ -1,4 +1,6 @@
-"""The one verification (:func:`repro.verification.verify.verify`) applied to the
+"""The one verification applied to the fixed-base problems of the peer comparison.
+
+The one verification (:func:`repro.verification.verify.verify`) applied to the
 fixed-base problems of :mod:`repro.peers.problems`, whatever tool produced the solution.
 
 :func:`verify` takes the control points of a solution, writes them as a fixed-base
@@ -58,19 +60,23 @@ class FixedBaseRobot:
 
     @classmethod
     def of(cls, prob: PeerProblem) -> FixedBaseRobot:
+        """The robot of a peer problem."""
         return cls(prob.name, prob.model, list(prob.joint_names), prob.lower, prob.upper,
                    prob.velocity_limit, prob.torque_limit)
 
     @property
     def nq(self) -> int:
+        """Number of coordinates (the joints)."""
         return self.model.nq
 
     @property
     def n_actuated(self) -> int:
+        """Number of actuated joints (all of them)."""
         return self.model.nv
 
     @property
     def total_mass(self) -> float:
+        """Total mass of the bodies [kg]."""
         return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))
 
 
@@ -151,8 +157,11 @@ def trajectory_of(prob: PeerProblem, P: np.ndarray, edges: np.ndarray | None = N
 
 
 def dense_torques(prob: PeerProblem, P: np.ndarray, rate: float = 10_000.0):
-    """(t [s], q [rad], q̇ [rad/s], q̈ [rad/s²], τ [N·m]) on the dense grid of the one
-    verification's sampler (uniform at ``rate`` [Hz] plus every knot; scipy + Pinocchio)."""
+    """Dense (t, q, q̇, q̈, τ) of a solution, by scipy and Pinocchio.
+
+    (t [s], q [rad], q̇ [rad/s], q̈ [rad/s²], τ [N·m]) on the dense grid of the one
+    verification's sampler (uniform at ``rate`` [Hz] plus every knot; scipy + Pinocchio).
+    """
     from repro.trajectory.functions import MotionFunctions
     from repro.verification import sampler
 
@@ -167,8 +176,11 @@ def dense_torques(prob: PeerProblem, P: np.ndarray, rate: float = 10_000.0):
 
 
 def torque_function(prob: PeerProblem, P: np.ndarray):
-    """τ(t) [N·m] as a function of a time batch (floats, float jets, interval jets):
-    :meth:`repro.trajectory.functions.MotionFunctions.torques` of the fixed-base motion."""
+    """τ(t) [N·m] of a solution as a function of a time batch.
+
+    τ(t) [N·m] as a function of a time batch (floats, float jets, interval jets):
+    :meth:`repro.trajectory.functions.MotionFunctions.torques` of the fixed-base motion.
+    """
     from repro.trajectory.functions import MotionFunctions
 
     return MotionFunctions(trajectory_of(prob, P), FixedBaseRobot.of(prob)).torques
@@ -186,7 +198,8 @@ def verify(prob: PeerProblem, P: np.ndarray, edges: np.ndarray | None = None,
             default: the knot spans).
         rate: dense-grid rate [Hz] (>= 1000).
         certificate: run the certificates.
-        certify_order, certify_max_depth: Taylor-model order and bisection depth.
+        certify_order: Taylor-model order of the certificates.
+        certify_max_depth: their maximal number of bisections.
     """
     from repro.verification import verify as one
 

@@ -1,4 +1,6 @@
-"""The contacts of a trajectory file, per phase, in one layout for planar, spatial and
+"""The contacts of a trajectory file per phase, in one layout for every robot.
+
+The contacts of a trajectory file, per phase, in one layout for planar, spatial and
 fixed-base robots: the closed-form force maps (Eq. 9), the contact frames, the targets,
 the minimal contact coordinates (drift) and the ramped maps.
 
@@ -136,10 +138,12 @@ class Stance:
 
     @property
     def n_points(self) -> int:
+        """Number of robot contact points."""
         return len(self.points)
 
     @property
     def n_phases(self) -> int:
+        """Number of phases."""
         return len(self.starts)
 
     @property
@@ -168,6 +172,7 @@ class Stance:
 
     # legacy name (repro.verification.spatial.Stances3D)
     def maps_at(self, t: Any, phase: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Local and world maps at times t (legacy name of :meth:`maps`)."""
         return self.maps(t, phase)
 
     def K_at(self, t: Any, phase: Any) -> np.ndarray:  # noqa: N802 (legacy name)
@@ -175,8 +180,11 @@ class Stance:
         return self.maps(t, phase)[0]
 
     def switch_times(self) -> np.ndarray:
-        """Times where the forces may jump: the phase switches, and with β ramps the
-        interval edges inside a phase where the map changes [s]."""
+        """Times where the forces may jump [s].
+
+        Times where the forces may jump: the phase switches, and with β ramps the
+        interval edges inside a phase where the map changes [s].
+        """
         sw = list(self.starts[1:])
         if self.interval_K is not None:
             e = self.intervals.edges
@@ -211,8 +219,11 @@ def _positive(x: Any, name: str, allow_zero: bool = False) -> float:
 
 def rigid_fit(local: np.ndarray, world: np.ndarray, planar: bool
               ) -> tuple[np.ndarray, np.ndarray, float]:
-    """Rotation R and origin p with ``world ≈ p + R @ local`` (least squares, Kabsch; a
-    rotation about y only for planar contacts), and the largest residual [m]."""
+    """Rigid fit of local points onto world points (Kabsch).
+
+    Rotation R and origin p with ``world ≈ p + R @ local`` (least squares, Kabsch; a
+    rotation about y only for planar contacts), and the largest residual [m].
+    """
     cl, cw = local.mean(axis=0), world.mean(axis=0)
     A, B = local - cl, world - cw
     if planar:

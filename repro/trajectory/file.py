@@ -134,9 +134,12 @@ class Trajectory:
         return None if self.path is None else Path(self.path).parent
 
     def complete(self, robot: Any = None) -> Trajectory:
-        """Fill the version-2 records a motion built in code may lack (base convention,
+        """Fill the version-2 records a motion built in code may lack; returns self.
+
+        Fill the version-2 records a motion built in code may lack (base convention,
         model fingerprint and limits of ``robot`` — default ``repro.models.load(robot)`` —,
-        default tolerances); returns self."""
+        default tolerances); returns self.
+        """
         from repro.trajectory.tolerances import DEFAULTS
 
         if self.base is None or self.model is None or self.limits is None:
@@ -174,7 +177,9 @@ class Trajectory:
                 "solve": _clean_solve(self.solve)}
 
     def save(self, directory: str | Path) -> Path:
-        """Validate, then write ``trajectory.npz`` and ``trajectory.json`` (version 2) into
+        """Validate, then write the motion as version 2 into ``directory``.
+
+        Validate, then write ``trajectory.npz`` and ``trajectory.json`` (version 2) into
         ``directory``; returns the JSON path (also stored in :attr:`path`).  Records a
         motion lacks are filled in the file by :meth:`complete` (the registry's robot
         model); the object itself is not changed.
@@ -230,8 +235,11 @@ def _default(o: Any) -> Any:
 
 # --------------------------------------------------------------------------- consistency
 def check_phases(phases: Any, duration: float, where: str = "") -> None:
-    """Phases are tables with start, end and contacts, contiguous from 0 to the duration
-    [s] (InputError naming ``phases[i].start/end`` or ``phases[-1].end``)."""
+    """Check that phases are contiguous tables from 0 to the duration.
+
+    Phases are tables with start, end and contacts, contiguous from 0 to the duration
+    [s] (InputError naming ``phases[i].start/end`` or ``phases[-1].end``).
+    """
     T = float(duration)
     tol = 1e-9 * T
     if not isinstance(phases, list) or not phases:

@@ -1,4 +1,6 @@
-"""The optimiser's contact forces of a ``qp_forces`` motion: the force polynomials and
+"""The optimiser's contact forces of a ``qp_forces`` motion and their file.
+
+The optimiser's contact forces of a ``qp_forces`` motion: the force polynomials and
 their file ``forces.json`` (next to ``trajectory.json``, named in its
 ``contact_model.forces_file``).
 
@@ -75,15 +77,20 @@ class ForcePolynomials:
 
     @property
     def n_intervals(self) -> int:
+        """Number of intervals N."""
         return self.edges.size - 1
 
     @property
     def n_points(self) -> int:
+        """Number of contact points."""
         return len(self.points)
 
     def taylor(self) -> np.ndarray:
-        """(N, n + 1, n_points, 2) power coefficients in the local time τ = t − e_i [s]
-        (Eq. 3: a = p @ B) [N/s^k]."""
+        """Power coefficients of the force polynomials in the local time.
+
+        (N, n + 1, n_points, 2) power coefficients in the local time τ = t − e_i [s]
+        (Eq. 3: a = p @ B) [N/s^k].
+        """
         h = np.diff(self.edges)
         B = bernstein.bernstein_matrix(self.order, h)  # (N, n+1, n+1): a_k = Σ_j p_j B[j, k]
         return np.einsum("ijk,ijpc->ikpc", B, self.coefficients)
@@ -94,8 +101,11 @@ class ForcePolynomials:
                        - 1, 0, self.n_intervals - 1)
 
     def __call__(self, t: np.ndarray, intervals: np.ndarray | None = None) -> np.ndarray:
-        """Forces (m, n_points, 2) [N] at times t [s] on the given intervals (default:
-        :meth:`interval_of`; at a switch pass the left interval for the left side)."""
+        """Forces (m, n_points, 2) [N] at times t [s].
+
+        On the given intervals (default:
+        :meth:`interval_of`; at a switch pass the left interval for the left side).
+        """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         i = self.interval_of(t) if intervals is None else np.asarray(intervals, dtype=int)
         h = np.diff(self.edges)[i]
@@ -107,6 +117,7 @@ class ForcePolynomials:
         return np.einsum("mj,mjpc->mpc", basis, self.coefficients[i])
 
     def to_json(self) -> dict[str, Any]:
+        """The ``repro-forces`` JSON document (a dict)."""
         return {"format": FORMAT, "version": VERSION, "robot": self.robot,
                 "edges": self.edges.tolist(), "order": int(self.order), "basis": "bernstein",
                 "points": self.points, "active": self.active.tolist(),

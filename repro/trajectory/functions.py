@@ -62,8 +62,11 @@ def load_robot(traj: Any) -> Any:
 
 
 def check(traj: Any, robot: Any) -> None:
-    """The parts of an in-memory trajectory the functions read, against its robot
-    (coordinates, control points, phases); InputError naming the field."""
+    """Check the parts of an in-memory trajectory the functions read.
+
+    The parts of an in-memory trajectory the functions read, against its robot
+    (coordinates, control points, phases); InputError naming the field.
+    """
     from repro.trajectory.file import BASE_COORDINATES, check_phases
 
     base = getattr(robot, "base", "fixed")
@@ -175,9 +178,12 @@ class MotionFunctions:
 
     # ------------------------------------------------------------------ time bookkeeping
     def phases_of(self, t: Any, phase: Any = None) -> tuple[np.ndarray, np.ndarray]:
-        """(phase index, float time of the piece) per element of t: the phase of an
+        """Phase index and float time of each element of t.
+
+        (phase index, float time of the piece) per element of t: the phase of an
         interval jet is the one containing its interval (InputError if it straddles a
-        switch); ``phase`` (int or (m,)) forces it."""
+        switch); ``phase`` (int or (m,)) forces it.
+        """
         lo, hi = _bounds(t)
         st = self.stance
         if phase is not None:
@@ -235,8 +241,11 @@ class MotionFunctions:
         return out
 
     def forces(self, t: Any, phase: Any = None, frame: str = "local") -> Any:
-        """Contact forces of every robot contact point (m, n_pts, 3) [N]: local
-        (t1, t2, n) or ``frame="world"``; zero at inactive points."""
+        """Contact forces of every robot contact point (m, n_pts, 3) [N].
+
+        Contact forces of every robot contact point (m, n_pts, 3) [N]: local
+        (t1, t2, n) or ``frame="world"``; zero at inactive points.
+        """
         from repro.scalars import taylor as tl
 
         if frame not in ("local", "world"):
@@ -295,7 +304,9 @@ class MotionFunctions:
 
     def contact_rows(self, phase: int | None = None, tol_unilaterality: float = 0.0,
                      tol_friction: float = 0.0, points: list[int] | None = None):
-        """f(t) -> (m, 3 n) rows that are >= 0 when the contacts hold F_n >= fmin − tol_u
+        """Certificate rows of unilaterality and the exact friction cone.
+
+        f(t) -> (m, 3 n) rows that are >= 0 when the contacts hold F_n >= fmin − tol_u
         and |F_t| <= μ F_n + tol_f (module docstring), point-major:
         ``[F_n − fmin + tol_u, μ F_n + tol_f, (μ F_n + tol_f)² − |F_t|²]`` [N, N, N²].
 
@@ -304,7 +315,8 @@ class MotionFunctions:
                 active in some phase, each time in its own phase, the rows of a point that
                 is not in contact at that time set to 1 (one function for the whole
                 motion: one certificate call).
-            tol_unilaterality, tol_friction: the tolerances [N].
+            tol_unilaterality: the tolerance of F_n >= fmin [N].
+            tol_friction: the tolerance of |F_t| <= μ F_n [N].
             points: the point indices (default: those of the phase / of the motion).
         """
         from repro.scalars import taylor as tl
@@ -338,8 +350,11 @@ class MotionFunctions:
 
     # ------------------------------------------------------------------ kinematics
     def drift(self, t: Any, phase: Any = None) -> Any:
-        """Minimal-coordinate residuals of the contacts of one phase (m, n_rows) [m]
-        (:class:`repro.trajectory.contacts.ContactPose`; orientation rows × L)."""
+        """Minimal-coordinate drift residuals of the contacts of one phase [m].
+
+        Minimal-coordinate residuals of the contacts of one phase (m, n_rows) [m]
+        (:class:`repro.trajectory.contacts.ContactPose`; orientation rows × L).
+        """
         from repro.dynamics import frame_placement
         from repro.scalars import taylor as tl
 
@@ -387,9 +402,12 @@ class MotionFunctions:
         return distances(self.robot, self.configuration(t), self.pairs)
 
     def distance_rows(self, tolerance: float = 0.0, pairs: list[int] | None = None):
-        """f(t) -> (m, n) rows ``‖c_a − c_b‖² − (r_a + r_b − tol)²`` [m²] of the sphere pairs
+        """Squared-distance rows of the sphere pairs (smooth everywhere) [m²].
+
+        f(t) -> (m, n) rows ``‖c_a − c_b‖² − (r_a + r_b − tol)²`` [m²] of the sphere pairs
         (all, or the indices ``pairs``): >= 0 iff d >= −tol, and smooth everywhere (no
-        square root: interval enclosures never leave its domain)."""
+        square root: interval enclosures never leave its domain).
+        """
         from repro.dynamics import ContactPoint, contact_point_positions
         from repro.scalars import taylor as tl
 
@@ -417,8 +435,11 @@ class MotionFunctions:
 
     # ------------------------------------------------------------------ environment
     def environment_rows(self) -> list[tuple[str, str, int, float]]:
-        """(obstacle name, sphere frame, sphere index, margin [m]) of every
-        robot-sphere × obstacle row (planes and spheres)."""
+        """The robot-sphere × obstacle rows of the environment.
+
+        (obstacle name, sphere frame, sphere index, margin [m]) of every
+        robot-sphere × obstacle row (planes and spheres).
+        """
         out = []
         spheres = getattr(self.robot, "collision_spheres", None) or {}
         for i, ob in enumerate(self.obstacles):
@@ -440,9 +461,12 @@ class MotionFunctions:
         return out
 
     def environment_distances(self, t: Any) -> Any:
-        """Signed distances (m, n_rows) [m] of robot collision spheres to the planes and
+        """Signed distances of the robot's spheres to the obstacles [m].
+
+        Signed distances (m, n_rows) [m] of robot collision spheres to the planes and
         spheres of ``traj.environment`` (:meth:`environment_rows` order; positive apart):
-        plane ``n·(c − p) − r``, sphere ``‖c − c_o‖ − r − r_o``."""
+        plane ``n·(c − p) − r``, sphere ``‖c − c_o‖ − r − r_o``.
+        """
         from repro.dynamics import ContactPoint, contact_point_positions
         from repro.scalars import taylor as tl
 
@@ -510,8 +534,11 @@ class MotionFunctions:
         return np.clip(i, qp["first"][ph], qp["last"][ph])
 
     def optimiser_forces(self, t: Any, phase: Any = None) -> Any:
-        """The optimiser's (uncorrected) local forces (m, n_pts, 3) [N] of a qp_forces
-        motion (zero at inactive points)."""
+        """The optimiser's own (uncorrected) local forces of a qp_forces motion [N].
+
+        The optimiser's (uncorrected) local forces (m, n_pts, 3) [N] of a qp_forces
+        motion (zero at inactive points).
+        """
         from repro.scalars import taylor as tl
 
         if self._qp is None:

@@ -1,4 +1,6 @@
-"""Piecewise-constant ramps of the Eq. 9 weights β (the rule a trajectory file's
+"""Piecewise-constant ramps of the Eq. 9 weights β.
+
+Piecewise-constant ramps of the Eq. 9 weights β (the rule a trajectory file's
 ``ramp`` fields refer to), so that a contact takes (or gives up) its load gradually
 instead of jumping at its switch.
 

@@ -1,4 +1,6 @@
-"""Validation of a trajectory file against its JSON Schema (``schema.json``, shipped with
+"""Validation of a trajectory file against its JSON Schema.
+
+Validation of a trajectory file against its JSON Schema (``schema.json``, shipped with
 the package), with errors that name the field.
 
 The schema (JSON Schema draft 2020-12) is the exchange contract: any language can

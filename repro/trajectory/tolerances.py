@@ -111,7 +111,7 @@ class Tolerances:
         return Tolerances.from_dict({**self.to_dict(), **changes})
 
     def to_dict(self) -> dict[str, float]:
-        """family -> tolerance (for the file and the tables)."""
+        """Family -> tolerance (for the file and the tables)."""
         return asdict(self)
 
     def __getitem__(self, family: str) -> float:

@@ -1,4 +1,6 @@
-"""Balance diagnostics of a motion at its dense samples (beside the families of the
+"""Balance diagnostics of a motion at its dense samples.
+
+Balance diagnostics of a motion at its dense samples (beside the families of the
 verdict, which they complement).
 
 * **SOCP balance check** (:func:`socp_check`): at each ``every``-th sample, does *any*
@@ -37,8 +39,11 @@ def _polygon(points2: np.ndarray) -> np.ndarray:
 
 
 def polygon_margin(poly: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Signed distance [m] of points x (m, 2) to the boundary of a convex polygon
-    (k, 2, counter-clockwise): positive inside, negative outside."""
+    """Signed distance [m] of points to the boundary of a convex polygon.
+
+    Signed distance [m] of points x (m, 2) to the boundary of a convex polygon
+    (k, 2, counter-clockwise): positive inside, negative outside.
+    """
     a = poly
     b = np.roll(poly, -1, axis=0)
     e = b - a

@@ -105,6 +105,7 @@ class FamilyResult:
 
     @property
     def dense_ok(self) -> bool:
+        """Within tolerance on the dense samples."""
         return bool(self.dense_max <= self.tolerance)
 
     @property
@@ -125,6 +126,7 @@ class FamilyResult:
         return "; ".join(out)
 
     def to_dict(self) -> dict[str, Any]:
+        """The row as plain numbers (None for NaN)."""
         c = self.certificate
         return {"family": self.family, "unit": self.unit, "tolerance": self.tolerance,
                 "limit": self.limit, "rows": self.rows,
@@ -152,9 +154,12 @@ def _argmax(E: np.ndarray, t: np.ndarray, labels: list[str]) -> tuple[float, flo
 
 def _summarise(df: pd.DataFrame, label: Callable[[Any], str], excess: Callable[[Any], float]
                ) -> Certificate:
-    """A family certificate from certify rows (one or several tables concatenated):
+    """A family certificate from certify rows.
+
+    A family certificate from certify rows (one or several tables concatenated):
     counts, status, and for a violated family the proved violation with the largest
-    excess (``excess(row)`` at the row's worst point, ``label(row)`` its output)."""
+    excess (``excess(row)`` at the row's worst point, ``label(row)`` its output).
+    """
     counts = {v: int((df["verdict"] == v).sum()) for v in ("proved", "violated", "undecided")}
     status = "proved" if counts["proved"] == len(df) else (
         "violated" if counts["violated"] else "undecided")
@@ -375,10 +380,13 @@ def _drift(mf: Any, s: Any, tol: float, certify: bool, order: int, depth: int
 # --------------------------------------------------------------------------- distances
 def _staged(make_f: Callable[[list[int] | None], Callable], n: int, edges: np.ndarray,
             lower: Any, upper: Any, order: int, depth: int) -> pd.DataFrame:
-    """:func:`repro.bounds.certify` of n rows in two stages: every row without bisection,
+    """Certify n rows in two stages (screen, then bisect the open rows).
+
+    :func:`repro.bounds.certify` of n rows in two stages: every row without bisection,
     then only the rows still open with ``depth`` bisections (``make_f(rows)`` evaluates
     those rows only; ``make_f(None)`` all).  Same verdicts as one call, far fewer row
-    evaluations when few rows are close to their limits."""
+    evaluations when few rows are close to their limits.
+    """
     from repro.bounds import certify as run
 
     def pick(x: Any, rows: list[int]) -> Any:
@@ -445,8 +453,11 @@ def _distance_family(mf: Any, s: Any, name: str, tol: float, certify: bool, orde
 
 # --------------------------------------------------------------------------- registry
 def applicable(mf: Any) -> list[str]:
-    """The families of a motion (contact families only with contacts, collision only
-    with sphere pairs, environment only with plane / sphere obstacles)."""
+    """The families that apply to a motion.
+
+    The families of a motion (contact families only with contacts, collision only
+    with sphere pairs, environment only with plane / sphere obstacles).
+    """
     fams = ["position", "velocity", "torque"]
     if mf.stance.n_points and mf.base != "fixed":
         fams += ["unilaterality", "friction", "drift"]

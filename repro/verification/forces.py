@@ -28,9 +28,12 @@ __all__ = ["ForceVerification", "QPTorqueFunction", "verify_forces"]
 
 
 class QPTorqueFunction:
-    """Γ(t) [N·m] (m, n_act) of a motion with the corrected optimiser forces F* (module
+    """Γ(t) [N·m] with the corrected optimiser forces F*.
+
+    Γ(t) [N·m] (m, n_act) of a motion with the corrected optimiser forces F* (module
     docstring), on float times, float jets and interval jets
-    (:meth:`repro.trajectory.functions.MotionFunctions.torques`)."""
+    (:meth:`repro.trajectory.functions.MotionFunctions.torques`).
+    """
 
     def __init__(self, traj: Any, forces: Any, robot: Any = None):
         from repro.trajectory.functions import MotionFunctions
@@ -41,6 +44,7 @@ class QPTorqueFunction:
         self.robot = self.functions.robot
 
     def __call__(self, t: Any) -> Any:
+        """Γ at times or time jets t (m, n_act) [N·m]."""
         return self.functions.torques(t)
 
 
@@ -79,6 +83,7 @@ class ForceVerification:
     times: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
+        """Plain numbers (for run.json and the tables)."""
         out = {"balance_force_N": float(self.balance_force),
                "balance_moment_Nm": float(self.balance_moment),
                "correction_N": float(self.correction),
@@ -104,7 +109,8 @@ def verify_forces(traj: Any, forces: Any, rate: float = 1000.0, certificate: boo
         forces: its :class:`repro.trajectory.forces.ForcePolynomials`.
         rate: samples per second [Hz] (>= 1000, both sides of every switch added).
         certificate: run :func:`repro.bounds.certify` on Γ with F*.
-        certify_order, certify_max_depth: its settings.
+        certify_order: its Taylor-model order.
+        certify_max_depth: its maximal number of bisections.
         robot: the robot model (default: the trajectory's).
     """
     from repro.trajectory.functions import MotionFunctions

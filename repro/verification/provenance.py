@@ -1,4 +1,6 @@
-"""What a motion claims about itself, checked: the solve record, the model it was planned
+"""What a motion claims about itself, checked.
+
+What a motion claims about itself, checked: the solve record, the model it was planned
 with, its limits and physics (against the robot model, or against a scenario).
 
 * **solve** (:func:`solve_record`): ``Solve_Succeeded`` is ``optimal``,
@@ -38,8 +40,11 @@ class MismatchError(InputError):
 
 @dataclass
 class Check:
-    """One provenance check: ``name`` (solve, model, limits), ``status`` (ok, optimal,
-    acceptable, failed, mismatch, not recorded), ``passed``, ``detail``."""
+    """One provenance check (solve, model, limits).
+
+    One provenance check: ``name`` (solve, model, limits), ``status`` (ok, optimal,
+    acceptable, failed, mismatch, not recorded), ``passed``, ``detail``.
+    """
 
     name: str
     status: str
@@ -47,6 +52,7 @@ class Check:
     detail: str = ""
 
     def to_dict(self) -> dict[str, Any]:
+        """The check as a dict."""
         return {"name": self.name, "status": self.status, "passed": self.passed,
                 "detail": self.detail}
 
@@ -115,8 +121,11 @@ def model_checks(traj: Any, robot: Any) -> list[Check]:
 
 
 def scenario_mismatches(traj: Any, sc: Any, robot: Any) -> list[str]:
-    """Fields in which a trajectory differs from a scenario (``"contact_model.mu: file
-    1.0, scenario 0.3"``, ...); empty when it was planned with it."""
+    """Fields in which a trajectory differs from a scenario.
+
+    Fields in which a trajectory differs from a scenario (``"contact_model.mu: file
+    1.0, scenario 0.3"``, ...); empty when it was planned with it.
+    """
     from repro.models.fingerprint import differences, fingerprint
 
     out = []
@@ -149,8 +158,11 @@ def scenario_mismatches(traj: Any, sc: Any, robot: Any) -> list[str]:
 
 
 def check_scenario(traj: Any, sc: Any, robot: Any) -> None:
-    """Raise :class:`MismatchError` naming every field in which the file differs from the
-    scenario (physics, model fingerprint, limits)."""
+    """Refuse a file that differs from the scenario (MismatchError).
+
+    Raise :class:`MismatchError` naming every field in which the file differs from the
+    scenario (physics, model fingerprint, limits).
+    """
     bad = scenario_mismatches(traj, sc, robot)
     if bad:
         raise MismatchError("; ".join(bad) + f" (the file was not planned with scenario "

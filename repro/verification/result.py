@@ -1,4 +1,6 @@
-"""The result of a verification: one verdict, one table of families, the numbers the
+"""The result of a verification: one verdict and one table of families.
+
+The result of a verification: one verdict, one table of families, the numbers the
 tables and the CLI need.
 
 A motion **passes** when its solve succeeded (or none is recorded,
@@ -96,14 +98,20 @@ class Verification:
 
     # ------------------------------------------------------------------ tables
     def table(self) -> pd.DataFrame:
-        """One row per family: verdict, dense max excess (time, where), tolerance,
-        certificate (violated at t with value), certified margin, times."""
+        """One row per family (the table of the verdict).
+
+        One row per family: verdict, dense max excess (time, where), tolerance,
+        certificate (violated at t with value), certified margin, times.
+        """
         return pd.DataFrame([f.to_dict() for f in self.families.values()])
 
     def columns(self) -> dict[str, Any]:
-        """Flat columns for the results tables: ``verdict``, ``solve_status``,
+        """Flat columns for the results tables.
+
+        Flat columns for the results tables: ``verdict``, ``solve_status``,
         ``proved``, and per family ``<family>_verdict``, ``<family>_excess``,
-        ``<family>_tolerance``, ``<family>_certificate``, ``<family>_margin``."""
+        ``<family>_tolerance``, ``<family>_certificate``, ``<family>_margin``.
+        """
         out: dict[str, Any] = {"verdict": self.verdict, "solve_status": self.solve_status,
                                "proved": self.proved, "forces_verified": self.forces_mode}
         for k, f in self.families.items():
@@ -115,9 +123,12 @@ class Verification:
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain numbers (for run.json, tables and the CLI): today's keys plus
+        """Plain numbers for run.json, the tables and the CLI.
+
+        Plain numbers (for run.json, tables and the CLI): today's keys plus
         ``verdict``, ``passed``, ``proved``, ``solve``, ``checks``, ``families``,
-        ``tolerances``, ``forces_verified``, ``diagnostics``."""
+        ``tolerances``, ``forces_verified``, ``diagnostics``.
+        """
         out: dict[str, Any] = {f"max_violation_{k}": float(v)
                                for k, v in self.max_violation.items()}
         out["max_drift_m"] = float(self.margins.get("drift", float("nan")))

@@ -1,4 +1,6 @@
-"""The dense sampler of the verification: every quantity of a motion at >= 1 kHz, plus
+"""The dense sampler of the verification, with Pinocchio only.
+
+The dense sampler of the verification: every quantity of a motion at >= 1 kHz, plus
 the knots and both sides of every force discontinuity, with Pinocchio only.
 
 Nothing here uses the optimiser, its constraint method or the generic (jet) dynamics of
@@ -147,8 +149,11 @@ def base_wrench(q: np.ndarray, tau_base: np.ndarray) -> np.ndarray:
 
 
 def planar_base_wrench(q: np.ndarray, tau_base: np.ndarray) -> np.ndarray:
-    """D2 (m, 6) from the base rows (x, z, pitch) of a planar composite base (the
-    out-of-plane components Mx, Mz, Fy are 0)."""
+    """D2 (m, 6) from the base rows of a planar composite base.
+
+    D2 (m, 6) from the base rows (x, z, pitch) of a planar composite base (the
+    out-of-plane components Mx, Mz, Fy are 0).
+    """
     q, tb = np.atleast_2d(q), np.atleast_2d(tau_base)
     my_o = tb[:, 2] + q[:, 1] * tb[:, 0] - q[:, 0] * tb[:, 1]
     z = np.zeros(len(q))
@@ -157,8 +162,11 @@ def planar_base_wrench(q: np.ndarray, tau_base: np.ndarray) -> np.ndarray:
 
 def centroidal_wrench(com: np.ndarray, dhg: np.ndarray, mass: float,
                       gravity: np.ndarray) -> np.ndarray:
-    """D2 (m, 6) from the centroidal momentum rate ḣ_G = (m c̈, L̇_G) [N, N·m] and the CoM c
-    [m]: D2 = −[L̇_G + c × F ; F] with F = m c̈ − m g (g = ``model.gravity``)."""
+    """D2 (m, 6) from the centroidal momentum rate and the CoM.
+
+    D2 (m, 6) from the centroidal momentum rate ḣ_G = (m c̈, L̇_G) [N, N·m] and the CoM c
+    [m]: D2 = −[L̇_G + c × F ; F] with F = m c̈ − m g (g = ``model.gravity``).
+    """
     com, dhg = np.atleast_2d(com), np.atleast_2d(dhg)
     F = dhg[:, :3] - mass * np.asarray(gravity, dtype=float)
     return -np.concatenate([dhg[:, 3:] + np.cross(com, F), F], axis=1)
@@ -167,12 +175,15 @@ def centroidal_wrench(com: np.ndarray, dhg: np.ndarray, mass: float,
 # --------------------------------------------------------------------------- times
 def sample_times(st: Any, duration: float, rate: float, knots: np.ndarray | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Sample times [s], their phases and left-limit flags, sorted by time (at a
+    """Sample times [s], their phases and left-limit flags.
+
+    Sample times [s], their phases and left-limit flags, sorted by time (at a
     discontinuity the left copy first).
 
     Args:
         st: the :class:`repro.trajectory.contacts.Stance`.
-        duration: T [s]; rate: [Hz] (>= 1000).
+        duration: T [s].
+        rate: sampling rate [Hz] (>= 1000).
         knots: breakpoints to include (optional).
     """
     if not np.isfinite(rate) or rate < 1000.0:
@@ -357,8 +368,11 @@ def sample_at(mf: Any, t: Any, phase: Any = None, left: Any = None) -> Samples:
 
 def _corrected(mf: Any, t: np.ndarray, ii: np.ndarray, ph: np.ndarray, d2: np.ndarray,
                K: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(F*, F, r): the corrected forces F* = F + K r, the optimiser's F and the balance
-    residual r = D2 + W F of a qp_forces motion at the samples (local (t1, t2, n))."""
+    """Corrected forces F*, optimiser forces F and balance residual r.
+
+    (F*, F, r): the corrected forces F* = F + K r, the optimiser's F and the balance
+    residual r = D2 + W F of a qp_forces motion at the samples (local (t1, t2, n)).
+    """
     qp = mf._qp
     st = mf.stance
     fp = mf.forces_poly

@@ -1,4 +1,6 @@
-"""Names of the former 3D verification (``hrp2``, ``talos``), kept for the code that
+"""Names of the former 3D verification, kept as views of the one verification.
+
+Names of the former 3D verification (``hrp2``, ``talos``), kept for the code that
 imports them; every one is a view of the one verification
 (:mod:`repro.verification.verify`, :mod:`repro.verification.sampler`,
 :mod:`repro.verification.balance`, :mod:`repro.trajectory.contacts`).
@@ -28,8 +30,11 @@ Stances3D = Stance
 
 
 def check_trajectory(traj: Any, robot: Any) -> None:
-    """Validate the parts of a 3D trajectory the verification reads (InputError naming
-    the field)."""
+    """Validate the parts of a 3D trajectory the verification reads.
+
+    Validate the parts of a 3D trajectory the verification reads (InputError naming
+    the field).
+    """
     if robot.base != "spatial":
         raise InputError(f"robot: {robot.name!r} has a {robot.base!r} base; the 3D "
                          "verification needs base 'spatial'")
@@ -68,8 +73,11 @@ def _check_phases(traj: Any) -> None:
 
 
 class TorqueFunction3D:
-    """Γ(t) [N·m] (m, n_act) of a 3D trajectory with the closed-form contact forces, on
-    floats, float jets and interval jets (:meth:`MotionFunctions.torques`)."""
+    """Γ(t) [N·m] of a 3D trajectory with the closed-form contact forces.
+
+    Γ(t) [N·m] (m, n_act) of a 3D trajectory with the closed-form contact forces, on
+    floats, float jets and interval jets (:meth:`MotionFunctions.torques`).
+    """
 
     def __init__(self, traj: Any, robot: Any = None):
         from repro import models
@@ -81,6 +89,7 @@ class TorqueFunction3D:
         self.functions = MotionFunctions(traj, self.robot)
 
     def __call__(self, t: Any) -> Any:
+        """Γ at times or time jets t (m, n_act) [N·m]."""
         return self.functions.torques(t)
 
 
@@ -115,8 +124,11 @@ def sample_at(traj: Any, t: Any, phase: Any = None, *, robot: Any = None,
 
 
 def socp_check(st: Stance, s: Any, mass: float, every: int = 1):
-    """SOCP feasibility of D2 at every ``every``-th sample
-    (:func:`repro.verification.balance.socp_check`)."""
+    """SOCP feasibility of D2 at every ``every``-th sample.
+
+    SOCP feasibility of D2 at every ``every``-th sample
+    (:func:`repro.verification.balance.socp_check`).
+    """
     return _socp_check(st, s, mass, every)
 
 

@@ -1,4 +1,6 @@
-"""Independent verification of a motion (a :class:`repro.trajectory.Trajectory`): one
+"""Independent verification of a motion: one verification for every robot.
+
+Independent verification of a motion (a :class:`repro.trajectory.Trajectory`): one
 verification for every robot — planar (``hrp2_2d``), spatial (``hrp2``, ``talos``) and
 fixed-base arms (:mod:`repro.peers`).
 
@@ -71,16 +73,22 @@ def _file_tolerances(traj: Any) -> Tolerances:
 
 
 def sample(traj: Any, rate: float = 1000.0, robot: Any = None, forces: Any = None) -> Samples:
-    """Dense samples at ``rate`` [Hz] (>= 1000) plus the knots and the left side of every
-    switch (:func:`repro.verification.sampler.sample`)."""
+    """Dense samples of a motion.
+
+    Dense samples at ``rate`` [Hz] (>= 1000) plus the knots and the left side of every
+    switch (:func:`repro.verification.sampler.sample`).
+    """
     from repro.verification import sampler
 
     return sampler.sample(functions(traj, robot, forces), rate)
 
 
 class TorqueFunction:
-    """Γ(t) [N·m] (m, n_act) of a trajectory with its contact forces, callable on float
-    times, float jets and interval jets (:meth:`MotionFunctions.torques`)."""
+    """Γ(t) [N·m] of a trajectory with its contact forces.
+
+    Γ(t) [N·m] (m, n_act) of a trajectory with its contact forces, callable on float
+    times, float jets and interval jets (:meth:`MotionFunctions.torques`).
+    """
 
     def __init__(self, traj: Any, robot: Any = None, forces: Any = None):
         self.traj = traj
@@ -89,6 +97,7 @@ class TorqueFunction:
         self.st = self.functions.stance
 
     def __call__(self, t: Any) -> Any:
+        """Γ at times or time jets t (m, n_act) [N·m]."""
         return self.functions.torques(t)
 
 
@@ -107,8 +116,11 @@ def torque_function(traj: Any, robot: Any = None, forces: Any = None) -> TorqueF
 
 
 def certificate_edges(traj: Any) -> np.ndarray:
-    """Edges of the certificate [s]: the knots, the contact switches and the file's
-    constraint intervals, merged (:attr:`MotionFunctions.partition`)."""
+    """Edges of the certificate [s].
+
+    Edges of the certificate [s]: the knots, the contact switches and the file's
+    constraint intervals, merged (:attr:`MotionFunctions.partition`).
+    """
     return np.array(functions(traj).partition.edges)
 
 
@@ -129,7 +141,9 @@ def horner(C: np.ndarray, x: Any, rows: Any) -> Any:
 
 
 class SplineAtTime:
-    """q, q̇, q̈ of a trajectory's B-spline at times or time jets, with the centres of the
+    """q, q̇, q̈ of a trajectory's B-spline with the times' centres (legacy).
+
+    q, q̇, q̈ of a trajectory's B-spline at times or time jets, with the centres of the
     times (legacy interface of :class:`repro.curves.evaluate.SplineEvaluator`).
 
     ``state(t) -> (q, q̇, q̈, centres)``; the span of an interval jet is the one containing
@@ -156,6 +170,7 @@ class SplineAtTime:
         return (t if _is_jet(t) else np.atleast_1d(np.asarray(t, dtype=float))), lo
 
     def __call__(self, t: Any) -> tuple[Any, Any, Any, np.ndarray]:
+        """(q, q̇, q̈, centres) at times or a time jet t."""
         t, centre = self.centre(t)
         q, v, a = self.evaluator(t)
         return q, v, a, centre
@@ -239,7 +254,8 @@ def verify(traj: Any, rate: float = 1000.0, certify_order: int = 6,
     Args:
         traj: the motion.
         rate: dense sampling rate [Hz] (>= 1000).
-        certify_order, certify_max_depth: settings of :func:`repro.bounds.certify`.
+        certify_order: Taylor-model order of :func:`repro.bounds.certify`.
+        certify_max_depth: its maximal number of bisections.
         socp_every: run the SOCP balance check on every k-th sample.
         certificate: run the certificates (the slow part); without them every family is
             ``not run`` and the verdict rests on the dense samples.

@@ -24,6 +24,7 @@ HELP = ("re-verify a saved motion (trajectory.json / .npz / dir): verdict and pe
 
 
 def add_arguments(v: argparse.ArgumentParser) -> None:
+    """The arguments of ``repro verify`` (verify a trajectory file)."""
     v.add_argument("file", help="trajectory.json, trajectory.npz or their directory")
     v.add_argument("--scenario", metavar="S.toml",
                    help="check against this scenario's physics, limits and tolerances "
@@ -59,6 +60,7 @@ def _settings(args: argparse.Namespace, sc: Any) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``repro verify``; returns the exit code (0 pass, 1 fail; 2 via a named error)."""
     from repro import models, trajectory
     from repro.trajectory.tolerances import Tolerances
     from repro.verification import dynamic as report
