@@ -42,20 +42,18 @@ import numpy as np
 
 from repro.curves.partition import Partition
 from repro.errors import InputError
+from repro.scalars.intervals import Interval
+from repro.scalars.taylor import Jet
 
 __all__ = ["PiecewisePolynomial", "Ranges", "SplineEvaluator"]
 
 
 def _is_jet(x: Any) -> bool:
-    from repro.scalars.taylor import Jet
-
     return isinstance(x, Jet)
 
 
 def _time_bounds(t: Any) -> tuple[np.ndarray, np.ndarray]:
     """(lo, hi) float arrays of the constant term of a time jet (its interval, if any)."""
-    from repro.scalars.intervals import Interval
-
     c0 = t.coefficients[0]
     if isinstance(c0, Interval):
         return np.asarray(c0.lo, dtype=float), np.asarray(c0.hi, dtype=float)
@@ -200,8 +198,6 @@ class PiecewisePolynomial:
                 the exact Taylor jet of that order about each time.
             order: required for float times; ignored for jets.
         """
-        from repro.scalars.taylor import Jet
-
         if not _is_jet(t):
             if order is None:
                 raise InputError("order: needed to expand p about float times")
@@ -310,8 +306,6 @@ def _attained(C: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def _interval_horner(C: np.ndarray, x: Any) -> Any:
-    from repro.scalars.intervals import Interval
-
     v = Interval(C[:, -1])
     for j in range(C.shape[1] - 2, -1, -1):
         v = v * x + Interval(C[:, j])
@@ -320,8 +314,6 @@ def _interval_horner(C: np.ndarray, x: Any) -> Any:
 
 def _enclosure(C: np.ndarray, h: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                max_depth: int, max_pieces: int = 4096) -> tuple[np.ndarray, np.ndarray]:
-    from repro.scalars.intervals import Interval
-
     M, k1 = C.shape
     acc_lo, acc_hi = lo.copy(), hi.copy()
     if k1 <= 2:  # constant or linear: the range is the end values (exact floats)
