@@ -277,9 +277,10 @@ def test_repro_verify_reads_the_forces_file(study, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["verdict"] == res.verdict
     q = out["qp_forces"]
-    assert np.isclose(q["max_violation_torque"], row.qp_viol_torque_Nm, rtol=1e-6, atol=1e-9)
-    assert np.isclose(q["balance_force_N"], row.qp_balance_residual_N, rtol=1e-6)
-    assert np.isclose(q["balance_moment_Nm"], row.qp_balance_residual_Nm, rtol=1e-6)
+    # the results table keeps 6 significant digits
+    assert np.isclose(q["max_violation_torque"], row.qp_viol_torque_Nm, rtol=1e-5, atol=1e-9)
+    assert np.isclose(q["balance_force_N"], row.qp_balance_residual_N, rtol=1e-5)
+    assert np.isclose(q["balance_moment_Nm"], row.qp_balance_residual_Nm, rtol=1e-5)
     # a closed-form motion has no forces file: no qp_forces entry
     res_cf = verify.verify(trajectory.load(study["cf"]), certificate=False)
     assert cli_main(["verify", str(study["cf"]), "--no-certificate", "--json"]) == \
