@@ -137,8 +137,9 @@ def fingerprint(robot: Any) -> dict[str, Any]:
 
 
 def differences(recorded: dict[str, Any] | None, current: dict[str, Any]) -> list[str]:
-    """Parts in which a recorded fingerprint differs from the current one (``[]`` when
-    they agree; ``["sha256"]`` when the recorded one has no parts to compare).
+    """Parts in which a recorded fingerprint differs from the current one.
+
+    ``[]`` when they agree; ``["sha256"]`` when the recorded one has no parts to compare.
 
     Raises:
         InputError: ``recorded`` is not a fingerprint.

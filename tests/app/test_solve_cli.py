@@ -134,17 +134,20 @@ def test_template_from_a_urdf_path_solves_quick_and_verifies(tmp_path, capsys):
     rep = json.loads((out / "solve.json").read_text())
     assert rc == 0 and rep["verdict"] == "pass", rep["failing"]
     assert rep["success"] and rep["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-    from repro.verification.verify import TOLERANCES
-
     v = rep["verification"]
-    for fam, tol in TOLERANCES.items():
-        key = f"max_violation_{fam}"
-        if key in v:
-            assert v[key] <= tol, fam
+    # every family within its tolerance (the file's: the scenario's drift band), certified
+    for fam, f in v["families"].items():
+        assert f["verdict"] == "pass" and f["dense_max_excess"] <= f["tolerance"], fam
+        assert f["certificate"] in ("proved", "not run"), fam
     assert v["certificate"] in ("proved", "not run")
     # the saved motion re-verifies to the same numbers (in this process: the URDF robot
     # is registered under its name)
-    assert main(["verify", str(out), "--no-certificate"]) == 0
+    from repro import trajectory
+    from repro.verification import verify
+
+    res = verify.verify(trajectory.load(out), certificate=False)
+    assert main(["verify", str(out), "--no-certificate", "--json"]) == (0 if res.passed else 1)
     again = json.loads(capsys.readouterr().out)
+    assert again["verdict"] == res.verdict
     assert again["max_violation_torque"] == pytest.approx(v["max_violation_torque"], abs=1e-12)
     assert again["max_drift_m"] == pytest.approx(v["max_drift_m"], rel=1e-9)

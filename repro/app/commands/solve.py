@@ -9,10 +9,9 @@ table (iteration, objective, infeasibility) on the terminal and its log file in
 report printed at the end.
 
 Exit code as ``repro verify``: 0 the motion passes (IPOPT succeeded and every verified
-family is within :data:`repro.verification.verify.TOLERANCES`, certificate not
-violated), 1 it fails (the failing families are printed), 2 unusable input (a named
-error).  The verdict here is an interim one built from ``MotionResult.success`` and the
-verification's violations; the verification's own verdict will replace it.
+family is within its tolerance, certificate not violated: the verification's verdict,
+:func:`verdict`), 1 it fails (the failing families are printed), 2 unusable input (a
+named error).
 """
 
 from __future__ import annotations
@@ -98,24 +97,16 @@ def check_postures(sc) -> dict[str, Any]:
 
 
 def verdict(result) -> tuple[bool, list[str]]:
-    """Interim verdict of a solved and verified motion.
+    """The verification's verdict of a solved motion (:mod:`repro.verification.result`).
 
-    Interim verdict: IPOPT succeeded, every family within its tolerance, certificate
-    not violated.  Returns (passes, failing families as text).
+    The motion passes when its solve succeeded and every family is within its tolerance
+    with a certificate that is not violated.  Returns (passes, failing checks and
+    families as text, with their worst time and value).
     """
-    from repro.verification.verify import TOLERANCES
-
-    fails = []
-    if not result.success:
-        fails.append(f"solver: {result.solution.status}")
-    for fam, v in result.verification.max_violation.items():
-        tol = TOLERANCES.get(fam, 0.0)
-        if v > tol:
-            fails.append(f"{fam}: {v:.3g} > {tol:g}")
-    cert = result.verification.certificate_summary.get("status", "not run")
-    if cert == "violated":
-        fails.append("certificate: violated")
-    return not fails, fails
+    v = result.verification
+    fails = [f"{c.name}: {c.status} ({c.detail})" for c in v.checks if not c.passed]
+    fails += [f"{k}: {f.reason}" for k, f in v.families.items() if not f.passed]
+    return v.passed, fails
 
 
 def solve_file(path: str | Path, quick: bool = False, out: str | Path | None = None,
@@ -149,9 +140,7 @@ def solve_file(path: str | Path, quick: bool = False, out: str | Path | None = N
         "trajectory": None if res.trajectory_path is None else str(res.trajectory_path),
         "verification": {k: val for k, val in v.to_dict().items() if k != "times_s"},
         "verdict": "pass" if ok else "fail", "failing": fails,
-        "verdict_note": "interim: IPOPT success and the verification's violations against "
-                        "repro.verification.verify.TOLERANCES (the verification's own verdict "
-                        "will replace it)",
+        "verdict_note": "the verification's verdict (repro.verification.result)",
     }
     (d / "solve.json").write_text(json.dumps(report, indent=2, default=str))
     return res, report, d
