@@ -113,6 +113,7 @@ def quantities(prob, tr) -> list[Quantity]:
     from repro.bounds.splines import spline_of_time
     from repro.dynamics import split
     from repro.trajectory import from_solution
+    from repro.trajectory.functions import MotionFunctions
 
     robot, edges = prob.robot, prob.edges
     na = robot.n_actuated
@@ -134,14 +135,15 @@ def quantities(prob, tr) -> list[Quantity]:
 
                 qt = q_of(sol)
                 return lambda t: rnea(robot.model, *qt(t))
+            # Γ(t) of the motion (Eq. 7): the closed-form forces, or with qp_forces the
+            # optimiser's forces corrected to balance the motion exactly
             traj = from_solution(prob, sol.P)
+            fp = None
             if qp:
                 from repro.motion import qp_forces
 
-                return qp_forces.QPTorqueFunction(traj, qp_forces.from_solution(prob, sol))
-            from repro.verification.verify import torque_function as tf
-
-            return tf(traj)
+                fp = qp_forces.from_solution(prob, sol)
+            return MotionFunctions(traj, robot, fp).torques
 
         def torque_coeffs(sol):
             e = ev(sol)

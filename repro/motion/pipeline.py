@@ -5,11 +5,23 @@ loop that does not certify) is reported as failed with its status; its
 trajectory is still saved and verified (so the failure can be inspected), but
 :attr:`MotionResult.success` is False and tables must not present it as a result.
 
+The verdict is the one verification's (:func:`repro.verification.verify.verify`): a
+motion passes only if its solve succeeded and every family is within its tolerance on
+the dense samples with a certificate that is not violated.  The tolerances are the
+scenario's (``[tolerances]`` over :data:`repro.trajectory.tolerances.DEFAULTS`, the drift
+tolerance ``constraints.drift_tolerance``), written into the trajectory file and checked
+from it.  :meth:`MotionResult.row` carries ``verdict`` ("pass" / "fail: family, ..."),
+``status_class`` (succeeded | acceptable | failed) beside IPOPT's ``status``, and per
+family ``<family>_verdict``, ``_excess``, ``_tolerance``, ``_certificate``, ``_margin``
+(:meth:`repro.verification.result.Verification.columns`).
+
 With ``constraints.forces = "qp_forces"`` the optimiser's force polynomials are saved
-as ``forces.json`` beside the trajectory (named in its ``contact_model.forces_file``)
-and verified by :func:`repro.motion.qp_forces.verify_forces` (``extras["qp_forces"]``,
-the ``qp_*`` columns of :meth:`MotionResult.row`); the ``viol_*`` columns stay those of
-:mod:`repro.verification.verify`, i.e. of the closed-form forces applied to the motion.
+as ``forces.json`` beside the trajectory (named in its ``contact_model.forces_file``,
+format :mod:`repro.trajectory.forces`); the verdict's torque and contact families use
+them, corrected to balance the motion exactly, and
+:func:`repro.verification.forces.verify_forces` reports the optimiser's own forces
+(``extras["qp_forces"]``, the ``qp_*`` columns of :meth:`MotionResult.row`); the legacy
+``viol_*`` columns stay those of the closed-form forces applied to the motion.
 """
 
 from __future__ import annotations
@@ -50,7 +62,13 @@ class MotionResult:
 
     @property
     def success(self) -> bool:
+        """The solve (and its outer loops) succeeded (not the verdict: :attr:`passed`)."""
         return bool(self.solution.success)
+
+    @property
+    def passed(self) -> bool:
+        """The motion passes the verification (solve succeeded, every family holds)."""
+        return bool(self.verification.passed)
 
     def row(self) -> dict[str, Any]:
         """One tidy row for the comparison tables."""
@@ -66,7 +84,7 @@ class MotionResult:
         qd = qp.to_dict() if qp is not None else {}
         nan = float("nan")
         ms = self.solution.extras.get("multistart")
-        return {
+        row = {
             "scenario": sc.name, "constraint_method": c["method"], "parameters": params,
             "forces": c["forces"],
             "n_ctrl": sc.spline["n_ctrl"], "n_variables": self.problem.n_params,
@@ -111,6 +129,10 @@ class MotionResult:
                                     strict=True) if p >= 0.98) or "none")
             if qp is not None else "not applicable",
         }
+        # the verdict (repro.verification.result.Verification.columns): verdict,
+        # solve_status, proved, forces_verified and the per-family columns
+        row.update(v.columns())
+        return row
 
     def solve_details(self) -> dict[str, Any]:
         """Per-iteration split of IPOPT's time [s] (CPU, its timing statistics), the number
@@ -150,6 +172,7 @@ def run_scenario(sc: Scenario, out_dir: str | Path | None = None, show_progress:
     fp = None
     if sc.constraints["forces"] == "qp_forces":
         from repro.motion import qp_forces
+        from repro.verification.forces import verify_forces
 
         fp = qp_forces.from_solution(pb, sol)
         tr.contact_model["forces_file"] = "forces.json"
@@ -160,12 +183,13 @@ def run_scenario(sc: Scenario, out_dir: str | Path | None = None, show_progress:
     vs = sc.verify
     v = verify.verify(tr, rate=vs["rate"], certify_order=vs["certify_order"],
                       certify_max_depth=vs["certify_max_depth"], socp_every=vs["socp_every"],
-                      certificate=certificate)
+                      certificate=certificate, robot=pb.robot, forces=fp)
     extras: dict[str, Any] = {}
     if fp is not None:
-        extras["qp_forces"] = qp_forces.verify_forces(
+        extras["qp_forces"] = verify_forces(
             tr, fp, rate=vs["rate"], certificate=certificate,
-            certify_order=vs["certify_order"], certify_max_depth=vs["certify_max_depth"])
+            certify_order=vs["certify_order"], certify_max_depth=vs["certify_max_depth"],
+            robot=pb.robot)
     vt = time.perf_counter() - t0
     dyn = report.dynamic_report(v.samples, pb.robot.name)
     return MotionResult(sc, pb, sol, tr, v, dyn, path, bt, vt, extras)

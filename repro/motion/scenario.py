@@ -61,6 +61,11 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # casadi_parallel = "serial" | "thread": the CasADi torque jets mapped over the
         # intervals on one thread per CPU (1.8x faster Jacobian on 2 idle cores; keep
         # "serial" when several solves share the machine, e.g. JOBS=2 sweeps)
+    [verify]       rate = 1000.0; socp_every = 1; certify_order = 6; certify_max_depth = 6
+    [tolerances]   torque = 1e-3; friction = 5e-3; ...   # verdict tolerances per family
+        # (repro.trajectory.tolerances: defaults and why; position, velocity, torque,
+        # unilaterality, friction, collision, environment), written into the trajectory
+        # file; the drift tolerance is constraints.drift_tolerance
     [quick]        # overrides applied by load(..., quick=True), same keys
 
 Invalid files raise :class:`repro.errors.ScenarioError` whose message names
@@ -120,6 +125,9 @@ DEFAULTS: dict[str, Any] = {
                "gauss_newton_damping": 1e-2, "casadi_parallel": "serial",
                "casadi_backend": "compiled"},
     "verify": {"rate": 1000.0, "socp_every": 1, "certify_order": 6, "certify_max_depth": 6},
+    # overrides of repro.trajectory.tolerances.DEFAULTS, family -> tolerance (validated by
+    # _tolerances: any family but drift, which is constraints.drift_tolerance)
+    "tolerances": {},
 }
 
 
@@ -221,6 +229,13 @@ class Scenario:
     def verify(self) -> dict[str, Any]:
         return self.settings["verify"]
 
+    @property
+    def tolerances(self) -> dict[str, float]:
+        """The ``[tolerances]`` overrides (family -> tolerance), as
+        :meth:`repro.trajectory.tolerances.Tolerances.from_dict` takes them; the drift
+        tolerance is ``constraints.drift_tolerance``."""
+        return self.settings["tolerances"]
+
     def with_overrides(self, **tables: dict[str, Any]) -> Scenario:
         """A copy with some settings replaced, validated again, e.g.
         ``sc.with_overrides(constraints={"method": "grid", "grid_samples": 31})``."""
@@ -316,9 +331,26 @@ def _merge(raw: dict, key: str) -> dict:
     return out
 
 
+def _tolerances(t: dict) -> dict[str, float]:
+    """The ``[tolerances]`` table: family -> tolerance >= 0 (units of
+    :data:`repro.trajectory.tolerances.UNITS`)."""
+    from repro.trajectory.tolerances import FAMILIES
+
+    allowed = [f for f in FAMILIES if f != "drift"]
+    if "drift" in t:
+        raise ScenarioError("tolerances.drift: the drift tolerance is "
+                            "constraints.drift_tolerance (the NLP's band and the verdict's)")
+    unknown = sorted(set(t) - set(allowed))
+    if unknown:
+        raise ScenarioError(f"tolerances.{unknown[0]}: unknown family "
+                            f"(known: {', '.join(allowed)})")
+    return {k: _num(t[k], f"tolerances.{k}", nonneg=True) for k in allowed if k in t}
+
+
 def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     s = {k: _merge(raw, k) for k in ("spline", "physics", "boundary", "constraints", "cost",
                                      "solver", "verify")}
+    s["tolerances"] = _tolerances(_table(raw, "tolerances"))
     sp = s["spline"]
     sp["degree"] = _int(sp["degree"], "spline.degree", 3)
     sp["n_ctrl"] = _int(sp["n_ctrl"], "spline.n_ctrl", sp["degree"] + 1)

@@ -13,10 +13,11 @@ model:
   equalities, the planar cones and unilaterality on their Bernstein coefficients and
   the cost + w_F ∫Σ‖F‖² dt (:mod:`repro.motion.qp_forces`).
 
-Each solve is verified twice: by :mod:`repro.verification.verify` (the closed-form forces of
-the motion, 1 kHz Pinocchio, certificate, SOCP balance; for a ``qp_forces`` motion these
-are the closed-form forces applied to it, not the optimised ones) and, for
-``qp_forces``, by :func:`repro.motion.qp_forces.verify_forces` (the optimiser's forces:
+Each solve is verified twice: by :mod:`repro.verification.verify` (1 kHz Pinocchio,
+certificates, SOCP balance; the verdict of a ``qp_forces`` motion uses its optimiser's
+forces corrected to balance the motion exactly, while its legacy ``viol_*`` columns are
+the closed-form forces applied to it) and, for
+``qp_forces``, by :func:`repro.verification.forces.verify_forces` (the optimiser's forces:
 their balance residual = Taylor remainder of D2, their cones, the torques with the
 exactly re-balanced forces and the certificate of those).  A failed solve is a row with
 ``success = False`` and its status (2d-sit-to-stand fails with the closed form:

@@ -20,7 +20,9 @@ components (F_t, F_n) [N], of the Taylor order n of the torque evaluator).  The 
 F_p(t) = Σ_j c[i, j, p] C(n, j) s^j (1 − s)^(n − j), s = (t − e_i)/(e_{i+1} − e_i), local
 components in the contact frame (t, n) of the point (the trajectory's surface normal;
 planar robots).  The forces that balance the motion exactly and their verification are
-in :mod:`repro.verification.forces`.
+in :mod:`repro.verification.forces`; a solve's polynomials are written by
+:func:`repro.motion.qp_forces.from_solution` (every contact point of the robot, zeros and
+inactive where no contact of the scenario is).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ import numpy as np
 from repro.bounds import bernstein
 from repro.errors import InputError
 
-__all__ = ["FORMAT", "VERSION", "ForcePolynomials", "from_solution", "load"]
+__all__ = ["FORMAT", "VERSION", "ForcePolynomials", "load"]
 
 FORMAT = "repro-forces"
 VERSION = 1
@@ -163,14 +165,3 @@ def load(path: str | Path) -> ForcePolynomials:
         if isinstance(exc, InputError):
             raise
         raise InputError(f"coefficients: {p.name} has malformed arrays ({exc})") from None
-
-
-def from_solution(prob, sol) -> ForcePolynomials:
-    """The force polynomials of a ``qp_forces`` solve (``sol.extras["forces"]``)."""
-    if "forces" not in sol.extras:
-        raise InputError("sol: not a qp_forces solution (no force variables)")
-    act = np.stack([prob.phases[k].active for k in prob.interval_phase])
-    pts = [{"contact_frame": p.contact_frame, "frame": p.frame, "local": p.local.tolist()}
-           for p in prob.points]
-    return ForcePolynomials(prob.robot.name, prob.edges, prob.order, sol.extras["forces"], act,
-                            pts)

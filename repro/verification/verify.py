@@ -32,10 +32,9 @@ without that file its torque / contact families cannot be verified and the motio
 fails (check ``forces``).  Its legacy ``max_violation`` numbers stay those of the closed
 form applied to the motion (the columns the forces-2d study compares).
 
-This module also keeps the names the motion pipeline and studies import
+This module also keeps the names the studies, viewers and tests import
 (``TOLERANCES``, ``Samples``, ``sample``, ``torque_function``, ``TorqueFunction``,
-``SplineAtTime``, ``horner``, ``certificate_edges``, ``_stances``), each now a thin
-view of the one implementation.
+``certificate_edges``, ``_stances``), each a thin view of the one implementation.
 """
 
 from __future__ import annotations
@@ -51,8 +50,8 @@ from repro.trajectory.tolerances import DEFAULTS, Tolerances
 from repro.verification.result import Verification
 from repro.verification.sampler import Samples
 
-__all__ = ["Samples", "SplineAtTime", "TOLERANCES", "TorqueFunction", "Verification",
-           "certificate_edges", "functions", "horner", "sample", "torque_function", "verify"]
+__all__ = ["Samples", "TOLERANCES", "TorqueFunction", "Verification", "certificate_edges",
+           "functions", "sample", "torque_function", "verify"]
 
 #: Default tolerance of each family (one source: :mod:`repro.trajectory.tolerances`).
 TOLERANCES = DEFAULTS.to_dict()
@@ -122,58 +121,6 @@ def certificate_edges(traj: Any) -> np.ndarray:
     constraint intervals, merged (:attr:`MotionFunctions.partition`).
     """
     return np.array(functions(traj).partition.edges)
-
-
-def horner(C: np.ndarray, x: Any, rows: Any) -> Any:
-    """Σ_j C[rows, j] x^j by Horner's scheme (generic scalars).
-
-    Args:
-        C: power-basis coefficients (n_pieces, k, ...) of piecewise polynomials.
-        x: local times (m, 1, ...) broadcasting against C[rows, j] (floats, or the
-            coefficients of a :class:`repro.scalars.taylor.Jet` of local times [s]).
-        rows: (m,) piece of each time.
-    """
-    Cs = C[rows]
-    out = Cs[:, -1]
-    for j in range(Cs.shape[1] - 2, -1, -1):
-        out = out * x + Cs[:, j]
-    return out
-
-
-class SplineAtTime:
-    """q, q̇, q̈ of a trajectory's B-spline with the times' centres (legacy).
-
-    q, q̇, q̈ of a trajectory's B-spline at times or time jets, with the centres of the
-    times (legacy interface of :class:`repro.curves.evaluate.SplineEvaluator`).
-
-    ``state(t) -> (q, q̇, q̈, centres)``; the span of an interval jet is the one containing
-    it (:class:`repro.curves.partition.Partition`); ``centre(t)`` gives (t, the float
-    time of each element: the jet's constant term, its lower end for an interval).
-    """
-
-    def __init__(self, traj: Any):
-        from repro.curves.evaluate import SplineEvaluator
-
-        self.spline = traj.spline()
-        self.evaluator = SplineEvaluator(self.spline, np.asarray(traj.control_points,
-                                                                 dtype=float), 2)
-        P = np.asarray(traj.control_points, dtype=float)
-        self.C = [self.spline.span_polynomials(P, r) for r in range(3)]
-        self.span_starts = np.asarray(self.spline.breakpoints[:-1], dtype=float)
-        self.duration = float(traj.duration)
-
-    def centre(self, t: Any) -> tuple[Any, np.ndarray]:
-        """(t as a float array or the jet itself, the float time of each element)."""
-        from repro.trajectory.functions import _bounds, _is_jet
-
-        lo, _ = _bounds(t)
-        return (t if _is_jet(t) else np.atleast_1d(np.asarray(t, dtype=float))), lo
-
-    def __call__(self, t: Any) -> tuple[Any, Any, Any, np.ndarray]:
-        """(q, q̇, q̈, centres) at times or a time jet t."""
-        t, centre = self.centre(t)
-        q, v, a = self.evaluator(t)
-        return q, v, a, centre
 
 
 def _stances(traj: Any, robot: Any) -> Any:

@@ -43,6 +43,11 @@ def raw_flexing() -> dict:
     (lambda r: r["constraints"].update(typo=1), "constraints.typo"),
     (lambda r: r.update(extra=1), "extra"),
     (lambda r: r.update(verify={"rate": 100.0}), "verify.rate"),
+    (lambda r: r.update(tolerances={"torq": 1e-3}), "tolerances.torq"),
+    (lambda r: r.update(tolerances={"drift": 1e-4}), "tolerances.drift"),
+    (lambda r: r.update(tolerances={"torque": -1e-3}), "tolerances.torque"),
+    (lambda r: r.update(tolerances={"friction": "a"}), "tolerances.friction"),
+    (lambda r: r.update(tolerances=[1e-3]), "tolerances"),
 ])
 def test_bad_scenario_fields_name_the_field(edit, field):
     raw = raw_flexing()
@@ -74,6 +79,29 @@ def quick_problem():
     sc = scenario.load(FLEX, quick=True).with_overrides(
         constraints={"method": "taylor", "intervals_per_span": 1})
     return problem.build(sc)
+
+
+def test_scenario_tolerances_are_written_into_the_file_and_used(quick_problem, tmp_path):
+    """[tolerances] overrides the defaults family by family; the drift tolerance is the
+    scenario's constraints.drift_tolerance; both travel in the file to the verdict."""
+    from repro.trajectory.tolerances import DEFAULTS
+    from repro.verification.provenance import check_scenario
+
+    assert quick_problem.scenario.tolerances == {}
+    sc = quick_problem.scenario.with_overrides(tolerances={"torque": 0.02, "friction": 0.5},
+                                               constraints={"drift_tolerance": 3e-5})
+    assert sc.tolerances == {"torque": 0.02, "friction": 0.5}
+    assert scenario.from_dict(sc.to_dict()).tolerances == sc.tolerances
+    pb = problem.build(sc)
+    tr = trajectory.from_solution(pb, pb.x0)
+    want = DEFAULTS.replace(torque=0.02, friction=0.5, drift=3e-5).to_dict()
+    assert tr.tolerances == want
+    again = trajectory.load(tr.save(tmp_path))
+    assert again.tolerances == want
+    res = verify.verify(again, certificate=False)
+    assert res.tolerances.to_dict() == want
+    assert res.families["torque"].tolerance == 0.02
+    check_scenario(again, sc, pb.robot)  # the file was planned with this scenario
 
 
 def test_overdetermined_contact_raises_before_solving():
@@ -215,3 +243,9 @@ def test_saved_trajectory_reverifies_through_cli(solved, capsys):
     assert out["socp"] == ref["socp"]
     assert np.isclose(out["max_drift_m"], row["drift_m"], rtol=1e-5)
     assert out["certificate"] == row["certificate"]
+    # the table's verdict, status class and family columns are the verification's
+    assert row["verdict"] == res.verdict and row["status_class"] in ("succeeded", "acceptable")
+    for fam, f in res.families.items():
+        assert row[f"{fam}_tolerance"] == f.tolerance == tr.tolerances[fam]
+        assert row[f"{fam}_certificate"] == f.certificate.status
+        assert np.isclose(row[f"{fam}_excess"], f.dense_max, rtol=1e-5, atol=1e-12)

@@ -20,11 +20,13 @@ from scipy.integrate import quad
 from repro import studies, trajectory
 from repro.bounds.bernstein import bernstein_gram
 from repro.errors import InputError, ScenarioError
-from repro.motion import ipopt, problem, qp_forces, scenario
+from repro.motion import ipopt, problem, scenario
 from repro.motion.transcription import Transcription
 from repro.studies._motion_cases import case_scenario
 from repro.studies.forces_2d import QUICK_CONSTRAINTS
+from repro.trajectory import forces as forces_file
 from repro.verification import verify
+from repro.verification.forces import QPTorqueFunction, verify_forces
 
 FLEX = scenario.scenario_dir() / "2d-flexing.toml"
 
@@ -144,7 +146,7 @@ def test_qp_solution_satisfies_its_rows(study, qp_problem):
     hold; and the closed-form optimum (feasible here) leads IPOPT lower."""
     tr = Transcription(qp_problem)
     traj = trajectory.load(study["qp"])
-    fp = qp_forces.load(study["qp"])
+    fp = forces_file.load(study["qp"])
     x = tr.x_of(traj.control_points, tr.forces_from_points(fp.coefficients, fp.points))
     v = tr.evaluate(x, False)
     g = v["g"]
@@ -176,12 +178,12 @@ def test_qp_forces_verification_is_consistent(study, qp_problem):
     QPTorqueFunction equals Pinocchio's rnea with the re-balanced forces."""
     pb = qp_problem
     traj = trajectory.load(study["qp"])
-    fp = qp_forces.load(study["qp"])
+    fp = forces_file.load(study["qp"])
     row = study["df"].iloc[1]
     side = json.loads((study["qp"] / "trajectory.json").read_text())["contact_model"]
     assert side["forces"] == "qp_forces" and side["forces_file"] == "forces.json"
     s = verify.sample(traj)
-    maps = qp_forces._phase_maps(traj, fp)
+    maps = _phase_maps(traj, fp)
     i = np.clip(np.clip(np.searchsorted(fp.edges, s.t, side="right") - 1, 0,
                         fp.n_intervals - 1), maps.first[s.phase], maps.last[s.phase])
     F = fp(s.t, i)
@@ -198,12 +200,12 @@ def test_qp_forces_verification_is_consistent(study, qp_problem):
     assert np.isclose(row.qp_balance_residual_N, np.abs(r[:, 1:]).max(), rtol=1e-5)
     # Γ with F* = F + K (D2 + W F): generic RNEA on floats vs Pinocchio's rnea with the
     # forces as external forces (a third path, beside verify_forces' Jacobians)
-    tf = qp_forces.QPTorqueFunction(traj, fp)
+    tf = QPTorqueFunction(traj, fp)
     idx = np.arange(7, len(s.t), 151)
     idx = idx[np.min(np.abs(s.t[idx, None] - fp.edges[None, :]), axis=1) > 1e-6]
     g_pin = _dense_torques(traj, fp, s)
     assert np.abs(tf(s.t[idx]) - g_pin[idx]).max() < 1e-8 * np.abs(g_pin).max()
-    v = qp_forces.verify_forces(traj, fp, certificate=False)
+    v = verify_forces(traj, fp, certificate=False)
     assert np.isclose(v.max_violation["torque"],
                       max(0.0, float(np.max(np.abs(g_pin) - pb.robot.torque_limit))),
                       rtol=1e-9, atol=1e-9)
@@ -223,7 +225,7 @@ def _dense_torques(traj, fp, s):
     from repro import models
 
     robot = models.load(traj.robot)
-    maps = qp_forces._phase_maps(traj, fp)
+    maps = _phase_maps(traj, fp)
     i = np.clip(np.clip(np.searchsorted(fp.edges, s.t, side="right") - 1, 0,
                         fp.n_intervals - 1), maps.first[s.phase], maps.last[s.phase])
     F = fp(s.t, i)
@@ -255,10 +257,10 @@ def test_qp_forces_refused_with_grid_and_file_checks(tmp_path):
         problem.build(scenario.load(FLEX, quick=True).with_overrides(
             constraints={"method": "grid", "forces": "qp_forces"}))
     with pytest.raises(InputError, match="not found"):
-        qp_forces.load(tmp_path)
+        forces_file.load(tmp_path)
     (tmp_path / "forces.json").write_text(json.dumps({"format": "other"}))
     with pytest.raises(InputError, match="repro-forces"):
-        qp_forces.load(tmp_path)
+        forces_file.load(tmp_path)
 
 
 @pytest.mark.slow
@@ -288,23 +290,46 @@ def test_repro_verify_reads_the_forces_file(study, capsys):
     assert "qp_forces" not in json.loads(capsys.readouterr().out)
 
 
-@pytest.mark.slow
-def test_spline_at_time_equals_the_bspline_and_its_jets(study):
-    """SplineAtTime (the torque functions' q, q̇, q̈): equal to BSpline.evaluate at float
-    times (the knots included), and on a time jet t0 + τ its coefficients are q and
-    q̇ = dq/dt."""
-    from repro.scalars.taylor import Jet
+def _phase_maps(traj, forces):
+    """Per phase of a planar trajectory file, from repro.contact directly (a reference
+    independent of repro.trajectory.functions): the closed-form map K (ph, 2n, 3), the
+    wrench W (ph, 3, 2n) of local forces at the targets, the contact frames A (ph, n, 2,
+    2), the active points (ph, n), over the forces file's points; the first and last
+    interval of each phase."""
+    from types import SimpleNamespace
 
-    traj = trajectory.load(study["cf"])
-    st = verify.SplineAtTime(traj)
-    sp = traj.spline()
-    rng = np.random.default_rng(21)
-    t = np.concatenate([rng.uniform(0, traj.duration, 40), sp.breakpoints[1:-1]])
-    q, v, a, centre = st(t)
-    for r, x in enumerate((q, v, a)):
-        ref = sp.evaluate(traj.control_points, t, derivative=r)
-        assert np.allclose(x, ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
-    assert np.all(centre >= t)
-    tj = Jet(np.stack([t[:5], np.ones(5)]))          # t0 + τ
-    qj, vj, _, _ = st(tj)
-    assert np.allclose(qj.coefficients[0], q[:5]) and np.allclose(qj.coefficients[1], v[:5])
+    from repro.contact import Contact2D, closed_form_map_2d, wrench_of_forces_2d
+
+    keys = [(p["contact_frame"], tuple(p["local"])) for p in forces.points]
+    npt, n_ph, cm = len(keys), len(traj.phases), traj.contact_model
+    K = np.zeros((n_ph, 2 * npt, 3))
+    W = np.zeros((n_ph, 3, 2 * npt))
+    A = np.tile(np.eye(2), (n_ph, npt, 1, 1))
+    active = np.zeros((n_ph, npt), dtype=bool)
+    for k, ph in enumerate(traj.phases):
+        cs, idx = [], []
+        for c in ph["contacts"]:
+            nrm = np.asarray(c["normal"], dtype=float)
+            n2 = np.array([nrm[0], nrm[2]]) / np.hypot(nrm[0], nrm[2])
+            R = np.column_stack([[n2[1], -n2[0]], n2])
+            for loc, tg in zip(c["points_local"], c["targets"], strict=True):
+                pi = keys.index((c["frame"], tuple(float(v) for v in loc)))
+                tg = np.asarray(tg, dtype=float)
+                cs.append(Contact2D(tg[[0, 2]], R, cm["mu"], c.get("beta", cm["beta"]),
+                                    c.get("alpha", cm["alpha"])))
+                idx.append(pi)
+                A[k, pi] = R
+                active[k, pi] = True
+        Kc = closed_form_map_2d(cs)
+        unit = np.eye(2 * len(idx)).reshape(-1, len(idx), 2)
+        for j, pi in enumerate(idx):
+            K[k, 2 * pi:2 * pi + 2] = Kc[2 * j:2 * j + 2]
+            for c in range(2):
+                W[k, :, 2 * pi + c] = wrench_of_forces_2d(cs, unit[2 * j + c])
+    e = forces.edges
+    starts = np.array([p["start"] for p in traj.phases])
+    iph = np.clip(np.searchsorted(starts, 0.5 * (e[:-1] + e[1:]), side="right") - 1, 0,
+                  n_ph - 1)
+    first = np.array([np.flatnonzero(iph == k).min() for k in range(n_ph)])
+    last = np.array([np.flatnonzero(iph == k).max() for k in range(n_ph)])
+    return SimpleNamespace(K=K, W=W, A=A, active=active, first=first, last=last)

@@ -89,6 +89,7 @@ def test_qp_forces_solution_satisfies_its_rows_and_balances():
     interval midpoints through the stance geometry) up to the Taylor remainder."""
     from repro import trajectory
     from repro.motion import qp_forces
+    from repro.verification.forces import verify_forces
 
     sc = scenario.shipped("2d-flexing", quick=True).with_overrides(
         constraints={"method": "taylor", "forces": "qp_forces", "intervals_per_span": 2},
@@ -99,7 +100,7 @@ def test_qp_forces_solution_satisfies_its_rows_and_balances():
     assert sol.max_violation["balance"] < 1e-4
     F = qp_forces.from_solution(pb, sol)
     traj = trajectory.from_solution(pb, sol.P)
-    qv = qp_forces.verify_forces(traj, F, certificate=False)
+    qv = verify_forces(traj, F, certificate=False)
     d = qv.to_dict()
     # the optimiser's forces balance the true D2 up to the polynomial's remainder
     assert d["balance_force_N"] < 5.0

@@ -203,3 +203,25 @@ def test_columns_for_the_tables(base):
         for k in ("verdict", "excess", "tolerance", "certificate", "margin"):
             assert f"{fam}_{k}" in cols
     assert cols["drift_tolerance"] == 1e-4
+
+
+def test_the_scenarios_tolerances_table_is_used(base, tmp_path, capsys):
+    """A scenario's [tolerances] overrides the defaults: with position = 0.5 rad the moved
+    elbow control point (0.27 rad past its limit: the spline 0.053 rad) passes the
+    position family, and the family table reports that tolerance; drift still fails."""
+    doc = _doc(base)
+    robot = models.load("hrp2_2d")
+    j = doc["coordinates"].index("elbow")
+    doc["control_points"][len(doc["control_points"]) // 2][j] = float(
+        robot.upper[robot.joint_index("elbow")] + 0.27)
+    p = _write(tmp_path, doc)
+    sc = tmp_path / "loose.toml"
+    sc.write_text(SCENARIO.read_text(encoding="utf-8") + "\n[tolerances]\nposition = 0.5\n",
+                  encoding="utf-8")
+    code, out, _ = _run(capsys, p, "--scenario", sc, "--no-certificate", "--json")
+    d = json.loads(out)
+    assert code == 1 and d["tolerances"]["position"] == 0.5
+    assert d["families"]["position"]["tolerance"] == 0.5
+    fails = d["verdict"].split(":", 1)[1]
+    assert "drift" in fails and "position" not in fails
+    assert 0.01 < d["families"]["position"]["dense_max_excess"] < 0.5  # 0.053 rad

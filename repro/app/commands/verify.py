@@ -77,8 +77,8 @@ def run(args: argparse.Namespace) -> int:
     tols = None
     if sc is not None:
         check_scenario(tr, sc, robot)
-        tols = Tolerances.from_dict(getattr(sc, "tolerances", None) or None,
-                                    "scenario.tolerances").replace(
+        # the scenario's [tolerances] overrides, its drift band constraints.drift_tolerance
+        tols = Tolerances.from_dict(sc.tolerances or None, "tolerances").replace(
             drift=float(sc.constraints["drift_tolerance"]))
     st = _settings(args, sc)
     res = verify.verify(tr, rate=st["rate"], certify_order=st["certify_order"],
