@@ -19,7 +19,7 @@ planar, spatial and fixed-base robots.
 * the contacts: world targets (where a key posture puts the contact, or explicit
   points), the minimal-coordinate pose target (:mod:`repro.contact.pose`) and, per
   interval, the closed-form stance map of the active contacts (Eqs. 9-15, β ramps of
-  :mod:`repro.motion.weights` included): ``F_world = K_world · D2``;
+  :mod:`repro.trajectory.ramps` included): ``F_world = K_world · D2``;
 * the per-interval polynomial evaluators the transcription differentiates (their
   derivative path is chosen by the constraint method, :data:`METHOD_PATHS`, unless
   ``constraints.derivative_path`` names one):
@@ -470,7 +470,7 @@ def build(scenario: Scenario) -> Problem:
     """
     from repro.contact.pose import PosePolynomials
     from repro.dynamics import ContactPhase, TorquePolynomials
-    from repro.motion import weights
+    from repro.trajectory import ramps
 
     times: dict[str, float] = {}
     t_all = time.perf_counter()
@@ -523,8 +523,8 @@ def build(scenario: Scenario) -> Problem:
         raise ScenarioError("phases: every interval must belong to a phase (phases must "
                             "cover [0, duration])")
 
-    # per-interval stance maps (β ramps at the switches, repro.motion.weights)
-    facs = weights.interval_factors(edges, [(p.start, p.end, p.contacts) for p in phases],
+    # per-interval stance maps (β ramps at the switches, repro.trajectory.ramps)
+    facs = ramps.interval_factors(edges, [(p.start, p.end, p.contacts) for p in phases],
                                     {k: c.ramp for k, c in contacts.items()})
     interval_stance: list[StanceMap] = []
     groups: dict[tuple, list[int]] = {}

@@ -156,7 +156,7 @@ class ContactSpec:
         alpha: weight α of its tangential forces (None: ``physics.alpha``); a larger α
             keeps its force closer to the normal.
         ramp: [s] length of the β ramp at this contact's switches
-            (:mod:`repro.motion.weights`; 0: constant β, the paper's).
+            (:mod:`repro.trajectory.ramps`; 0: constant β, the paper's).
     """
 
     key: str

@@ -24,7 +24,7 @@ verification with Pinocchio, rigorous certificate of the torque limits):
   balance residual = the Taylor remainder of D2, friction / unilaterality of the
   polynomials, torques with the exactly balanced corrected forces and their certificate);
 * ``hands_ramp``: time-varying β — the hands' weight ramped over that many seconds
-  around their contact switches (:mod:`repro.motion.weights`) instead of the
+  around their contact switches (:mod:`repro.trajectory.ramps`) instead of the
   paper's constant β.
 
 Measured: IPOPT status, solve time [s], iterations, cost, verified maximum
