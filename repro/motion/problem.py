@@ -525,7 +525,7 @@ def build(scenario: Scenario) -> Problem:
 
     # per-interval stance maps (β ramps at the switches, repro.trajectory.ramps)
     facs = ramps.interval_factors(edges, [(p.start, p.end, p.contacts) for p in phases],
-                                    {k: c.ramp for k, c in contacts.items()})
+                                  {k: c.ramp for k, c in contacts.items()})
     interval_stance: list[StanceMap] = []
     groups: dict[tuple, list[int]] = {}
     cache: dict[tuple, StanceMap] = {}
