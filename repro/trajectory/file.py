@@ -29,10 +29,23 @@ lists so that any language can read the motion from it alone; its JSON Schema is
                                "normal": [nx, ny, nz], "beta": 1.0, "alpha": 1.0,
                                "ramp": 0.0}]}, ...],  # ramp: repro.trajectory.ramps
      "edges": [...],          # interval edges of the constraints [s]
-     "environment": [],       # obstacles (issue 18), absent family when empty
+     "environment": [],       # obstacles (below); the environment family is absent when empty
      "scenario": "...", "method": "...",
      "solve": {"status": "Solve_Succeeded", "success": true, "iterations": 77,
                "cost": 12517.8, "solve_time_s": 15.0}}      # null: no solve recorded
+
+The ``environment`` hook (the robot–environment distance family; issue 18): a list of
+obstacles, each ``{"kind": "plane", "name": "table", "point": [x, y, z], "normal": [nx,
+ny, nz]}`` (world [m]; the normal points out of the obstacle, towards the free side) or
+``{"kind": "sphere", "name": "ball", "center": [x, y, z], "radius": r}`` [m], with
+optional ``"margin": d_min`` [m] (default 0) and ``"frames": [...]`` (the robot frames
+whose collision spheres are checked; default every frame with spheres).  For every
+sphere (centre c, radius r) of those frames the verified distance is ``n·(c − p) − r``
+(plane, ``n`` normalised) or ``‖c − c_o‖ − r − r_o`` (sphere), and the family requires
+``distance >= margin`` (tolerance ``tolerances.environment``) at every t.  Boxes are
+refused by name (their distance is not smooth; split them into planes).  Schema:
+``$defs/obstacle`` of ``schema.json``; distances:
+:meth:`repro.trajectory.functions.MotionFunctions.environment_distances`.
 
 Base conventions (``base.convention``; nq == nv for every one, velocities are the
 coordinate rates, :mod:`repro.models.base`): ``spatial`` — composite (x, y, z, yaw ψ,
