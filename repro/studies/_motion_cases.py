@@ -17,7 +17,8 @@ from repro import models
 from repro.motion import pipeline, scenario
 from repro.results.plotting import WIDTH, plt, savefig
 from repro.results.tables import write_table
-from repro.verification.verify import _stances
+from repro.trajectory.contacts import stance
+from repro.trajectory.functions import MotionFunctions
 
 
 def case_scenario(name: str, quick: bool) -> scenario.Scenario:
@@ -183,13 +184,12 @@ def figure_torques(r: pipeline.MotionResult, path: Path) -> None:
     the rigorous certificate's enclosures are hatched.
     """
     from repro.bounds import TaylorBernstein
-    from repro.verification.verify import torque_function
 
     robot = r.problem.robot
     s = r.verification.samples
     e = r.problem.edges
     order = r.scenario.constraints["order"]
-    tf = torque_function(r.trajectory)
+    tf = MotionFunctions(r.trajectory, robot).torques  # Γ(t) with the closed-form forces
     lo, hi = TaylorBernstein(order, e).bounds(tf, r.trajectory.duration)
     cert = r.verification.certificate
     fig, axes = plt.subplots(2, 3, figsize=(9.5, 4.8), sharex=True)
@@ -228,7 +228,7 @@ def figure_forces(r: pipeline.MotionResult, path: Path) -> None:
     """Closed-form contact forces of every contact point: F_n and |F_t| against μF_n."""
     s = r.verification.samples
     robot = r.problem.robot
-    st = _stances(r.trajectory, robot)
+    st = stance(r.trajectory, robot)
     mu = r.scenario.physics["mu"]
     used = np.flatnonzero(s.active.any(axis=0))
     fig, axes = plt.subplots(1, len(used), figsize=(3.2 * len(used), 3.0), squeeze=False)

@@ -308,11 +308,11 @@ def _force_figure(ctx, r: pipeline.MotionResult, tag: str, prefix: str, every: i
     """
     from repro.contact import ContactQP
     from repro.errors import InfeasibleContactError
-    from repro.verification import spatial as verify3d
+    from repro.trajectory.contacts import stance
 
     s, v = r.verification.samples, r.verification
     robot = r.problem.robot
-    st = verify3d.stances(r.trajectory, robot)
+    st = stance(r.trajectory, robot)
     mu = r.scenario.physics["mu"]
     groups: dict[str, list[int]] = {}
     for p, nm in enumerate(s.point_names):

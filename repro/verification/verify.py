@@ -34,7 +34,7 @@ form applied to the motion (the columns the forces-2d study compares).
 
 This module also keeps the names the studies, viewers and tests import
 (``TOLERANCES``, ``Samples``, ``sample``, ``torque_function``, ``TorqueFunction``,
-``certificate_edges``, ``_stances``), each a thin view of the one implementation.
+``certificate_edges``), each a thin view of the one implementation.
 """
 
 from __future__ import annotations
@@ -121,13 +121,6 @@ def certificate_edges(traj: Any) -> np.ndarray:
     constraint intervals, merged (:attr:`MotionFunctions.partition`).
     """
     return np.array(functions(traj).partition.edges)
-
-
-def _stances(traj: Any, robot: Any) -> Any:
-    """The :class:`repro.trajectory.contacts.Stance` of a trajectory (legacy name)."""
-    from repro.trajectory.contacts import stance
-
-    return stance(traj, robot)
 
 
 # --------------------------------------------------------------------------- the forces file

@@ -95,8 +95,9 @@ def test_balance_rows_and_start_point(qp_problem):
     s = verify.sample(traj)
     # the verification's points are every robot contact point: map the motion's onto them
     from repro import models
+    from repro.trajectory.contacts import stance
 
-    vpts = verify._stances(traj, models.load(traj.robot)).points
+    vpts = stance(traj, models.load(traj.robot)).points
     idx = [next(j for j, (cf, _, loc) in enumerate(vpts)
                 if cf == pt.contact_frame and np.allclose(loc, pt.local)) for pt in pb.points]
     for i in range(N):
