@@ -1,15 +1,20 @@
-"""Piecewise-constant ramps of the Eq. 9 weights β so that a contact takes (or gives
-up) its load gradually instead of jumping at its switch.
+"""Piecewise-constant ramps of the Eq. 9 weights β.
 
-A contact with ``ramp = r > 0`` [s] has, on every interval of a phase whose
-midpoint lies within ``r`` of a switch where the contact arrives or leaves,
-the weight ``β · 10^(decades · (1 − d / r))`` (d [s] the distance of the
-interval midpoint to that switch, ``decades = 2``): near the switch its share
-of the load is ~100 times smaller, growing geometrically to the nominal share
-at distance r.  The weights are constant on each interval, so the closed-form
-map K stays constant per interval (its forces jump at interval edges by small
-steps instead of one jump at the switch).  ``ramp = 0`` (default) is the
-paper's constant β.
+Piecewise-constant ramps of the Eq. 9 weights β (the rule a trajectory file's
+``ramp`` fields refer to), so that a contact takes (or gives up) its load gradually
+instead of jumping at its switch.
+
+A contact with ``ramp = r > 0`` [s] has, on every interval of a phase whose midpoint
+lies within ``r`` of a switch where the contact arrives or leaves, the weight
+``β · 10^(decades · (1 − d / r))`` (d [s] the distance of the interval midpoint to that
+switch, ``decades = 2``): near the switch its share of the load is ~100 times smaller,
+growing geometrically to the nominal share at distance r.  The weights are constant on
+each interval, so the closed-form map K stays constant per interval (its forces jump at
+interval edges by small steps instead of one jump at the switch).  ``ramp = 0``
+(default) is the paper's constant β.
+
+This is part of the file format (the trajectory layer), so the planner and the
+verification read the same rule.
 """
 
 from __future__ import annotations
@@ -17,6 +22,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+
+__all__ = ["DECADES", "factor", "interval_factors"]
 
 DECADES = 2.0
 
@@ -56,17 +63,3 @@ def interval_factors(edges: np.ndarray, phases: Sequence[tuple[float, float, Seq
             f[c] = factor(d, r)
         out.append(f)
     return out
-
-
-def interval_of(edges: np.ndarray, t: np.ndarray, first: np.ndarray, last: np.ndarray
-                ) -> np.ndarray:
-    """Interval index of times t (the right one at an edge) clipped into [first, last]
-    (the intervals of each time's phase; a time at a switch evaluated with the left
-    phase gets that phase's last interval)."""
-    e = np.asarray(edges, dtype=float)
-    i = np.clip(np.searchsorted(e, np.asarray(t, dtype=float), side="right") - 1, 0,
-                len(e) - 2)
-    return np.clip(i, first, last)
-
-
-__all__ = ["DECADES", "factor", "interval_factors", "interval_of"]
