@@ -114,6 +114,11 @@ class RowFamily:
         return {"slot": np.full(n, -1), "output": np.array([self.name] * n, dtype=object),
                 "coefficient": np.zeros(n, dtype=int)}
 
+    def physical_scale(self) -> np.ndarray:
+        """(n_rows,) what a row value of 1 is in physical units (``unit``): the factor from
+        a scaled row (or a scaled slack, :mod:`repro.motion.diagnosis`) to [N·m, N, m, ...]."""
+        return np.ones(self.n_rows)
+
     def describe(self) -> dict[str, Any]:
         """One line of the families table."""
         return {"family": self.name, "kind": self.kind, "rows": self.n_rows,
@@ -154,6 +159,9 @@ class VelocityRows(RowFamily):
 
     def jacobian(self, ev):
         return self._vals
+
+    def physical_scale(self):
+        return self._vmax[np.arange(self.n_rows) % len(self.names)]
 
     def labels(self):
         nj = len(self.names)
@@ -219,6 +227,9 @@ class TorqueRows(RowFamily):
         bJ = np.einsum("ikm,ikrcj->imrcj", self.T, ev.torque_blocks[:, :, :self.na])
         return (bJ / self.tau[None, None, :, None, None]).ravel()
 
+    def physical_scale(self):
+        return self.tau[np.arange(self.n_rows) % self.na]
+
     def labels(self):
         r = np.arange(self.n_rows)
         return {"slot": r // (self.m * self.na),
@@ -255,6 +266,7 @@ class ForceRows(RowFamily):
             maps[id(st)] = st
         self.groups = []
         rows, cols, lbs, lab_slot, lab_out, lab_k = [], [], [], [], [], []
+        lab_kind: list[str] = []
         r0 = 0
         for key, slots in groups.items():
             st = maps[key]
@@ -273,6 +285,9 @@ class ForceRows(RowFamily):
             lab_slot.append(np.repeat(slots, m * na_))
             lab_out += [names[a] for _ in slots for _ in range(m) for a in range(na_)]
             lab_k.append(np.tile(np.repeat(np.arange(m), na_), slots.size))
+            per = na_ // len(st.contacts)  # per point: the cone facets, then F_n >= fmin
+            kinds = ["normal" if a % per == per - 1 else "friction" for a in range(na_)]
+            lab_kind += kinds * (slots.size * m)
             self.groups.append((A, slots, r0, na_))
             r0 += slots.size * m * na_
         self._rows = np.concatenate(rows) if rows else np.zeros(0, int)
@@ -281,7 +296,8 @@ class ForceRows(RowFamily):
         self.ub = np.full(self.lb.size, np.inf)
         self._labels = {"slot": np.concatenate(lab_slot) if lab_slot else np.zeros(0, int),
                         "output": np.array(lab_out, dtype=object),
-                        "coefficient": np.concatenate(lab_k) if lab_k else np.zeros(0, int)}
+                        "coefficient": np.concatenate(lab_k) if lab_k else np.zeros(0, int),
+                        "kind": np.array(lab_kind, dtype=object)}
         self.lb_nominal = self.lb.copy()
         self.description = (f"{cm.cone} and F_n >= fmin = {fmin:g} N on the {what} of D2 "
                             f"(closed-form map per slot) / (m g)")
@@ -330,6 +346,9 @@ class ForceRows(RowFamily):
         parts = [np.einsum("ar,imrcj->imacj", A, bJ[slots]).ravel()
                  for A, slots, _, _ in self.groups]
         return np.concatenate(parts) if parts else np.zeros(0)
+
+    def physical_scale(self):
+        return np.full(self.n_rows, self.weight)
 
     def labels(self):
         return self._labels
@@ -383,6 +402,11 @@ class _KinematicRows(RowFamily):
         sr, _ = self.poly.support_entries
         bj = np.einsum("ikm,iksc->imsc", self.T, B) * self.scale_rows[sr][None, None, :, None]
         return bj.ravel()[self._keep]
+
+    def physical_scale(self):
+        i, j, r = np.nonzero(self._sel)
+        order = np.argsort(self.rowid[i, j, r])
+        return 1.0 / self.scale_rows[r[order]]
 
     def labels(self):
         i, j, r = np.nonzero(self._sel)
@@ -637,6 +661,9 @@ class BalanceRows(RowFamily):
         jp = np.einsum("ikm,ikrcj->imrcj", self.T, BPw) / self.mg
         return np.concatenate([jp.ravel(), self._fvals])
 
+    def physical_scale(self):
+        return np.full(self.n_rows, self.mg)
+
     def labels(self):
         r = np.arange(self.n_rows)
         return {"slot": r // (self.n1 * self.nw),
@@ -660,6 +687,7 @@ class ForceVariableRows(RowFamily):
         mu, fmin = prob.scenario.physics["mu"], prob.scenario.physics["fmin"]
         N, n1 = fp.n_intervals, fp.order + 1
         rows, cols, vals, lbs, slot, out_names, coef = [], [], [], [], [], [], []
+        kinds: list[str] = []
         r0 = 0
         for i in range(N):
             st = prob.interval_stance[i]
@@ -675,6 +703,8 @@ class ForceVariableRows(RowFamily):
                 lbs.append(lb / layout.scale)
                 slot += [i] * A.shape[0]
                 out_names += [st.contacts[a // per].name for a in range(A.shape[0])]
+                kinds += ["normal" if a % per == per - 1 else "friction"
+                          for a in range(A.shape[0])]
                 coef += [m] * A.shape[0]
                 r0 += A.shape[0]
         self._rows = np.concatenate(rows) if rows else np.zeros(0, int)
@@ -687,7 +717,9 @@ class ForceVariableRows(RowFamily):
         self._A = A[:, n_params:]
         self._labels = {"slot": np.array(slot, dtype=int),
                         "output": np.array(out_names, dtype=object),
-                        "coefficient": np.array(coef, dtype=int)}
+                        "coefficient": np.array(coef, dtype=int),
+                        "kind": np.array(kinds, dtype=object)}
+        self.scale_f = layout.scale
         self.description = (f"{cm.cone} and F_n >= fmin = {fmin:g} N on the Bernstein "
                             "coefficients of the force polynomials (variables) / (m g)")
 
@@ -699,6 +731,9 @@ class ForceVariableRows(RowFamily):
 
     def jacobian(self, ev):
         return self._vals
+
+    def physical_scale(self):
+        return np.full(self.n_rows, self.scale_f)
 
     def labels(self):
         return self._labels
