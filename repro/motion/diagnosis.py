@@ -33,7 +33,8 @@ converted to physical units (:meth:`repro.motion.families.RowFamily.physical_sca
 
 **Key postures** (:func:`check_postures`) are checked before the solve, with the rows
 the NLP imposes: at every key posture, held still (q̇ = q̈ = 0) on the intervals next
-to its time in each phase that contains it, the torque rows (static torques with the
+to its time in each phase that contains it (at a phase switch: the phases with the most
+contacts, the posture's own stance), the torque rows (static torques with the
 scenario's closed-form forces), the force rows (those forces in the cones with the
 scenario's μ and fmin), the drift rows (the contacts on their targets: IK residual),
 the joint limits, and the static balance LP with the scenario's μ (any forces in the
@@ -62,6 +63,9 @@ COST_WEIGHT = 1e-3
 #: A slack at most this large (scaled row units) counts as zero: the NLP's constraint
 #: tolerance (``constr_viol_tol`` of :func:`repro.motion.ipopt.ipopt_options`).
 ZERO_SLACK = 1e-3
+#: The elastic solve's iteration limit is at least this (a diagnosis of a run stopped by
+#: its own ``max_iter`` must be allowed to converge).
+ELASTIC_MIN_ITER = 300
 #: Groups violated by less than this (scaled) are not reported.
 REPORT_SLACK = 1e-3
 
@@ -323,8 +327,13 @@ def check_postures(prob) -> pd.DataFrame:
             ev.pose = prob.pose.values(P)
         t = float(kp.time)
         tol = 1e-9 * sc.duration
-        for p, ph in enumerate(prob.phases):
-            if not (ph.start - tol <= t <= ph.end + tol):
+        # the phases at t; at a phase switch, those with the most contacts (the posture's
+        # own stance: held still on one contact fewer is not what the motion does there)
+        at = [p for p, ph in enumerate(prob.phases) if ph.start - tol <= t <= ph.end + tol]
+        most = max((len(prob.phases[p].contacts) for p in at), default=0)
+        for p in at:
+            ph = prob.phases[p]
+            if len(ph.contacts) < most:
                 continue
             # the interval(s) of the phase touching t: rows there are the posture's values
             near = [i for i in ph.intervals
@@ -604,7 +613,8 @@ def elastic_solve(tr: Transcription, x0: np.ndarray, opts: dict[str, Any],
 
     el = ElasticTranscription(tr, cost_ref)
     z0 = el.start(np.asarray(x0, dtype=float))
-    o = {**opts, "tol": min(float(opts["tol"]), 1e-6)}
+    o = {**opts, "tol": min(float(opts["tol"]), 1e-6),
+         "max_iter": max(int(opts["max_iter"]), ELASTIC_MIN_ITER)}
     sol = ipopt.solve(el, z0, o, log, False, cost_ref=1.0)
     xt, s = el.split(sol.extras["x"])
     return el, sol, xt, s
@@ -655,18 +665,66 @@ def diagnose(tr: Transcription, x0: np.ndarray, opts: dict[str, Any], cost_ref: 
     return Diagnosis(status, sp, post, sol, xt, msgs, float(viol.sum()), vmax)
 
 
+#: The diagnosis columns of a results row (:func:`columns_of`).
+COLUMNS = ("diagnosis", "diagnosis_family", "diagnosis_phase", "diagnosis_violation",
+           "diagnosis_unit", "diagnosis_message", "recovered_by")
+
+
+def columns_of(sol) -> dict[str, Any]:
+    """The diagnosis columns of a results row for a solution of
+    :func:`repro.motion.solve.solve`: the failed direct solve's diagnosis (family, phase,
+    least violation in physical units, message) and the recovery stage that solved it;
+    ``"none"`` / NaN for a direct success."""
+    d = sol.extras.get("diagnosis")
+    out: dict[str, Any] = {"diagnosis": "none", "diagnosis_family": "",
+                           "diagnosis_phase": "", "diagnosis_violation": math.nan,
+                           "diagnosis_unit": "", "diagnosis_message": ""}
+    if d is not None:
+        out.update(d.columns())
+    elif not sol.success:
+        out["diagnosis"] = "not run"
+    out["recovered_by"] = sol.extras.get("recovered_by") or ""
+    return out
+
+
+#: Causes of :class:`repro.postures.PostureError` -> (check, unit) (its messages).
+_CAUSES = (("IK residual", "ik", "m"), ("static balance margin", "com_margin", "m"),
+           ("friction cones by", "friction", "N"), ("collision spheres", "clearance", "m"),
+           ("max_tilt", "tilt", "-"), ("joint limits", "limits", "rad"),
+           ("static torque", "torque", "ratio"), ("static balance:", "balance_lp", "N"),
+           ("SLSQP", "ik_solver", ""))
+
+
+def _cause(c: str) -> tuple[str, float, str]:
+    """(check, the cause's number, unit) of one cause sentence."""
+    import re
+
+    for key, check, unit in _CAUSES:
+        if key in c:
+            m = re.search(r"(-?\d+(?:\.\d+)?(?:e-?\d+)?)", c.split(key, 1)[1])
+            return check, float(m.group(1)) if m else math.nan, unit
+    return "posture", math.nan, ""
+
+
 def from_error(exc: Exception, where: str = "") -> Diagnosis:
     """A diagnosis of a problem that could not be built: an inadmissible key posture
-    (:class:`repro.postures.PostureError`: its causes) or a scenario error."""
+    (:class:`repro.postures.PostureError`: each of its causes a check with its number,
+    the IK solver's own status last) or another error (one cause, its message)."""
     causes = list(getattr(exc, "causes", [])) or [str(exc)]
     name = getattr(exc, "posture", "") or where
-    post = pd.DataFrame([{"posture": name, "time": math.nan, "phase": "", "check": "posture",
-                          "worst": math.nan, "unit": "", "where": c, "ok": False,
-                          "certain": True, "message": c} for c in causes])
+    recs = []
+    for c in causes:
+        check, v, unit = _cause(c)
+        recs.append({"posture": name, "time": math.nan, "phase": where, "check": check,
+                     "worst": v, "unit": unit, "where": c, "ok": False, "certain": True,
+                     "message": f"key posture {name!r} inadmissible: {c}"})
+    post = pd.DataFrame(recs, columns=["posture", "time", "phase", "check", "worst", "unit",
+                                       "where", "ok", "certain", "message"])
+    post = post.sort_values("check", key=lambda k: k == "ik_solver", kind="stable")
     return Diagnosis("posture", pd.DataFrame(columns=["family"]), post,
-                     messages=[f"key posture {name!r} inadmissible: {c}" for c in causes])
+                     messages=list(post["message"]))
 
 
-__all__ = ["COST_WEIGHT", "REPORT_SLACK", "ZERO_SLACK", "Diagnosis", "ElasticTranscription",
-           "RowGroups", "check_postures", "diagnose", "elastic_solve", "from_error",
-           "row_groups", "spans"]
+__all__ = ["COLUMNS", "COST_WEIGHT", "REPORT_SLACK", "ZERO_SLACK", "Diagnosis",
+           "ElasticTranscription", "RowGroups", "check_postures", "columns_of", "diagnose",
+           "elastic_solve", "from_error", "row_groups", "spans"]

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from repro import trajectory
-from repro.motion import ipopt, problem, solve
+from repro.motion import diagnosis, ipopt, problem, solve
 from repro.motion.scenario import Scenario
 from repro.verification import dynamic as report
 from repro.verification import verify
@@ -110,6 +110,7 @@ class MotionResult:
                 nm for nm, p in zip(self.problem.robot.joint_names, qp.peak_torque_ratio,
                                     strict=True) if p >= 0.98) or "none")
             if qp is not None else "not applicable",
+            **diagnosis.columns_of(s),
         }
 
     def solve_details(self) -> dict[str, Any]:

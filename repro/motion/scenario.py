@@ -61,6 +61,12 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # casadi_parallel = "serial" | "thread": the CasADi torque jets mapped over the
         # intervals on one thread per CPU (1.8x faster Jacobian on 2 idle cores; keep
         # "serial" when several solves share the machine, e.g. JOBS=2 sweeps)
+        # guess = "interpolate" (key postures interpolated in time) | "contacts" (IK with
+        # static balance through the phases at the Greville abscissae, repro.motion.guesses)
+        # recovery = ["elastic", "contacts", "slow"]: stages tried in order when the direct
+        # solve fails (the elastic diagnosis, warm start from it when it reaches zero slack;
+        # the contact guess; the motion slow_factor (1.5) times slower first, its control
+        # points then the start of the requested duration); [] reports the failure only
     [quick]        # overrides applied by load(..., quick=True), same keys
 
 Invalid files raise :class:`repro.errors.ScenarioError` whose message names
@@ -85,6 +91,10 @@ CONTACT_COORDINATES = ("pose", "points")
 FORCE_MODES = ("closed_form", "qp_forces")
 COSTS = ("torque", "acceleration")
 HESSIANS = ("exact", "limited-memory", "gauss-newton")
+#: Initial guesses (:mod:`repro.motion.guesses`).
+GUESSES = ("interpolate", "contacts")
+#: Recovery stages after a failed direct solve (:mod:`repro.motion.solve`).
+RECOVERY = ("elastic", "contacts", "slow")
 #: Self-collision rows (:mod:`repro.motion.families`, exchange: :mod:`repro.motion.solve`).
 COLLISION_MODES = ("none", "all", "exchange")
 #: Row families the exchange method may manage besides the collision rows
@@ -118,7 +128,8 @@ DEFAULTS: dict[str, Any] = {
                "derivative_test_print_all": False, "linear_solver": "mumps", "multistart": 0,
                "multistart_scale": 0.05, "print_level": 5, "expand": True,
                "gauss_newton_damping": 1e-2, "casadi_parallel": "serial",
-               "casadi_backend": "compiled"},
+               "casadi_backend": "compiled", "guess": "interpolate",
+               "recovery": ["elastic", "contacts", "slow"], "slow_factor": 1.5},
     "verify": {"rate": 1000.0, "socp_every": 1, "certify_order": 6, "certify_max_depth": 6},
 }
 
@@ -388,6 +399,16 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
                                     ("serial", "thread"))
     so["casadi_backend"] = _choice(so["casadi_backend"], "solver.casadi_backend",
                                    ("compiled", "jets", "vm"))
+    so["guess"] = _choice(so["guess"], "solver.guess", GUESSES)
+    rec = so["recovery"]
+    if not isinstance(rec, list | tuple) or any(r not in RECOVERY for r in rec):
+        raise ScenarioError(f"solver.recovery: expected a list of stages among "
+                            f"{', '.join(RECOVERY)} (or []), got {rec!r}")
+    so["recovery"] = list(rec)
+    so["slow_factor"] = _num(so["slow_factor"], "solver.slow_factor", positive=True)
+    if so["slow_factor"] <= 1.0:
+        raise ScenarioError(f"solver.slow_factor: expected > 1 (the slower motion the "
+                            f"'slow' stage solves first), got {so['slow_factor']!r}")
     so["derivative_test"] = _choice(so["derivative_test"], "solver.derivative_test",
                                     DERIVATIVE_TESTS)
     so["derivative_test_tol"] = _num(so["derivative_test_tol"], "solver.derivative_test_tol",

@@ -21,6 +21,25 @@
    ``multistart_scale`` [m, rad]) on the free control points; the best successful one is
    returned and every start recorded.
 
+5. **guess and recovery** (``solver.guess``, ``solver.recovery``): the chain starts at
+   the key postures interpolated in time, or (``guess = "contacts"``) at the
+   contact-satisfying, balance-aware guess of :mod:`repro.motion.guesses`.  When the
+   chain fails, the stages of ``solver.recovery`` are tried in order, each a full chain,
+   until one succeeds:
+
+   * ``"elastic"``: the elastic problem of :mod:`repro.motion.diagnosis` from the same
+     start (always run first: it is the failure's diagnosis, attached as
+     ``extras["diagnosis"]``); when it reaches zero slack the problem is feasible from
+     its iterate and the chain is warm-started there (relaxed → exact rows);
+   * ``"contacts"``: the chain from the contact guess (skipped when it was the start);
+   * ``"slow"``: the same scenario ``slow_factor`` times slower (every time scaled;
+     slower motions need smaller torques and friction) solved from the start, its
+     control points — the same path on a uniformly scaled knot vector — then the start
+     of the requested duration (slow → requested duration).
+
+   Every IPOPT solve of every stage is a row of ``rounds`` (column ``stage``); a stage
+   that succeeds is recorded in ``extras["recovered_by"]``.
+
 The returned :class:`repro.motion.ipopt.Solution` is the last run's, with iterations and
 times summed over every run, ``rounds`` a table of the runs, and ``success`` False unless
 the last IPOPT run succeeded, no collision row outside the set is violated and (for
@@ -285,8 +304,19 @@ def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool 
     log_dir.mkdir(parents=True, exist_ok=True)
     tr0 = Transcription(prob)
     x0 = tr0.x_of(prob.x0)
+    guess_table = None
+    if opts["guess"] == "contacts":
+        from repro.motion import guesses
+
+        P, guess_table = guesses.contact_guess(prob)
+        x0 = tr0.x_of(P)
     chain = _Chain(prob, opts, log_dir, show_progress)
     sol = chain.solve(x0.copy())
+    sol.rounds = sol.rounds.assign(stage="direct")
+    if guess_table is not None:
+        sol.extras["guess"] = guess_table
+    if not sol.success and opts["recovery"]:
+        sol = recover(prob, opts, log_dir, show_progress, chain, x0, sol)
     k = int(opts["multistart"])
     if k <= 0:
         return sol
@@ -323,4 +353,101 @@ def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool 
     return out
 
 
-__all__ = ["collision_minima", "solve"]
+def slowed(sc, factor: float):
+    """The scenario with every time [s] (duration, key postures, phases, β ramps) scaled
+    by ``factor``: the same path, ``factor`` times slower."""
+    from repro.motion import scenario as _scenario
+
+    raw = sc.to_dict()
+    raw["duration"] = sc.duration * factor
+    for p in raw["postures"].values():
+        p["time"] = p["time"] * factor
+    for ph in raw["phases"]:
+        ph["start"], ph["end"] = ph["start"] * factor, ph["end"] * factor
+    for c in raw["contacts"].values():
+        if "ramp" in c:
+            c["ramp"] = c["ramp"] * factor
+    return _scenario.from_dict(raw, source=sc.source)
+
+
+def recover(prob: Problem, opts: dict[str, Any], log_dir: Path, show_progress: bool,
+            chain: _Chain, x0: np.ndarray, failed: ipopt.Solution) -> ipopt.Solution:
+    """The recovery stages after a failed chain (module docstring, item 5).
+
+    Returns:
+        The first successful stage's solution (``extras["recovered_by"]``), or the failed
+        direct solution; either way with ``extras["diagnosis"]`` (the elastic diagnosis
+        of the direct solve) and every solve of every stage in ``rounds``.
+    """
+    from repro.motion import diagnosis as dg
+
+    records = [failed.rounds]
+    stages: list[dict[str, Any]] = []
+    tr = chain.transcription()
+    tr.refresh_bounds()
+    try:
+        diag = dg.diagnose(tr, x0, opts, chain.cost_ref or 1.0,
+                           log=log_dir / "ipopt_elastic.log")
+    except SolverError as exc:
+        diag = dg.from_error(exc, "elastic")
+    failed.extras["diagnosis"] = diag
+    el = diag.elastic
+    records.append(pd.DataFrame([{"stage": "elastic", "solve": 0,
+                                  "status": el.status if el else diag.status,
+                                  "iterations": el.iterations if el else 0,
+                                  "solve_time_s": el.solve_time if el else 0.0,
+                                  "cost": el.cost if el else math.nan,
+                                  "slack_max": diag.slack_max,
+                                  "diagnosis": diag.status}]))
+    starts: list[tuple[str, Any]] = []
+    for st in opts["recovery"]:
+        if st == "elastic" and diag.feasible and diag.x is not None:
+            starts.append(("elastic", lambda: diag.x))
+        elif st == "contacts" and opts["guess"] != "contacts":
+            def _contacts():
+                from repro.motion import guesses
+
+                P, tab = guesses.contact_guess(prob)
+                stages.append({"stage": "contacts", "guess": tab})
+                return Transcription(prob).x_of(P)
+            starts.append(("contacts", _contacts))
+        elif st == "slow":
+            def _slow():
+                from repro.motion import problem as _problem
+
+                f = float(opts["slow_factor"])
+                pb = _problem.build(slowed(prob.scenario, f))
+                ch = _Chain(pb, opts, log_dir, show_progress, tag="_slow")
+                s_ = ch.solve(Transcription(pb).x_of(pb.x0))
+                records.append(s_.rounds.assign(stage=f"slow x{f:g}"))
+                stages.append({"stage": "slow", "factor": f, "status": s_.status,
+                               "success": bool(s_.success)})
+                return Transcription(prob).x_of(s_.P)
+            starts.append(("slow", _slow))
+    out = failed
+    for name, make in starts:
+        try:
+            xs = make()
+        except SolverError as exc:
+            stages.append({"stage": name, "error": str(exc)})
+            continue
+        ch = _Chain(prob, opts, log_dir, show_progress, tag=f"_from_{name}")
+        ch.cost_ref = chain.cost_ref
+        sol = ch.solve(xs)
+        records.append(sol.rounds.assign(stage=f"from {name}"))
+        if sol.success:
+            out = sol
+            out.extras["recovered_by"] = name
+            break
+    out.extras["diagnosis"] = diag
+    out.extras["recovery"] = stages
+    allr = pd.concat(records, ignore_index=True)
+    out.iterations = int(allr["iterations"].sum())
+    out.solve_time = float(allr["solve_time_s"].sum())
+    out.rounds = allr
+    if out is failed:
+        out.extras["recovered_by"] = None
+    return out
+
+
+__all__ = ["collision_minima", "recover", "slowed", "solve"]
