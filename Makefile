@@ -21,7 +21,7 @@ CONSTRAINTS = $(if $(wildcard $(LOCK)),-c $(LOCK))
 
 .DEFAULT_GOAL := help
 # (replay targets: see the end of the file)
-.PHONY: help venv lock all test test-fast lint clean check check-reference report ablations ablations-hrp2 paper \
+.PHONY: help venv lock all test test-fast lint clean check check-reference report ablations ablations-hrp2 robustness paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
         bench-dynamics bench-motion 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d \
         animations
@@ -87,6 +87,13 @@ ablations-hrp2: $(STAMP) ## HRP-2 flexing ablation grids (3D solves; resumable; 
 	$(RUN) experiments/ablations.py --only ablation-flexing --jobs $(JOBS) \
 	  $(if $(DASK),--dask $(DASK)) $(if $(FRESH),--fresh)
 
+# Robustness (issue 17): each 2D case under obstacle height/distance +-15 cm, duration
+# x0.7-x1.5 and mu 0.2-0.8, solved with the paper's method and the recovery stages,
+# verified, every failure diagnosed.  paper_results/robustness/robustness.csv,
+# figures/robustness.png; resumable (FRESH=1 recomputes), JOBS=N workers.
+robustness: $(STAMP) ## robustness study: perturbed 2D cases solved, verified, diagnosed (resumable; JOBS=N, FRESH=1)
+	$(RUN) experiments/robustness.py --jobs $(JOBS) $(if $(FRESH),--fresh)
+
 # Everything at full resolution: every experiment and benchmark at default settings, the
 # ablations, then the report.
 paper: ## everything at full resolution + ablations + report (long)
@@ -97,6 +104,7 @@ paper: ## everything at full resolution + ablations + report (long)
 	$(MAKE) forces-2d
 	$(MAKE) ablations
 	$(MAKE) ablations-hrp2
+	$(MAKE) robustness
 	$(MAKE) report
 
 # paper_results/REPORT.md: every claim of the paper with its evidence, figure, numbers

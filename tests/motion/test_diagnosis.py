@@ -143,8 +143,9 @@ def test_unreachable_target_is_named_with_its_cause():
 @pytest.mark.slow
 def test_normal_forces_above_the_weight_need_the_physical_least_violation():
     """fmin = 400 N on each of the two foot points cannot hold at rest (the normal forces
-    then sum to m g exactly): the least violation the diagnosis finds on the first
-    interval is at least 2 fmin - m g in total, and it names the normal-force rows."""
+    then sum to m g exactly): the boundary posture at rest is named as certainly
+    infeasible, and the least violation the elastic problem finds on the first interval is
+    at least 2 fmin - m g in total on the normal-force rows."""
     fmin = 400.0
     pb = problem.build(_flexing(physics={"fmin": fmin}, solver={"max_iter": 100,
                                                                  "recovery": []}))
@@ -154,12 +155,14 @@ def test_normal_forces_above_the_weight_need_the_physical_least_violation():
     assert not sol.success
     tr = Transcription(pb)
     d = diagnosis.diagnose(tr, tr.x_of(pb.x0), pb.scenario.solver, sol.extras["cost_ref"])
-    assert d.status == "infeasible"
+    assert d.status == "posture"
+    bad = d.postures[~d.postures["ok"].astype(bool) & d.postures["certain"].astype(bool)]
+    assert set(bad["posture"]) >= {"start"} and "normal" in set(bad["check"])
     sp = d.spans
     first = sp[(sp["family"] == "force") & (sp["kind"] == "normal") & (sp["t_start"] <= 1e-9)]
     assert set(first["output"]) == {"feet[0]", "feet[1]"}
     assert first["violation"].sum() >= 2 * fmin - W - 1e-3 * W
-    assert d.columns()["diagnosis_family"] == "force:normal"
+    assert d.columns()["diagnosis_family"] == "posture:normal"
 
 
 @pytest.mark.slow
