@@ -19,7 +19,8 @@ abscissa t_c of every free control point:
 
 then the free control points are chosen so that the spline passes through those
 postures at the t_c (collocation at the Greville abscissae, a square system that the
-Schoenberg–Whitney condition makes non-singular), clipped into the joint limits.  Nothing
+Schoenberg–Whitney condition makes non-singular), solved per coordinate as a bounded
+least-squares problem inside the joint limits (exact when the limits allow it).  Nothing
 is tuned per case: the only choice is ``solver.guess`` (``"interpolate"`` | ``"contacts"``)
 or the recovery stage ``"contacts"`` of :mod:`repro.motion.solve`.
 """
@@ -56,8 +57,11 @@ def posture_at(prob, t: float, q_ref: np.ndarray, balance: bool = True
     ``interpolated: <why>``)."""
     from repro import postures
 
-    p = int(prob.phase_at(t)[0])
-    keys = prob.phases[p].contacts
+    # the phases at t; at a switch, the one with the most contacts (each phase's contacts
+    # hold on its closed time span: at the switch both stances' contacts are on target)
+    tol = 1e-9 * prob.scenario.duration
+    at = [ph for ph in prob.phases if ph.start - tol <= t <= ph.end + tol]
+    keys = max(at, key=lambda ph: len(ph.contacts)).contacts if at else ()
     if not keys:
         return q_ref.copy(), "interpolated: no contact"
     targets = _targets(prob, keys)
@@ -80,7 +84,8 @@ def contact_guess(prob, balance: bool = True) -> tuple[np.ndarray, pd.DataFrame]
     """Control points (n_ctrl, nq) [m, rad] of a guess that satisfies the contacts at the
     Greville abscissae (module docstring), and one row per free control point: time [s],
     how its posture was obtained, the largest change from the default guess [rad, m],
-    seconds.
+    the collocation residual (largest |spline(t_c) - posture|: 0 unless the joint limits
+    cut the collocation) [rad, m], seconds.
 
     Args:
         prob: a :class:`repro.motion.problem.Problem`.
@@ -100,16 +105,25 @@ def contact_guess(prob, balance: bool = True) -> tuple[np.ndarray, pd.DataFrame]
         recs.append({"control_point": int(c), "time_s": float(tg[c]), "how": how,
                      "change": float(np.abs(q - x0[c]).max()),
                      "seconds": time.perf_counter() - t0})
-    # collocation: spline(t_c) = Q_c at the free control points' Greville abscissae
+    # collocation: spline(t_c) = Q_c at the free control points' Greville abscissae, per
+    # coordinate a bounded least-squares problem (exact when the collocated control points
+    # are inside the joint limits, the closest spline inside them otherwise)
+    from scipy.optimize import lsq_linear
+
     B = sp.basis(tg[free])
     rhs = Q[free] - B[:, fixed] @ x0[fixed]
     P = x0.copy()
-    try:
-        P[free] = np.linalg.solve(B[:, free], rhs)
-    except np.linalg.LinAlgError:
-        P[free] = Q[free]
-    P = np.clip(P, prob.lbx, prob.ubx)
+    A = B[:, free]
+    lb, ub = np.asarray(prob.lbx)[free], np.asarray(prob.ubx)[free]
+    for j in range(P.shape[1]):
+        if np.all(prob.fixed[free, j]):
+            continue
+        r = lsq_linear(A, rhs[:, j], bounds=(lb[:, j], ub[:, j]), method="bvls")
+        P[free, j] = r.x
     P[prob.fixed] = x0[prob.fixed]
+    res = np.abs(sp.basis(tg[free]) @ P - Q[free]).max(axis=1)
+    for rec, r_ in zip(recs, res, strict=True):
+        rec["collocation_residual"] = float(r_)
     return P, pd.DataFrame(recs)
 
 

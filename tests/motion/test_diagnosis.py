@@ -208,3 +208,33 @@ def test_a_run_stopped_early_is_diagnosed_feasible_and_recovered(tmp_path):
     assert "from elastic" in set(sol.rounds["stage"])
     v = verify.verify(trajectory.from_solution(pb, sol.P), certificate=False)
     assert v.to_dict()["max_violation_torque"] <= 1e-6
+
+
+def test_contact_guess_puts_the_active_contacts_on_their_targets():
+    """The contact guess (repro.motion.guesses) at the Greville abscissae of its free
+    control points: the active contacts' points on their targets (Pinocchio forward
+    kinematics of the spline there) within 1 cm (the collocation is exact but for the
+    control-point bounds), 10x closer than the key-posture interpolation."""
+    from repro.motion import guesses
+
+    sc = scenario.shipped("2d-sit-to-stand", quick=True)
+    pb = problem.build(sc)
+    P, tab = guesses.contact_guess(pb)
+    assert (tab["how"] != "interpolated").all()
+    sp, rob = pb.spline, pb.robot
+
+    def worst(Pc):
+        out = 0.0
+        for t in tab["time_s"]:
+            q = sp.basis(np.array([t]))[0] @ Pc
+            for k in pb.phases[int(pb.phase_at(t)[0])].contacts:
+                ct = pb.contacts[k]
+                pts = rob.contact_points(q, ct.frame)
+                tg = np.asarray(ct.targets)
+                d = pts[:, [0, 2]] if tg.shape[1] == 2 else pts
+                out = max(out, float(np.abs(d - tg).max()))
+        return out
+
+    assert worst(P) < 1e-2
+    assert worst(pb.x0) > 10 * worst(P)
+    assert tab["collocation_residual"].max() < 0.05
