@@ -718,6 +718,13 @@ CHECKS: list[Check] = [
         "closest sphere pair over the dense samples [m] (negative = penetration)"),
     _fx("certificate", lambda o: str(_motion(o, "certificate")), "equal", None,
         "certificate verdict of the torque limits (repro.bounds.certify)"),
+    # ---- robustness (issue 17): the quick grid (2d-flexing base, mu 0.2, mu 0.8)
+    Check("robustness/passed-by-variant", "robustness", lambda o: o.get("passed_by_variant"),
+          "equal", None, "solved and verified (suite tolerances) per perturbed variant",
+          requires="repro.motion.diagnosis", reference_optional=True),
+    Check("robustness/failures-diagnosed", "robustness", lambda o: o.get("failures_diagnosed"),
+          "is_true", None, "every failed solve of the grid carries its elastic diagnosis",
+          requires="repro.motion.diagnosis", reference_optional=True),
 ]
 
 

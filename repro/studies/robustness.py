@@ -221,6 +221,12 @@ def summarise(df: pd.DataFrame) -> dict[str, Any]:
             "success_rate_feasible": (k / n) if n else math.nan,
             "passed_all": int(d["passed"].astype(bool).sum()),
             "recovered": int((d["recovered_by"].astype(str) != "").sum()),
+            "passed_by_variant": {f"{r['case']}/{r['factor']}={r['value']:g}":
+                                  bool(r["passed"]) for r in d.to_dict("records")},
+            "failures_diagnosed": bool(all(str(r.get("diagnosis", "")) not in
+                                           ("", "none", "not run", "nan")
+                                           for r in fails[~fails["success"].astype(bool)]
+                                           .to_dict("records"))) if len(fails) else True,
             "failures": [{c: r.get(c) for c in ("case", "factor", "value", "feasible_lp",
                                                  "ipopt_status", "diagnosis", "diagnosis_family",
                                                  "diagnosis_phase", "diagnosis_violation",

@@ -61,13 +61,17 @@ def test_pass_rule_and_summary():
     assert not rb._passes({**good, "success": False})
     df = pd.DataFrame([
         {"status": "ok", "case": "a", "factor": "mu", "value": 0.2, "feasible_lp": True,
-         "passed": True, "recovered_by": ""},
+         "passed": True, "recovered_by": "", "success": True, "diagnosis": "none"},
         {"status": "ok", "case": "a", "factor": "mu", "value": 0.4, "feasible_lp": True,
-         "passed": False, "recovered_by": ""},
+         "passed": False, "recovered_by": "", "success": False,
+         "diagnosis": "infeasible"},
         {"status": "ok", "case": "a", "factor": "mu", "value": 0.6, "feasible_lp": False,
-         "passed": False, "recovered_by": ""},
+         "passed": False, "recovered_by": "", "success": False, "diagnosis": "not run"},
         {"status": "error: X", "case": "a", "factor": "mu", "value": 0.8,
-         "feasible_lp": True, "passed": False, "recovered_by": ""}])
+         "feasible_lp": True, "passed": False, "recovered_by": "", "success": False,
+         "diagnosis": ""}])
     s = rb.summarise(df)
     assert (s["variants"], s["feasible"], s["passed_feasible"]) == (3, 2, 1)
     assert s["success_rate_feasible"] == 0.5 and len(s["failures"]) == 2
+    assert s["passed_by_variant"] == {"a/mu=0.2": True, "a/mu=0.4": False, "a/mu=0.6": False}
+    assert s["failures_diagnosed"] is False               # the mu = 0.6 row: "not run"
