@@ -15,7 +15,12 @@ Data flow (one module per step, imports go down this list only):
 * :mod:`~repro.motion.ipopt` — the one IPOPT driver (callbacks, options, ``Solution``,
   the success rule);
 * :mod:`~repro.motion.solve` — the outer loops (continuation, exchange, the taylor_model
-  margin loop, multi-start);
+  margin loop, multi-start) and the recovery stages after a failed direct solve;
+* :mod:`~repro.motion.diagnosis` — why a solve failed: the elastic (ℓ1 slack per row
+  group) variant of the transcription, the least violation per family / interval /
+  output in physical units, feasible-from-there vs looks-infeasible, key-posture checks;
+* :mod:`~repro.motion.guesses` — initial guesses that satisfy the contacts (IK with
+  static balance at the Greville abscissae);
 * :mod:`~repro.motion.pipeline` — build -> solve -> trajectory file
   (:mod:`repro.trajectory`) -> verification (:mod:`repro.verification`).
 
