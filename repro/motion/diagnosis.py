@@ -278,6 +278,22 @@ class ElasticTranscription:
         H[:self.nx_tr, :self.nx_tr] = self.tr.constraint_hessian(self.split(x)[0], lt)
         return H
 
+    def lagrangian_hessian(self, x: np.ndarray, lam_f: float, lam: np.ndarray) -> np.ndarray:
+        """The exact Hessian of the elastic Lagrangian (``solver.hessian = "exact"``): the
+        transcription's with the cost weighted by w_c / c_ref and the multipliers of a
+        row and its copy summed (the slacks enter linearly: no curvature)."""
+        lam = np.asarray(lam, dtype=float).ravel()
+        lt = lam[:self.tr.ng].copy()
+        lt[self.dup] += lam[self.tr.ng:]
+        H = np.zeros((self.nx, self.nx))
+        H[:self.nx_tr, :self.nx_tr] = self.tr.lagrangian_hessian(
+            self.split(x)[0], lam_f * self.cost_weight / self.cost_ref, lt)
+        return H
+
+    def check_exact_hessian(self) -> None:
+        """As the transcription's (the slacks add no curvature)."""
+        self.tr.check_exact_hessian()
+
     # ------------------------------------------------------------------ reporting
     def violations(self, g: np.ndarray) -> dict[str, float]:
         v = np.maximum(np.asarray(g) - self.ubg, self.lbg - np.asarray(g))
