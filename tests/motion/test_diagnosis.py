@@ -73,6 +73,36 @@ def test_elastic_start_is_feasible_and_jacobian_matches_finite_differences(flexi
         assert math.isclose(v["grad"][c], gfd, rel_tol=1e-4, abs_tol=1e-7)
 
 
+def test_elastic_exact_hessian_matches_finite_differences(flexing_problem):
+    """The elastic Lagrangian's exact Hessian against central differences of its
+    gradient λ_f ∇f + Jᵀλ (the slacks' rows and columns carry no curvature)."""
+    tr = Transcription(flexing_problem, check=False)
+    if not hasattr(tr, "lagrangian_hessian"):
+        pytest.skip("the transcription has no exact Hessian")
+    el = diagnosis.ElasticTranscription(tr, cost_ref=1.0)
+    z = el.start(tr.x_of(flexing_problem.x0))
+    rng = np.random.default_rng(1)
+    lam = rng.normal(0.0, 1.0, el.ng)
+    lam_f = 0.7
+
+    def grad_l(zz):
+        v = el.evaluate(zz, True)
+        J = np.zeros((el.ng, el.nx))
+        for c in range(el.nx):
+            J[el.indices[el.indptr[c]:el.indptr[c + 1]], c] = \
+                v["jac"][el.indptr[c]:el.indptr[c + 1]]
+        return lam_f * v["grad"] + J.T @ lam
+
+    H = el.lagrangian_hessian(z, lam_f, lam)
+    h = 1e-5
+    for c in np.concatenate([rng.choice(el.nx_tr, 4, replace=False), [el.nx_tr]]):
+        e = np.zeros(el.nx)
+        e[c] = h
+        fd = (grad_l(z + e) - grad_l(z - e)) / (2 * h)
+        assert np.allclose(H[:, c], fd, rtol=1e-3, atol=1e-5 * max(1.0, np.abs(fd).max())), c
+    assert np.all(H[el.nx_tr:, :] == 0.0)
+
+
 def _scipy_balance(points, normals, com, mass, mu):
     """Independent planar static balance LP: is there (f_x, f_z) per point with
     f_n > 0 strictly inside |f_t| < μ f_n summing to the weight and its moment?
