@@ -204,10 +204,10 @@ def figure(df: pd.DataFrame, path) -> None:
         ax.set_yticks([])
         ax.set_title(c, fontsize=9, loc="left")
     handles = [plt.Rectangle((0, 0), 1, 1, color=v) for v in colours.values()]
-    fig.legend(handles, list(colours), loc="upper right", ncol=4, fontsize=8)
+    fig.legend(handles, list(colours), loc="lower center", ncol=4, fontsize=8)
     fig.suptitle("Robustness: perturbed scenarios solved (paper's method + recovery) and "
                  "verified; failures labelled with the diagnosed family", fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    fig.tight_layout(rect=(0, 0.05, 1, 0.95))
     savefig(fig, path)
 
 
@@ -220,7 +220,7 @@ def summarise(df: pd.DataFrame) -> dict[str, Any]:
     return {"variants": int(len(d)), "feasible": n, "passed_feasible": k,
             "success_rate_feasible": (k / n) if n else math.nan,
             "passed_all": int(d["passed"].astype(bool).sum()),
-            "recovered": int((d["recovered_by"].astype(str) != "").sum()),
+            "recovered": int((d["recovered_by"].fillna("").astype(str) != "").sum()),
             "passed_by_variant": {f"{r['case']}/{r['factor']}={r['value']:g}":
                                   bool(r["passed"]) for r in d.to_dict("records")},
             "failures_diagnosed": bool(all(str(r.get("diagnosis", "")) not in
