@@ -17,9 +17,10 @@ from repro.errors import NotFoundError
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCE = checks.load_reference(ROOT / checks.REFERENCE)
 
-#: the motion probe is a 30 s IPOPT solve + certificate; its checks are exercised on the
-#: motion's own quick run by `make check`, here on their comparison logic only
-HEAVY = {"probe-motion-2d", "probe-flexing"}
+#: the motion probe is a 30 s IPOPT solve + certificate, the robustness quick grid three
+#: solves with recovery; their checks are exercised on their own quick runs by
+#: `make check`, here on their comparison logic only
+HEAVY = {"probe-motion-2d", "probe-flexing", "robustness"}
 FAST = [c for c in checks.CHECKS if c.experiment not in HEAVY and checks.available(c) is None]
 
 
