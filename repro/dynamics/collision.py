@@ -221,34 +221,14 @@ class _NumericKinematics:
         J = np.einsum("pa,pav->pv", u, Jc[self.ia] - Jc[self.ib])
         return dist, J
 
-
     def evaluate_batch(self, Q: np.ndarray, jacobian: bool
                        ) -> tuple[np.ndarray, np.ndarray | None]:
         """Distances (M, n_pairs) and Jacobians (M, n_pairs, nv) at M configurations.
 
-        Pinocchio runs per configuration, the distance algebra is vectorised.
+        Pinocchio runs per configuration (:func:`sphere_centres_batch`), the distance
+        algebra is vectorised.
         """
-        m, d = self.m, self.d
-        M = Q.shape[0]
-        jids = np.unique(self.jid)
-        col = {int(j): a for a, j in enumerate(jids)}
-        sj = np.array([col[int(j)] for j in self.jid])
-        Rj = np.empty((M, jids.size, 3, 3))
-        pj = np.empty((M, jids.size, 3))
-        J6 = np.empty((M, jids.size, 6, m.nv)) if jacobian else None
-        for s in range(M):
-            if jacobian:
-                pin.computeJointJacobians(m, d, Q[s])
-            else:
-                pin.forwardKinematics(m, d, Q[s])
-            for j, a in col.items():
-                Mi = d.oMi[j]
-                Rj[s, a] = Mi.rotation
-                pj[s, a] = Mi.translation
-                if jacobian:
-                    J6[s, a] = pin.getJointJacobian(m, d, j, _LWA)
-        r = np.einsum("msab,sb->msa", Rj[:, sj], self.local)  # (M, n_spheres, 3)
-        C = r + pj[:, sj]
+        C, Jc = sphere_centres_batch(self.m, self.d, self.jid, self.local, Q, jacobian)
         diff = C[:, self.ia] - C[:, self.ib]
         nrm = np.linalg.norm(diff, axis=-1)
         dist = nrm - self.rsum
@@ -256,12 +236,51 @@ class _NumericKinematics:
             return dist, None
         if np.any(nrm < 1e-12):
             raise InputError("q: two sphere centres coincide; the distance is not smooth there")
-        Jl, Ja = J6[:, sj, :3], J6[:, sj, 3:]
-        # v_point = v_origin + ω × r = J_lin - [r]x J_ang  (r × ω = -ω × r)
-        Jc = Jl + np.cross(Ja, r[..., None], axis=2)
         u = diff / nrm[..., None]
         Jd = np.einsum("mpa,mpav->mpv", u, Jc[:, self.ia] - Jc[:, self.ib])
         return dist, Jd
+
+
+def sphere_centres_batch(m: pin.Model, d: pin.Data, jid: np.ndarray, local: np.ndarray,
+                         Q: np.ndarray, jacobian: bool
+                         ) -> tuple[np.ndarray, np.ndarray | None]:
+    """World points and their Jacobians at M configurations (Pinocchio, batched algebra).
+
+    Args:
+        m, d: an expanded model (:func:`repro.dynamics.expanded_model`) and its data.
+        jid: (n,) joint index of each point in ``m``; local: (n, 3) the points in their
+            joint frames [m].
+        Q: (M, nq) configurations [m, rad].
+        jacobian: also the Jacobians.
+
+    Returns:
+        (C (M, n, 3) [m], Jc (M, n, 3, nv) ∂C/∂q or None).
+    """
+    M = Q.shape[0]
+    jids = np.unique(jid)
+    col = {int(j): a for a, j in enumerate(jids)}
+    sj = np.array([col[int(j)] for j in jid])
+    Rj = np.empty((M, jids.size, 3, 3))
+    pj = np.empty((M, jids.size, 3))
+    J6 = np.empty((M, jids.size, 6, m.nv)) if jacobian else None
+    for s in range(M):
+        if jacobian:
+            pin.computeJointJacobians(m, d, Q[s])
+        else:
+            pin.forwardKinematics(m, d, Q[s])
+        for j, a in col.items():
+            Mi = d.oMi[j]
+            Rj[s, a] = Mi.rotation
+            pj[s, a] = Mi.translation
+            if jacobian:
+                J6[s, a] = pin.getJointJacobian(m, d, j, _LWA)
+    r = np.einsum("msab,sb->msa", Rj[:, sj], local)  # (M, n, 3)
+    C = r + pj[:, sj]
+    if not jacobian:
+        return C, None
+    Jl, Ja = J6[:, sj, :3], J6[:, sj, 3:]
+    # v_point = v_origin + ω × r = J_lin - [r]x J_ang  (r × ω = -ω × r)
+    return C, Jl + np.cross(Ja, r[..., None], axis=2)
 
 
 def distance_jacobian(model, q, pairs: Sequence[SpherePair]) -> tuple[np.ndarray, np.ndarray]:
@@ -402,4 +421,4 @@ def minimum_distance(robot, q, pairs: Sequence[SpherePair] | None = None
 
 
 __all__ = ["PATHS", "DistancePolynomials", "SpherePair", "distance_jacobian", "distances",
-           "minimum_distance", "sphere_pairs"]
+           "minimum_distance", "sphere_centres_batch", "sphere_pairs"]

@@ -87,7 +87,8 @@ class SampledKinematics(ConfigurationPolynomials):
     The layout is that of :meth:`ConfigurationPolynomials.jacobian_blocks` with one
     coefficient per sample.
 
-    Build with :meth:`pose` (contact pose residuals) or :meth:`distances` (sphere pairs).
+    Build with :meth:`pose` (contact pose residuals), :meth:`distances` (sphere pairs) or
+    :meth:`environment` (robot spheres against obstacles).
     """
 
     def _resample(self, spline, times) -> None:
@@ -134,6 +135,14 @@ class SampledKinematics(ConfigurationPolynomials):
         dp.first_ctrl, dp.n_intervals = obj.first_ctrl, obj.n_intervals
         dp.shape = obj.shape
         return dp
+
+    @classmethod
+    def environment(cls, robot, spline, edges, times, obstacles):
+        """Sampled robot–environment rows (:class:`repro.dynamics.environment.
+        EnvironmentPolynomials` with ``polynomial = "samples"``) of ``obstacles``."""
+        from repro.dynamics.environment import EnvironmentPolynomials
+
+        return EnvironmentPolynomials(robot, spline, edges, 0, obstacles, "samples", times)
 
 
 __all__ = ["SampledDynamics", "SampledKinematics"]

@@ -24,8 +24,21 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         frame = "sole"; posture = "<key>"          # points where the posture puts them
         # or: points = [[x, z], ...] explicit world points [m] (2D) / [[x, y, z], ...] (3D)
         normal = [0.0, 1.0]              # surface normal (x, z) (2D) or (x, y, z) (3D)
+        # or: surface = "table.top"      # a face of an [[environment]] obstacle: the
+        #                                # normal from the geometry (explicit points must
+        #                                # lie on the face; a posture's targets within 1 mm)
         beta = 3.0                       # optional: this contact's β in Eq. 9
     [[phases]]     start = 0.0; end = 1.0; contacts = ["feet"]
+    [[environment]]                      # obstacles of the world (repro.dynamics.obstacles)
+        name = "table"; kind = "box"     # kind: plane | sphere | box
+        center = [0.52, 0.0, 0.30]       # box, sphere ([x, z] for a planar robot) [m]
+        size = [0.60, 1.20, 0.60]        # box edge lengths ([length, height] planar) [m]
+        rpy = [0.0, 0.0, 0.0]            # box orientation [rad] (planar: pitch = θ)
+        # radius = 0.1 (sphere); point = [...], normal = [...] (plane)
+        margin = 0.01                    # [m]: distance rows d >= margin
+        frames = ["rhp_link", ...]       # collision-sphere frames kept away; default: all
+        # but the frames carried by the joints of the contacts touching the obstacle
+        # (surface naming it, or every target point within 1 mm of its surface)
     [constraints]  method = "taylor"; order = 4; intervals_per_span = 2; ...
         # forces = "closed_form" (Eq. 9, one constant map per phase) or "qp_forces"
         # (force polynomials per interval as decision variables, repro.dynamics.forced;
@@ -40,6 +53,12 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # within exchange_activation (scaled row units: 0.1 = 10 % of a torque limit, 0.1 m g
         # of a force row) of a bound at the current iterate, re-solved until no row outside
         # the set is violated (like the collision rows' exchange); [] imposes them all
+        # environment = "exchange" | "all" | "none": the robot-environment distance rows
+        # (repro.dynamics.environment) with the exchange rounds of the self-collision rows
+        # (collision_activation, collision_rounds), all rows from the start, or none (the
+        # obstacles are still written into the trajectory file and verified);
+        # environment_switch [m]: an imposed box row changes its separating face only
+        # when another face proves that much more clearance
         # contact = "bernstein" (drift bounds on the coefficients) | "edges" (equalities
         # at the interval edges) | "eq6" (the paper's Eq. 6 literally: over-determined,
         # refused at build with the numbers) | "none"
@@ -75,7 +94,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from repro.errors import ScenarioError
+import numpy as np
+
+from repro.dynamics import obstacles as _obstacles
+from repro.errors import InputError, NotFoundError, ScenarioError
 
 #: Constraint evaluators for the torque (and force / drift) families.
 METHODS = ("taylor", "grid", "chebyshev", "taylor_model")
@@ -87,6 +109,13 @@ COSTS = ("torque", "acceleration")
 HESSIANS = ("exact", "limited-memory", "gauss-newton")
 #: Self-collision rows (:mod:`repro.motion.families`, exchange: :mod:`repro.motion.solve`).
 COLLISION_MODES = ("none", "all", "exchange")
+#: Robot-environment rows (:mod:`repro.dynamics.environment`), the same modes.
+ENVIRONMENT_MODES = COLLISION_MODES
+#: Fields of an ``[[environment]]`` entry per kind (besides name, kind, margin, frames).
+OBSTACLE_FIELDS = {"plane": ("point", "normal"), "sphere": ("center", "radius"),
+                   "box": ("center", "size", "rpy", "pitch")}
+#: Distance [m] within which a posture's contact targets count as on a surface.
+SURFACE_TOLERANCE = 1e-3
 #: Row families the exchange method may manage besides the collision rows
 #: (``constraints.exchange``; :mod:`repro.motion.solve`).
 EXCHANGE_FAMILIES = ("torque", "force")
@@ -108,6 +137,7 @@ DEFAULTS: dict[str, Any] = {
         "margin_rounds": 5, "margin_inflate": 1.25, "certify_order": 6,
         "certify_max_depth": 6, "collision": "exchange", "collision_activation": 0.05,
         "collision_margin": 0.0, "collision_rounds": 4, "drift_continuation": [],
+        "environment": "exchange", "environment_switch": 0.02,
         "exchange": [], "exchange_activation": 0.1,
         "derivative_path": "auto",
     },
@@ -149,6 +179,8 @@ class ContactSpec:
             keeps its force closer to the normal.
         ramp: [s] length of the β ramp at this contact's switches
             (:mod:`repro.motion.weights`; 0: constant β, the paper's).
+        surface: ``obstacle.face`` label of the environment face it lies on (or None);
+            the normal is then that face's outward normal.
     """
 
     key: str
@@ -159,6 +191,7 @@ class ContactSpec:
     beta: float | None = None
     alpha: float | None = None
     ramp: float = 0.0
+    surface: str | None = None
 
 
 @dataclass(frozen=True)
@@ -178,7 +211,10 @@ class Scenario:
     ``spline, physics, boundary, constraints, cost, solver, verify`` (dicts) and
     ``source`` the file path (or None).  ``robot`` is always a registered model name;
     when the file gives a ``[robot]`` table, ``robot_table`` holds it (paths resolved)
-    and the model is registered under that name by :func:`from_dict`.
+    and the model is registered under that name by :func:`from_dict`.  ``environment``:
+    the obstacles (:mod:`repro.dynamics.obstacles`, world frame; ``frames`` None where
+    the default rule applies, resolved by :func:`repro.motion.problem.build`) and
+    ``environment_tables`` the validated ``[[environment]]`` tables they came from.
     """
 
     name: str
@@ -192,6 +228,8 @@ class Scenario:
     source: str | None = None
     quick: bool = False
     robot_table: dict[str, Any] | None = None
+    environment: tuple = ()
+    environment_tables: tuple = ()
 
     @property
     def spline(self) -> dict[str, Any]:
@@ -255,10 +293,14 @@ class Scenario:
                 e["alpha"] = c.alpha
             if c.ramp:
                 e["ramp"] = c.ramp
+            if c.surface is not None:
+                e["surface"] = c.surface
             cs[k] = e
         d["contacts"] = cs
         d["phases"] = [{"start": p.start, "end": p.end, "contacts": list(p.contacts)}
                        for p in self.phases]
+        if self.environment_tables:
+            d["environment"] = copy.deepcopy(list(self.environment_tables))
         for t, v in self.settings.items():
             d[t] = copy.deepcopy(v)
         return d
@@ -362,6 +404,9 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     c["collision_margin"] = _num(c["collision_margin"], "constraints.collision_margin",
                                  nonneg=True)
     c["collision_rounds"] = _int(c["collision_rounds"], "constraints.collision_rounds", 1)
+    c["environment"] = _choice(c["environment"], "constraints.environment", ENVIRONMENT_MODES)
+    c["environment_switch"] = _num(c["environment_switch"], "constraints.environment_switch",
+                                   nonneg=True)
     ex = c["exchange"]
     if not isinstance(ex, list | tuple) or any(e not in EXCHANGE_FAMILIES for e in ex):
         raise ScenarioError(f"constraints.exchange: expected a list of row families among "
@@ -440,7 +485,7 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
             else:
                 raw[k] = v
     known = {"name", "description", "robot", "duration", "postures", "contacts", "phases",
-             *[k for k, v in DEFAULTS.items() if isinstance(v, dict)]}
+             "environment", *[k for k, v in DEFAULTS.items() if isinstance(v, dict)]}
     unknown = set(raw) - known
     if unknown:
         raise ScenarioError(f"{sorted(unknown)[0]}: unknown top-level field "
@@ -469,17 +514,22 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
             raise ScenarioError(f"boundary.{side}: unknown key posture {b[side]!r}; "
                                 f"defined: {', '.join(post) or '(none)'}")
 
-    # contacts
+    # environment
     dim = 2 if rm.base == "planar" else 3
+    env_tables, env = _environment(raw.get("environment", []), rm)
+    surfaces = _obstacles.Surfaces.of(env, planar=dim == 2)
+
+    # contacts
     cons: dict[str, ContactSpec] = {}
     for k, c in _table(raw, "contacts").items():
         where = f"contacts.{k}"
         if not isinstance(c, dict):
             raise ScenarioError(f"{where}: expected a table")
-        bad = set(c) - {"frame", "posture", "points", "normal", "beta", "alpha", "ramp"}
+        bad = set(c) - {"frame", "posture", "points", "normal", "beta", "alpha", "ramp",
+                        "surface"}
         if bad:
             raise ScenarioError(f"{where}.{sorted(bad)[0]}: unknown field "
-                                f"(frame, posture, points, normal, beta, alpha, ramp)")
+                                f"(frame, posture, points, normal, surface, beta, alpha, ramp)")
         ramp_c = _num(c.get("ramp", 0.0), f"{where}.ramp", nonneg=True)
         alpha_c = c.get("alpha")
         if alpha_c is not None:
@@ -507,13 +557,18 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
             pts = tuple(tuple(_num(x, f"{where}.points") for x in pt) for pt in pts)
             if any(len(pt) != dim for pt in pts):
                 raise ScenarioError(f"{where}.points: each point needs {dim} coordinates")
-        nrm = c.get("normal")
-        if not isinstance(nrm, list) or len(nrm) != dim:
-            raise ScenarioError(f"{where}.normal: expected a list of {dim} numbers")
-        nrm_t = tuple(_num(x, f"{where}.normal") for x in nrm)
-        if sum(x * x for x in nrm_t) == 0:
-            raise ScenarioError(f"{where}.normal: must be non-zero")
-        cons[k] = ContactSpec(k, fr, pk, pts, nrm_t, beta_c, alpha_c, ramp_c)
+        surf = c.get("surface")
+        if surf is not None:
+            nrm_t = _surface_normal(surfaces, surf, c.get("normal"), pts, where, dim)
+        else:
+            nrm = c.get("normal")
+            if not isinstance(nrm, list) or len(nrm) != dim:
+                raise ScenarioError(f"{where}.normal: expected a list of {dim} numbers (or "
+                                    f"a surface = \"obstacle.face\")")
+            nrm_t = tuple(_num(x, f"{where}.normal") for x in nrm)
+            if sum(x * x for x in nrm_t) == 0:
+                raise ScenarioError(f"{where}.normal: must be non-zero")
+        cons[k] = ContactSpec(k, fr, pk, pts, nrm_t, beta_c, alpha_c, ramp_c, surf)
 
     # phases
     phases_raw = raw.get("phases")
@@ -566,7 +621,135 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
         else:
             settings["physics"]["mu"] = float(rm.mu)
     return Scenario(name, desc, robot, duration, post, cons, phases, settings, source, quick,
-                    robot_table)
+                    robot_table, env, env_tables)
+
+
+def _environment(tables: Any, rm) -> tuple[tuple, tuple]:
+    """Validate the ``[[environment]]`` tables: (normalised tables, obstacles).
+
+    Raises:
+        ScenarioError: naming the entry and the field (unknown kind or field, missing or
+            malformed geometry, duplicate name, a frame without collision spheres).
+    """
+    if not isinstance(tables, list):
+        raise ScenarioError("environment: expected an array of tables [[environment]]")
+    planar = rm.base == "planar"
+    dim = 2 if planar else 3
+    spheres = getattr(rm, "collision_spheres", None) or {}
+    names: set[str] = set()
+    out_t, out_o = [], []
+    for i, t in enumerate(tables):
+        where = f"environment[{i}]"
+        if not isinstance(t, dict):
+            raise ScenarioError(f"{where}: expected a table")
+        name = t.get("name")
+        if not isinstance(name, str) or not name or "." in name or "~" in name:
+            raise ScenarioError(f"{where}.name: expected a non-empty name without '.' or '~', "
+                                f"got {name!r}")
+        if name in names:
+            raise ScenarioError(f"{where}.name: duplicate obstacle name {name!r}")
+        names.add(name)
+        where = f"environment.{name}"
+        kind = t.get("kind")
+        if kind not in OBSTACLE_FIELDS:
+            raise ScenarioError(f"{where}.kind: must be one of {', '.join(OBSTACLE_FIELDS)}; "
+                                f"got {kind!r}")
+        allowed = {"name", "kind", "margin", "frames", *OBSTACLE_FIELDS[kind]}
+        if kind == "box":
+            allowed.discard("pitch" if not planar else "rpy")
+        bad = set(t) - allowed
+        if bad:
+            raise ScenarioError(f"{where}.{sorted(bad)[0]}: unknown field of a {kind} "
+                                f"(known: {', '.join(sorted(allowed))})")
+        margin = _num(t.get("margin", 0.0), f"{where}.margin", nonneg=True)
+        frames = t.get("frames")
+        if frames is not None:
+            if not isinstance(frames, list) or not frames or \
+                    not all(isinstance(f, str) for f in frames):
+                raise ScenarioError(f"{where}.frames: expected a non-empty list of "
+                                    f"collision-sphere frames")
+            for f in frames:
+                if f not in spheres:
+                    raise ScenarioError(f"{where}.frames: {f!r} has no collision spheres on "
+                                        f"{rm.name}; available: {', '.join(spheres) or '(none)'}")
+            frames = tuple(dict.fromkeys(frames))
+
+        def vec(key, n=dim, positive=False, t=t, where=where, kind=kind):
+            return _vector(t, key, where, kind, n, positive)
+
+        geo: dict[str, Any] = {}
+        if kind == "plane":
+            geo = {"point": vec("point"), "normal": vec("normal")}
+            if not any(geo["normal"]):
+                raise ScenarioError(f"{where}.normal: must be non-zero")
+        elif kind == "sphere":
+            geo = {"center": vec("center"),
+                   "radius": _num(t.get("radius"), f"{where}.radius", positive=True)}
+        else:
+            geo = {"center": vec("center"), "size": vec("size", positive=True)}
+            if planar:
+                geo["pitch"] = _num(t.get("pitch", 0.0), f"{where}.pitch")
+            else:
+                geo["rpy"] = vec("rpy") if "rpy" in t else [0.0, 0.0, 0.0]
+        try:
+            if planar:
+                ob = _obstacles.from_planar(kind, name, margin, frames, **geo)
+            elif kind == "box":
+                R = _obstacles.rotation_rpy(geo["rpy"])
+                ob = _obstacles.Box(name, margin, frames, tuple(geo["center"]),
+                                    tuple(geo["size"]), tuple(map(tuple, R)))
+            elif kind == "sphere":
+                ob = _obstacles.Sphere(name, margin, frames, tuple(geo["center"]),
+                                       geo["radius"])
+            else:
+                ob = _obstacles.Plane(name, margin, frames, tuple(geo["point"]),
+                                      tuple(geo["normal"]))
+        except InputError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+        tab = {"name": name, "kind": kind, **geo, "margin": margin}
+        if frames is not None:
+            tab["frames"] = list(frames)
+        out_t.append(tab)
+        out_o.append(ob)
+    return tuple(out_t), tuple(out_o)
+
+
+def _vector(t: dict, key: str, where: str, kind: str, n: int, positive: bool) -> list[float]:
+    v = t.get(key)
+    if v is None:
+        raise ScenarioError(f"{where}.{key}: required for a {kind}")
+    if not isinstance(v, list) or len(v) != n:
+        raise ScenarioError(f"{where}.{key}: expected a list of {n} numbers")
+    return [_num(x, f"{where}.{key}", positive=positive) for x in v]
+
+
+def _surface_normal(surfaces, label: Any, normal: Any, pts, where: str, dim: int
+                    ) -> tuple[float, ...]:
+    """The outward normal of the environment face a contact names (in the scenario's
+    coordinates: (x, z) for a planar robot); explicit points must lie on the face.
+
+    Raises:
+        ScenarioError: an unknown surface (listing them), a normal given too, a point off
+            the face (with its distance).
+    """
+    if not isinstance(label, str):
+        raise ScenarioError(f"{where}.surface: expected \"obstacle.face\", got {label!r}")
+    if normal is not None:
+        raise ScenarioError(f"{where}: give either normal or surface (the surface's normal "
+                            "comes from the geometry)")
+    try:
+        face = surfaces.get(label)
+    except NotFoundError as exc:
+        raise ScenarioError(f"{where}.surface: {exc}") from None
+    if pts is not None:
+        P3 = np.array([[p[0], 0.0, p[1]] if dim == 2 else list(p) for p in pts])
+        off = face.outside(P3)
+        if off.max() > 1e-6:
+            j = int(np.argmax(off))
+            raise ScenarioError(f"{where}.points[{j}]: {off[j]:.3g} m off the surface "
+                                f"{label} (explicit points must lie on the face)")
+    n = face.normal
+    return (n[0], n[2]) if dim == 2 else tuple(n)
 
 
 def _robot(v: Any, source: str | None) -> tuple[str, dict[str, Any] | None]:
