@@ -247,9 +247,10 @@ def sphere_centres_batch(m: pin.Model, d: pin.Data, jid: np.ndarray, local: np.n
     """World points and their Jacobians at M configurations (Pinocchio, batched algebra).
 
     Args:
-        m, d: an expanded model (:func:`repro.dynamics.expanded_model`) and its data.
-        jid: (n,) joint index of each point in ``m``; local: (n, 3) the points in their
-            joint frames [m].
+        m: an expanded model (:func:`repro.dynamics.expanded_model`).
+        d: its data.
+        jid: (n,) joint index of each point in ``m``.
+        local: (n, 3) the points in their joint frames [m].
         Q: (M, nq) configurations [m, rad].
         jacobian: also the Jacobians.
 

@@ -1,4 +1,6 @@
-"""Robot–environment distance rows: per-interval polynomials of the signed distances of
+"""Robot–environment distance rows.
+
+Per-interval polynomials of the signed distances of
 a robot's collision spheres to the obstacles of the world (:mod:`repro.dynamics.obstacles`).
 
 Rows.  One row per (obstacle, collision sphere of a frame the obstacle keeps away):
@@ -84,7 +86,9 @@ def sphere_joint(robot, frame: str) -> int:
 
 
 def default_frames(robot, touching: Iterable[str] = ()) -> tuple[str, ...]:
-    """The collision-sphere frames an obstacle keeps away by default: every frame of
+    """Default frames of an obstacle.
+
+    The collision-sphere frames an obstacle keeps away by default: every frame of
     ``robot.collision_spheres`` except those carried by the joint of a contact touching it.
 
     Args:
@@ -118,8 +122,11 @@ def environment_rows(robot, obstacles: Sequence[obs.Obstacle]) -> list[Environme
 
 
 class _Layout:
-    """Candidates of the rows: row r has candidates ``offset[r] .. offset[r] + count[r]``
-    among the inner outputs."""
+    """Candidates of the rows.
+
+    Candidates of the rows: row r has candidates ``offset[r] .. offset[r] + count[r]``
+    among the inner outputs.
+    """
 
     def __init__(self, robot, obstacles: Sequence[obs.Obstacle], rows: list[EnvironmentRow],
                  planar: bool):
@@ -146,9 +153,12 @@ class _Layout:
             self.labels += [r.label + (f"/{n}" if n else "") for n in names]
 
     def description(self) -> dict[str, Any]:
-        """JSON-able: what determines :meth:`function` besides the model and the generic
+        """JSON-able description of the row functions.
+
+        JSON-able: what determines :meth:`function` besides the model and the generic
         kinematics (the graphs' cache key): the obstacles, the rows, and the source of the
-        row functions (:func:`repro.dynamics.codegen.source_fingerprint`)."""
+        row functions (:func:`repro.dynamics.codegen.source_fingerprint`).
+        """
         from repro.dynamics.codegen import source_fingerprint
 
         src = source_fingerprint([obs.face_rows, obs.Box.faces, obs.Plane.faces,
@@ -159,7 +169,7 @@ class _Layout:
                 "rows": [[r.obstacle, r.frame, list(r.center), r.radius] for r in self.rows]}
 
     def function(self, robot):
-        """q (jet or floats, (..., nq)) -> every candidate of every row (..., n_out) [m]."""
+        """Q (jet or floats, (..., nq)) -> every candidate of every row (..., n_out) [m]."""
         from repro.scalars import taylor
 
         pts, rows, by_name, sphere, planar = (self.points, self.rows, self.by_name,
@@ -196,7 +206,7 @@ class _NumericRows:
                 el = self.c.elems[i]
                 self.support_points[s, el.iv:el.iv + el.nv] = True
         # per output: sphere index, kind (0 linear: normal·c − offset, 1 sphere obstacle)
-        sph, lin, off, ctr, rad, kind = [], [], [], [], [], []
+        sph, lin, off, ctr, kind = [], [], [], [], []
         for r, s in zip(layout.rows, layout.sphere, strict=True):
             ob = layout.by_name[r.obstacle]
             if isinstance(ob, obs.Sphere):
@@ -362,8 +372,11 @@ class EnvironmentPolynomials:
         return self._sr, self._sq
 
     def jacobian_blocks(self, P) -> tuple[np.ndarray, np.ndarray]:
-        """Coefficients (S, k, n_rows) and blocks (S, k, n_entries, degree + 1) of the
-        imposed candidates (entry e = d C[s, k, r_e] / d P[first_ctrl[s] + c, j_e])."""
+        """Values and Jacobian blocks of the imposed candidates.
+
+        Coefficients (S, k, n_rows) and blocks (S, k, n_entries, degree + 1) of the
+        imposed candidates (entry e = d C[s, k, r_e] / d P[first_ctrl[s] + c, j_e]).
+        """
         C, B = self.inner.jacobian_blocks(P)
         sel = self.selected
         Cr = np.take_along_axis(C, sel[:, None, :], axis=2)
@@ -372,8 +385,11 @@ class EnvironmentPolynomials:
         return Cr, Br
 
     def curvature(self, P, mu) -> np.ndarray:
-        """∇²_{P_w} Σ μ[s, k, r] C[s, k, r] per slot ((S, (d+1) nq, (d+1) nq)) of the
-        imposed candidates: the weights go to the chosen inner outputs."""
+        """Curvature of the imposed candidates.
+
+        ∇²_{P_w} Σ μ[s, k, r] C[s, k, r] per slot ((S, (d+1) nq, (d+1) nq)) of the
+        imposed candidates: the weights go to the chosen inner outputs.
+        """
         from repro.dynamics.kinematic_taylor import KinematicTaylorPolynomials
 
         mu = np.asarray(mu, dtype=float)
@@ -403,17 +419,23 @@ class EnvironmentPolynomials:
         return self._fn(q)
 
     def imposed(self, q, slots) -> Any:
-        """The imposed rows (m, n_rows) [m] at configurations q (m, nq) (floats or a jet),
+        """The imposed rows on generic scalars.
+
+        The imposed rows (m, n_rows) [m] at configurations q (m, nq) (floats or a jet),
         element i on slot ``slots[i]`` (its chosen faces): generic scalars, for margins
-        and certificates of the rows themselves."""
+        and certificates of the rows themselves.
+        """
         sel = self.selected[np.asarray(slots, dtype=int)]  # (m, n_rows)
         Y = self._fn(q)
         return Y[np.arange(sel.shape[0])[:, None], sel]
 
     def exact(self, Q: np.ndarray) -> np.ndarray:
-        """(M, n_rows) exact signed distances d − nothing else (box: the Euclidean
+        """Exact signed distances (floats).
+
+        (M, n_rows) exact signed distances d − nothing else (box: the Euclidean
         distance, :func:`repro.dynamics.obstacles.signed_distance`) at configurations Q
-        (M, nq) [m] (for checks and reports; floats only)."""
+        (M, nq) [m] (for checks and reports; floats only).
+        """
         from repro.dynamics.collision import sphere_centres_batch
 
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
@@ -427,10 +449,13 @@ class EnvironmentPolynomials:
 
 
 def candidate_minima(env: EnvironmentPolynomials, P, T: np.ndarray) -> np.ndarray:
-    """(S, n_rows, max candidates) smallest row coefficient of every candidate of every
+    """Smallest coefficient of every candidate.
+
+    (S, n_rows, max candidates) smallest row coefficient of every candidate of every
     row on every slot at control points P [m] (T: the slots' coefficient-to-row maps
     (S, k, m), the Bernstein conversion or the identity); -inf where a row has fewer
-    candidates."""
+    candidates.
+    """
     C = env.all_values(P)
     mins = np.einsum("ikm,ikr->imr", T, C).min(axis=1)  # (S, n_out)
     out = np.full((mins.shape[0], env.n_rows, int(env.count.max())), -np.inf)

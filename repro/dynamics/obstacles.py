@@ -1,4 +1,6 @@
-"""Obstacles of the world — planes, spheres and boxes — and the signed distances of a
+"""Obstacles of the world and the signed distances of robot spheres to them.
+
+Obstacles of the world — planes, spheres and boxes — and the signed distances of a
 robot's collision spheres to them.
 
 Geometry (world frame, [m]):
@@ -73,9 +75,12 @@ def _vec3(v: Any, what: str) -> tuple[float, float, float]:
 
 @dataclass(frozen=True)
 class Face:
-    """A flat face: outward unit normal ``normal`` (3,), offset n·x = ``offset`` [m] on it,
+    """A flat face of an obstacle.
+
+    A flat face: outward unit normal ``normal`` (3,), offset n·x = ``offset`` [m] on it,
     centre (3,) [m], in-plane unit axes ``axes`` (2, 3) and half extents ``half`` (2,) [m]
-    along them (inf: unbounded, a plane)."""
+    along them (inf: unbounded, a plane).
+    """
 
     obstacle: str
     name: str
@@ -91,8 +96,11 @@ class Face:
         return f"{self.obstacle}.{self.name}" if self.name else self.obstacle
 
     def outside(self, points: np.ndarray) -> np.ndarray:
-        """Distance [m] of each point (k, 3) from the face: off its plane, or beyond its
-        edges within the plane (0 on the face)."""
+        """Distance of points from the face [m].
+
+        Distance [m] of each point (k, 3) from the face: off its plane, or beyond its
+        edges within the plane (0 on the face).
+        """
         p = np.atleast_2d(np.asarray(points, dtype=float))
         n = np.asarray(self.normal)
         off = np.abs(p @ n - self.offset)
@@ -103,9 +111,12 @@ class Face:
 
 @dataclass(frozen=True)
 class _Obstacle:
-    """Common fields: ``name``; ``margin`` [m] (rows d >= margin); ``frames``: the robot
+    """Common fields of the obstacles.
+
+    Common fields: ``name``; ``margin`` [m] (rows d >= margin); ``frames``: the robot
     collision-sphere frames kept away from it (None: the default rule of
-    :func:`repro.dynamics.environment.default_frames`)."""
+    :func:`repro.dynamics.environment.default_frames`).
+    """
 
     name: str
     margin: float = 0.0
@@ -157,6 +168,7 @@ class Plane(_Obstacle):
         object.__setattr__(self, "point", _vec3(self.point, f"{self.name}.point"))
 
     def faces(self, planar: bool = False) -> list[Face]:
+        """The face of the plane itself (unbounded)."""
         n = np.asarray(self.normal)
         u = np.cross(n, [0.0, 1.0, 0.0] if abs(n[1]) < 0.9 else [1.0, 0.0, 0.0])
         u /= np.linalg.norm(u)
@@ -165,6 +177,7 @@ class Plane(_Obstacle):
                      (tuple(u), tuple(v)), (math.inf, math.inf))]
 
     def to_dict(self) -> dict[str, Any]:
+        """The file dict (:func:`from_dict` reads it back)."""
         return {**self._common(), "point": list(self.point), "normal": list(self.normal)}
 
 
@@ -183,16 +196,21 @@ class Sphere(_Obstacle):
             raise InputError(f"{self.name}.radius: must be > 0, got {self.radius!r}")
 
     def faces(self, planar: bool = False) -> list[Face]:
+        """None: a sphere has no flat face."""
         return []
 
     def to_dict(self) -> dict[str, Any]:
+        """The file dict (:func:`from_dict` reads it back)."""
         return {**self._common(), "center": list(self.center), "radius": float(self.radius)}
 
 
 @dataclass(frozen=True)
 class Box(_Obstacle):
-    """A box of ``center`` (3,) [m], edge lengths ``size`` (3,) [m] along the columns of
-    ``rotation`` (3, 3, rows given)."""
+    """A box of given centre, edge lengths and rotation.
+
+    A box of ``center`` (3,) [m], edge lengths ``size`` (3,) [m] along the columns of
+    ``rotation`` (3, 3, rows given).
+    """
 
     center: tuple[float, float, float] = (0.0, 0.0, 0.0)
     size: tuple[float, float, float] = (1.0, 1.0, 1.0)
@@ -218,6 +236,7 @@ class Box(_Obstacle):
         return np.asarray(self.rotation, dtype=float)
 
     def faces(self, planar: bool = False) -> list[Face]:
+        """The six faces (four without ±y for a planar robot)."""
         R, c, s = self.R, np.asarray(self.center), np.asarray(self.size)
         out = []
         for a, ax in enumerate("xyz"):
@@ -234,6 +253,7 @@ class Box(_Obstacle):
         return out
 
     def to_dict(self) -> dict[str, Any]:
+        """The file dict (:func:`from_dict` reads it back)."""
         return {**self._common(), "center": list(self.center), "size": list(self.size),
                 "rotation": [list(r) for r in self.rotation]}
 
@@ -242,8 +262,11 @@ Obstacle = Plane | Sphere | Box
 
 
 def rotation_rpy(rpy: Sequence[float]) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll) of ``rpy = (roll, pitch, yaw)`` [rad] (the URDF
-    convention)."""
+    """Rotation matrix of roll, pitch, yaw.
+
+    R = Rz(yaw) Ry(pitch) Rx(roll) of ``rpy = (roll, pitch, yaw)`` [rad] (the URDF
+    convention).
+    """
     r, p, y = (float(x) for x in rpy)
     cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
                               math.cos(y), math.sin(y))
@@ -283,9 +306,12 @@ def from_dict(d: dict[str, Any]) -> Obstacle:
 def from_planar(kind: str, name: str, margin: float = 0.0, frames=None, *,
                 point=None, normal=None, center=None, radius=None, size=None,
                 pitch: float = 0.0) -> Obstacle:
-    """An obstacle of a planar robot from (x, z) coordinates [m] (module docstring):
+    """An obstacle of a planar robot.
+
+    An obstacle of a planar robot from (x, z) coordinates [m] (module docstring):
     ``point``, ``normal``, ``center`` (2,), ``size`` (2,) = (length along x, height along
-    z), ``pitch`` [rad] the rotation of a box about y."""
+    z), ``pitch`` [rad] the rotation of a box about y.
+    """
     def lift(v, what):
         a = np.asarray(v, dtype=float).ravel()
         if a.shape != (2,):
@@ -306,7 +332,9 @@ def from_planar(kind: str, name: str, margin: float = 0.0, frames=None, *,
 
 # --------------------------------------------------------------------------- distances
 def signed_distance(ob: Obstacle, C: Any, radius: Any) -> np.ndarray:
-    """Exact signed distance [m] of spheres (centres C (..., 3) [m], radii (...) [m]) to
+    """Exact signed distances of spheres to an obstacle [m].
+
+    Exact signed distance [m] of spheres (centres C (..., 3) [m], radii (...) [m]) to
     an obstacle, positive when clear; floats only (a box's is not smooth).
 
     Box: ‖max(|x_loc| − s/2, 0)‖ outside, max_a(|x_loc,a| − s_a/2) (minus the depth)
@@ -328,7 +356,9 @@ def signed_distance(ob: Obstacle, C: Any, radius: Any) -> np.ndarray:
 
 
 def face_rows(ob: Obstacle, C: Any, radius: Any, planar: bool = False) -> list[Any]:
-    """The smooth rows of a sphere against an obstacle, generic scalars (module
+    """The smooth rows of a sphere against an obstacle.
+
+    The smooth rows of a sphere against an obstacle, generic scalars (module
     docstring): plane ``[n·(c − p) − r]``, sphere ``[‖c − c_o‖ − r − r_o]``, box the face
     distances ``[n_f·c − o_f − r for f in faces(planar)]`` [m].
 
@@ -373,6 +403,7 @@ class Surfaces:
 
     @classmethod
     def of(cls, obstacles: Sequence[Obstacle], planar: bool = False) -> Surfaces:
+        """Every face of ``obstacles`` by label (boxes also under ``top``, ``bottom``)."""
         out = {}
         for ob in obstacles:
             for f in ob.faces(planar):

@@ -138,8 +138,11 @@ class SampledKinematics(ConfigurationPolynomials):
 
     @classmethod
     def environment(cls, robot, spline, edges, times, obstacles):
-        """Sampled robot–environment rows (:class:`repro.dynamics.environment.
-        EnvironmentPolynomials` with ``polynomial = "samples"``) of ``obstacles``."""
+        """Sampled robot–environment rows.
+
+        Sampled robot–environment rows (:class:`repro.dynamics.environment.
+        EnvironmentPolynomials` with ``polynomial = "samples"``) of ``obstacles``.
+        """
         from repro.dynamics.environment import EnvironmentPolynomials
 
         return EnvironmentPolynomials(robot, spline, edges, 0, obstacles, "samples", times)

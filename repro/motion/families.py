@@ -37,6 +37,8 @@ force        the contact model's cone rows and F_n >= fmin  1 / (m g), [lb, ∞)
 drift        the active contacts' pose residual rows        1 mm, ±ε / 1 mm (ε / L for
                                                             orientation rows)
 collision    sphere-pair distances (the exchange set)       1 cm, [margin, ∞)
+environment  robot sphere–obstacle distances (plane,       1 cm, [margin_obstacle, ∞)
+             sphere; a box's separating face), exchange set
 ============ ============================================= ===========================
 """
 
@@ -463,6 +465,39 @@ class CollisionRows(_KinematicRows):
         return self._jacobian(ev.dist_blocks)
 
 
+class EnvironmentRows(_KinematicRows):
+    """Robot sphere–obstacle distances >= the obstacle's margin on every coefficient of
+    the active (slot, row) set (the exchange method's), on the candidate imposed on the
+    slot (a box's separating face, :mod:`repro.dynamics.environment`); rows in cm."""
+
+    name = "environment"
+    unit = "m"
+
+    def __init__(self, prob, T: np.ndarray, active: np.ndarray):
+        super().__init__()
+        ep = prob.environment
+        self._setup(ep, active, T, [r.label for r in ep.rows],
+                    np.full(ep.n_rows, 1.0 / DISTANCE_UNIT), prob.nq, prob.spline.degree + 1)
+        self.margin = np.array([r.margin for r in ep.rows])  # (n_rows,) [m]
+        self.tighten(np.zeros(active.shape), np.zeros(active.shape))
+        self.ub = np.full(self._n, np.inf)
+        self.description = ("coefficients of robot sphere–obstacle distances (box: the "
+                            "slot's separating face; active set) / 1 cm")
+
+    def tighten(self, r_lo: np.ndarray, r_hi: np.ndarray) -> None:
+        """Rows tightened by the margins (S, n_rows) of the distance − p [m]."""
+        lo = np.broadcast_to(((self.margin[None, :] - r_lo) / DISTANCE_UNIT)[:, None, :],
+                             self.rowid.shape)
+        self.lb = np.empty(self._n)
+        self.lb[self.rowid[self._sel]] = lo[self._sel]
+
+    def values(self, ev):
+        return self._values(ev.extras["environment"])
+
+    def jacobian(self, ev):
+        return self._jacobian(ev.extras["environment_blocks"])
+
+
 
 
 # --------------------------------------------------------------------------- qp_forces
@@ -762,6 +797,7 @@ class Eq6Rows(_KinematicRows):
         return self._jacobian(ev.pose_blocks)
 
 
-__all__ = ["BalanceRows", "CollisionRows", "DriftRows", "EdgeContactRows", "Eq6Rows", "Evaluation",
+__all__ = ["BalanceRows", "CollisionRows", "DriftRows", "EdgeContactRows", "EnvironmentRows",
+           "Eq6Rows", "Evaluation",
            "ForceLayout", "ForceRows", "ForceVariableRows", "ForcedTorqueRows", "RowFamily",
            "TorqueRows", "VelocityRows"]

@@ -108,7 +108,8 @@ class Quantity:
 
 def quantities(prob, tr) -> list[Quantity]:
     """The quantities of the polynomial row families of a transcription (torque, force
-    on the closed form, drift, collision), for the margin loop.  Their callables take the
+    on the closed form, drift, collision, environment), for the
+    margin loop.  Their callables take the
     :class:`repro.motion.ipopt.Solution` (its control points, its force variables)."""
     from repro.bounds.splines import spline_of_time
     from repro.dynamics import split
@@ -220,6 +221,22 @@ def quantities(prob, tr) -> list[Quantity]:
         out.append(Quantity("collision", dist_function,
                             lambda sol: prob.distances.values(sol.P),
                             lambda sol: (dist_function(sol), margin, None)))
+
+    if "environment" in tr.by_name:
+        env = prob.environment
+        env_margin = np.array([r.margin for r in env.rows])
+
+        def env_function(sol):
+            # the rows on each interval's imposed candidates (a box's separating face)
+            qt = q_of(sol)
+            return lambda t: env.imposed(qt(t)[0], _interval_index(edges, t))
+
+        def env_certificate(sol):
+            y = env_function(sol)
+            return (lambda t: y(t) - env_margin), 0.0, None
+
+        out.append(Quantity("environment", env_function, lambda sol: env.values(sol.P),
+                            env_certificate))
     return out
 
 

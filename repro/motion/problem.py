@@ -30,7 +30,10 @@ planar, spatial and fixed-base robots.
     residual, restricted to the contact model's rows; a contact's rows count on the
     intervals of the phases where it is active;
   - self-collision: :class:`repro.dynamics.collision.DistancePolynomials` of the robot's
-    sphere pairs (when it has any and ``constraints.collision != "none"``).
+    sphere pairs (when it has any and ``constraints.collision != "none"``);
+  - robot–environment: :class:`repro.dynamics.environment.EnvironmentPolynomials` of the
+    scenario's obstacles (when it has any and ``constraints.environment != "none"``),
+    each obstacle's ``frames`` resolved (:func:`resolve_obstacles`).
 
 The row families themselves (:mod:`repro.motion.families`) are built by the
 transcription (:mod:`repro.motion.transcription`) from this problem; ``summary()``
@@ -65,7 +68,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Any
 
@@ -201,6 +204,10 @@ class Problem:
         edge_pose, edge_active: with ``constraints.contact = "edges"``, the pose residual
             rows sampled at the interval edges and which are imposed at each edge.
         build_times: seconds per part.
+        obstacles: the scenario's obstacles with their ``frames`` resolved
+            (:func:`resolve_obstacles`; written into the trajectory file).
+        environment: the robot–environment row evaluator
+            (:class:`repro.dynamics.environment.EnvironmentPolynomials`; None without rows).
     """
 
     scenario: Scenario
@@ -230,6 +237,8 @@ class Problem:
     edge_pose: Any = None
     edge_active: np.ndarray | None = None
     build_times: dict[str, float] = field(default_factory=dict)
+    obstacles: tuple = ()
+    environment: Any = None
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -280,7 +289,9 @@ class Problem:
                 ("torque outputs", getattr(self.torque, "n_out", 0), "n_act + 6 (D2)"),
                 ("pose rows", len(self.pose_rows), "minimal contact coordinates"),
                 ("sphere pairs", 0 if self.distances is None else self.distances.n_pairs,
-                 "-")]
+                 "-"),
+                ("environment rows", 0 if self.environment is None else
+                 self.environment.n_rows, "obstacle x collision sphere")]
         return pd.DataFrame(rows, columns=["quantity", "value", "note"])
 
 
@@ -634,12 +645,73 @@ def build(scenario: Scenario) -> Problem:
                     backend=_kin_backend(scenario), expansion=cons["expansion"])
         times["collision"] = time.perf_counter() - t0
 
+    obstacles = resolve_obstacles(robot, scenario, contacts)
+    env = None
+    if obstacles and cons["environment"] != "none":
+        from repro.dynamics.environment import EnvironmentPolynomials
+
+        t0 = time.perf_counter()
+        rows_of = [ob for ob in obstacles if ob.frames]
+        if rows_of:
+            env = EnvironmentPolynomials(
+                robot, spline, edges, order, rows_of,
+                {"samples": "samples", "taylor": "taylor"}.get(poly, "chebyshev"),
+                ts if poly == "samples" else None, _kin_backend(scenario), cons["expansion"])
+        times["environment"] = time.perf_counter() - t0
+
     x0, lbx, ubx, fixed = spline_variables(scenario, robot, spline, post)
     times["total"] = time.perf_counter() - t_all
     return Problem(scenario, robot, cm, spline, edges, interval_phase, points, contacts,
                    phases, interval_stance, post, x0, lbx, ubx, fixed, torque, pose,
                    pose_rows, pose_active, np.array(unit), dist, cost_torque, cphases, forced,
-                   edge_pose, edge_active, times)
+                   edge_pose, edge_active, times, obstacles, env)
+
+
+def resolve_obstacles(robot, scenario: Scenario, contacts: dict[str, Contact]) -> tuple:
+    """The scenario's obstacles with their ``frames`` resolved, and the contact surfaces
+    checked against the resolved targets.
+
+    An obstacle without ``frames`` keeps away every collision-sphere frame except those
+    carried by the joint of a contact *touching* it
+    (:func:`repro.dynamics.environment.default_frames`): a contact whose ``surface`` names
+    one of its faces, or whose every target point lies within
+    :data:`repro.motion.scenario.SURFACE_TOLERANCE` of its surface (|signed distance|).
+
+    Raises:
+        ScenarioError: a contact on a ``surface`` whose targets (where its posture puts
+            them) are off that face by more than the tolerance (with the distance).
+    """
+    from repro.dynamics import obstacles as obs
+    from repro.dynamics.environment import default_frames
+    from repro.motion.scenario import SURFACE_TOLERANCE
+
+    env = scenario.environment
+    if not env:
+        return ()
+    planar = robot.base == "planar"
+    surfaces = obs.Surfaces.of(env, planar)
+    touching: dict[str, list[str]] = {ob.name: [] for ob in env}
+    for k, spec in scenario.contacts.items():
+        tg = contacts[k].targets
+        if spec.surface is not None:
+            face = surfaces.get(spec.surface)
+            off = face.outside(tg)
+            if off.max() > SURFACE_TOLERANCE:
+                raise ScenarioError(
+                    f"contacts.{k}.surface: the targets are {off.max():.3g} m off "
+                    f"{spec.surface} (tolerance {SURFACE_TOLERANCE:g} m): move the "
+                    f"obstacle or the posture")
+            touching[face.obstacle].append(spec.frame)
+        for ob in env:
+            if spec.surface is None and np.all(
+                    np.abs(obs.signed_distance(ob, tg, 0.0)) <= SURFACE_TOLERANCE):
+                touching[ob.name].append(spec.frame)
+    out = []
+    for ob in env:
+        if ob.frames is None:
+            ob = replace(ob, frames=default_frames(robot, touching[ob.name]))
+        out.append(ob)
+    return tuple(out)
 
 
 def _kin_backend(scenario: Scenario) -> str:
@@ -697,5 +769,5 @@ def _sampled():
 
 
 __all__ = ["METHOD_PATHS", "Contact", "Phase", "Problem", "RobotPoint", "build",
-           "check_switches", "initial_guess", "make_edges", "solve_posture",
+           "check_switches", "initial_guess", "make_edges", "resolve_obstacles", "solve_posture",
            "spline_variables", "torque_path"]

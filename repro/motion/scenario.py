@@ -293,7 +293,8 @@ class Scenario:
                 e["alpha"] = c.alpha
             if c.ramp:
                 e["ramp"] = c.ramp
-            if c.surface is not None:
+            if c.surface is not None:  # the normal comes from the surface
+                del e["normal"]
                 e["surface"] = c.surface
             cs[k] = e
         d["contacts"] = cs

@@ -10,7 +10,12 @@
    guess is below ``collision_activation`` [m]; after each solve every pair on every
    slot is evaluated, rows below the activation distance join the set, and the problem
    is re-solved (warm start) while a row outside the set is violated, at most
-   ``collision_rounds`` solves (``"all"`` imposes every row from the start);
+   ``collision_rounds`` solves (``"all"`` imposes every row from the start); the
+   robot–environment rows (``constraints.environment``) take the same rounds, a row
+   active when its best candidate's smallest coefficient is below its obstacle's margin
+   plus ``collision_activation``, and the separating face of every box row updated after
+   each solve (:func:`repro.dynamics.environment.separating_faces`: the face proving the
+   most clearance; an imposed row switches only for ``environment_switch`` [m] more);
 3. **margin loop** (``method = "taylor_model"``): every row family built on polynomials
    (torques, the closed-form forces through D2, contact drift, collision distances)
    tightened per interval by the rigorous margins of its polynomial
@@ -51,6 +56,16 @@ def collision_minima(prob: Problem, P: np.ndarray) -> np.ndarray:
     return np.einsum("ikm,ikr->imr", T, C).min(axis=1)
 
 
+def environment_minima(prob: Problem, P: np.ndarray) -> np.ndarray:
+    """(S, n_rows, F) smallest coefficient of every candidate (a box's faces) of every
+    robot–environment row on every slot at control points P [m] (-inf where a row has
+    fewer candidates; Bernstein coefficients, samples for grid)."""
+    from repro.dynamics.environment import candidate_minima
+
+    _, T = slot_transforms(prob)
+    return candidate_minima(prob.environment, P, T)
+
+
 class _Chain:
     """One run of continuation + exchange (+ margin loop) from one start."""
 
@@ -66,12 +81,14 @@ class _Chain:
         self.drift_stage: float | None = None
         self.tightening: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.row_active: dict[str, np.ndarray] = {}
+        self.env_active = None
 
     def transcription(self, full: bool = False) -> Transcription:
         """The transcription of the current state of the loops (``full``: every torque and
         force row, for the exchange method's check)."""
         tr = Transcription(self.prob, self.active, self.drift_stage, check=not full,
-                           row_active=None if full else self.row_active)
+                           row_active=None if full else self.row_active,
+                           environment_active=self.env_active)
         if self.tightening:
             for fam, (lo, hi) in self.tightening.items():
                 if fam in tr.by_name:
@@ -123,7 +140,8 @@ class _Chain:
             thr = float(cons["exchange_activation"])
             self.row_active = {k: d <= thr for k, d in self._row_distances(x).items()}
         mode = cons["collision"]
-        rounds = int(cons["collision_rounds"]) if (mode == "exchange" or ex) else 1
+        env_ex = self.env_active is not None and cons["environment"] == "exchange"
+        rounds = int(cons["collision_rounds"]) if (mode == "exchange" or ex or env_ex) else 1
         sol = None
         for _ in range(rounds):
             tr = self.transcription()
@@ -143,6 +161,8 @@ class _Chain:
                 self.active = self.active | (~self.active
                                              & (mins < cons["collision_activation"]))
                 outside_any |= bool(outside.any())
+            if self.env_active is not None:
+                outside_any |= self._environment_round(sol.P, rec, tr)
             if ex:
                 thr = float(cons["exchange_activation"])
                 for name, d in self._row_distances(x).items():
@@ -153,7 +173,7 @@ class _Chain:
                     self.row_active[name] = m | (d <= thr)
                     outside_any |= bool(out.any())
             self.records.append(rec)
-            if self.active is None and not ex:
+            if self.active is None and self.env_active is None and not ex:
                 break
             if not outside_any:
                 sol.extras["exchange"] = "converged"
@@ -163,8 +183,46 @@ class _Chain:
                 break
         return sol, x
 
+    def _environment_start(self, P: np.ndarray) -> None:
+        """Separating faces at the start (the best candidate) and the initial set."""
+        from repro.dynamics.environment import separating_faces
+
+        env = self.prob.environment
+        mins = environment_minima(self.prob, P)
+        env.set_choice(separating_faces(mins))
+        best = mins.max(axis=2)
+        margin = np.array([r.margin for r in env.rows])[None, :]
+        self.env_active = ((best < margin + self.cons["collision_activation"])
+                           if self.cons["environment"] == "exchange"
+                           else np.ones(best.shape, dtype=bool))
+
+    def _environment_round(self, P: np.ndarray, rec: dict, tr: Transcription) -> bool:
+        """After a solve: rows outside the set violated (on their best candidate), the
+        separating faces updated, the set grown.  Returns whether a row outside was
+        violated."""
+        from repro.dynamics.environment import separating_faces
+
+        env, cons = self.prob.environment, self.cons
+        mins = environment_minima(self.prob, P)
+        margin = np.array([r.margin for r in env.rows])[None, :]
+        best = mins.max(axis=2)
+        outside = ~self.env_active & (best < margin - 1e-6)
+        new = separating_faces(mins, env.choice, self.env_active,
+                               float(cons["environment_switch"]))
+        sl = tr.slices.get("environment", slice(0, 0))
+        rec["environment_rows"] = sl.stop - sl.start
+        rec["environment_violated_outside_set"] = int(outside.sum())
+        rec["environment_clearance_m"] = float((best - margin).min())
+        rec["environment_face_switches"] = int((new != env.choice)[self.env_active].sum())
+        env.set_choice(new)
+        if cons["environment"] == "exchange":
+            self.env_active = self.env_active | (best < margin + cons["collision_activation"])
+        return bool(outside.any())
+
     def solve(self, x: np.ndarray) -> ipopt.Solution:
         prob, cons = self.prob, self.cons
+        if prob.environment is not None:
+            self._environment_start(prob.x0)
         if prob.distances is not None:
             mins0 = collision_minima(prob, prob.x0)
             self.active = ((mins0 < cons["collision_activation"])
@@ -323,4 +381,4 @@ def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool 
     return out
 
 
-__all__ = ["collision_minima", "solve"]
+__all__ = ["collision_minima", "environment_minima", "solve"]

@@ -5,8 +5,8 @@ one sparse, scaled problem over the free control points.
 
 x are the B-spline control points not fixed by the boundary postures (C order of
 ``P.reshape(-1)``, fixed entries removed).  ``g`` stacks the families of
-:mod:`repro.motion.families` in a fixed order (velocity, torque, force, drift,
-collision); each family's Jacobian has a structural pattern fixed at build time, and the
+:mod:`repro.motion.families` in a fixed order (velocity, torque, force, drift, collision,
+environment); each family's Jacobian has a structural pattern fixed at build time, and the
 values of one evaluation are gathered into IPOPT's CSC order by one permutation.
 
 Cost ``constraints``-independent (the same objective for every constraint method, so
@@ -19,7 +19,7 @@ initial guess.
 
 Second derivatives (``solver.hessian``): ``"gauss-newton"`` gives IPOPT the Gauss–Newton
 Hessian of the cost, 2 J_Γᵀ H J_Γ / c_ref, plus the exact curvature of the kinematic rows
-(drift and collision: Σ λ_r ∇² g_r through the generic kinematics in CasADi; their
+(drift, collision, environment: Σ λ_r ∇² g_r through the generic kinematics in CasADi; their
 Chebyshev interpolants are linear maps of y(q(t_node)) with q linear in P), plus a
 damping λ I (``solver.gauss_newton_damping``; it changes the steps, not the problem:
 IPOPT's optimality conditions use exact gradients).  No curvature of the torque and
@@ -74,6 +74,8 @@ class Transcription:
         check: run the equality count / rank check (:meth:`check_equalities`).
         row_active: family name -> bool mask over its rows: only those rows enter g (the
             exchange method of ``constraints.exchange``); absent families: every row.
+        environment_active: (S, n_rows) bool, the (slot, robot–environment row) rows
+            imposed on the candidates ``prob.environment.choice`` selects (None: none).
 
     Attributes:
         families: the row families in g order; slices: family name -> slice of g;
@@ -81,11 +83,14 @@ class Transcription:
         sparsity: (indptr, indices) of the CSC Jacobian over the free variables.
     """
 
-    ORDER = ("velocity", "torque", "force", "drift", "collision")
+    ORDER = ("velocity", "torque", "force", "drift", "collision", "environment")
+    #: Families with the exact curvature of their rows (:meth:`constraint_hessian`).
+    KINEMATIC = ("drift", "collision", "environment")
 
     def __init__(self, prob: Problem, collision_active: np.ndarray | None = None,
                  drift_tolerance: float | None = None, check: bool = True,
-                 row_active: dict[str, np.ndarray] | None = None):
+                 row_active: dict[str, np.ndarray] | None = None,
+                 environment_active: np.ndarray | None = None):
         self.prob = prob
         sc = prob.scenario
         cons = sc.constraints
@@ -137,6 +142,8 @@ class Transcription:
         if prob.distances is not None and collision_active is not None:
             self.families.append(fam.CollisionRows(prob, T_kin, collision_active,
                                                    cons["collision_margin"]))
+        if prob.environment is not None and environment_active is not None:
+            self.families.append(fam.EnvironmentRows(prob, T_kin, environment_active))
         self.by_name = {f.name: f for f in self.families}
         self.row_active = {k: np.asarray(v, dtype=bool) for k, v in (row_active or {}).items()
                            if k in self.by_name}
@@ -411,6 +418,12 @@ class Transcription:
                 ev.dist, ev.dist_blocks = prob.distances.jacobian_blocks(P)
             else:
                 ev.dist = prob.distances.values(P)
+        if "environment" in self.by_name:
+            if jacobian:
+                ev.extras["environment"], ev.extras["environment_blocks"] = \
+                    prob.environment.jacobian_blocks(P)
+            else:
+                ev.extras["environment"] = prob.environment.values(P)
         if self.cost_kind == "torque" and not self.qp:
             if self.cost_poly is prob.torque and need_t:
                 ev.extras["cost"] = (ev.torque, ev.torque_blocks)
@@ -514,7 +527,9 @@ class Transcription:
 
     # ------------------------------------------------------------------ curvature
     def constraint_hessian(self, x: np.ndarray, lam: np.ndarray) -> np.ndarray:
-        """Σ λ_r ∇² g_r over the drift and collision rows (free × free): exact for their
+        """Σ λ_r ∇² g_r over the drift, collision and environment rows (free × free).
+
+        Exact for their
         polynomials (Taylor jets, Chebyshev interpolants or samples of the kinematics:
         each evaluator's ``curvature``, compiled graphs, :mod:`repro.dynamics.jet_graphs`).
         No curvature of the torque and force rows (the Gauss–Newton Hessian)."""
@@ -523,7 +538,7 @@ class Transcription:
         lam = np.asarray(lam, dtype=float).ravel()
         n_all = prob.n_params + self.n_force
         Hfull = np.zeros((n_all, n_all))
-        for name in ("drift", "collision"):
+        for name in self.KINEMATIC:
             f = self.by_name.get(name)
             if f is None:
                 continue

@@ -50,6 +50,7 @@ def test_contact_surface_from_the_geometry():
     s = sc.from_dict(raw)
     assert s.contacts["r_hand"].normal == (0.0, 0.0, 1.0)
     assert s.contacts["r_hand"].surface == "table.top"
+    assert sc.from_dict(s.to_dict()).contacts == s.contacts
     # a rotated table: the normal is its rotated z axis
     raw["environment"][0]["rpy"] = [0.1, 0.0, 0.0]
     n = sc.from_dict(raw).contacts["l_hand"].normal
