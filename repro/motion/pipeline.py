@@ -147,6 +147,8 @@ def run_scenario(sc: Scenario, out_dir: str | Path | None = None, show_progress:
     info = {"status": sol.status, "status_class": sol.status_class, "success": sol.success,
             "iterations": sol.iterations, "solve_time_s": sol.solve_time, "cost": sol.cost}
     tr = trajectory.from_solution(pb, sol.P, info)
+    if pb.obstacles and hasattr(tr, "environment"):  # the file's obstacles (trajectory v2)
+        tr.environment = [ob.to_dict() for ob in pb.obstacles]
     fp = None
     if sc.constraints["forces"] == "qp_forces":
         from repro.motion import qp_forces

@@ -18,7 +18,14 @@ contacts** (:func:`from_trajectory`), which is all the file states about the wor
 
 These blocks are drawings of where the file says the contacts are, not collision
 geometry: the motion was not planned against them (the robot's other bodies may cross
-them; issue 18 adds distance rows against real obstacles).
+them).
+
+When the file states its obstacles (the ``environment`` list of a trajectory v2 file,
+:mod:`repro.dynamics.obstacles` dicts: the scenario's ``[[environment]]``, against which
+the motion's distance rows were imposed), :func:`from_trajectory` draws them instead
+(:func:`from_obstacles`: a box as a :class:`Block`, a sphere as a :class:`Ball`, a plane
+z = h facing up as the floor, any other plane as a :data:`WALL_THICKNESS` slab) and
+derives blocks only for the contact surfaces that lie on none of them.
 """
 
 from __future__ import annotations
@@ -28,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from repro.trajectory import Trajectory
-from repro.viz.scene import Box, Node, Polygon, placement, z_to
+from repro.viz.scene import Box, Node, Polygon, Sphere, placement, z_to
 
 #: Padding of a contact face around its targets [m]; wall thickness [m]; height of a
 #: wall above its highest target [m]; size of the floor drawn [m].
@@ -71,7 +78,48 @@ class Block:
     color: tuple[float, float, float] = TABLE_COLOR
 
 
-Environment = list[Floor | Block]
+@dataclass(frozen=True)
+class Ball:
+    """A sphere obstacle: ``center`` (3,) [m], ``radius`` [m]."""
+
+    name: str
+    center: tuple[float, float, float]
+    radius: float
+    source: str = ""
+    color: tuple[float, float, float] = TABLE_COLOR
+
+
+Environment = list[Floor | Block | Ball]
+
+
+def from_obstacles(obstacles: list[dict], center: tuple[float, float] = (0.0, 0.0),
+                   extent: float = FLOOR_SIZE) -> Environment:
+    """Drawings of a file's obstacles (module docstring); planes are drawn ``extent`` [m]
+    wide about ``center`` (x, y) [m].
+    """
+    from repro.dynamics import obstacles as obs
+
+    env: Environment = []
+    for d in obstacles:
+        ob = obs.from_dict(d)
+        src = f"file: environment {ob.kind} {ob.name!r}"
+        if isinstance(ob, obs.Box):
+            env.append(Block(ob.name, ob.center, ob.size, ob.rotation, src))
+        elif isinstance(ob, obs.Sphere):
+            env.append(Ball(ob.name, ob.center, ob.radius, src))
+        else:
+            n = np.asarray(ob.normal)
+            if n[2] > 1 - 1e-9:
+                env.append(Floor(float(ob.point[2]), extent, center))
+                continue
+            R = z_to(n)
+            p = np.asarray(ob.point)
+            c = np.array([center[0], center[1], p[2]])
+            c = c - ((c - p) @ n) * n - 0.5 * WALL_THICKNESS * n  # on the plane, behind it
+            env.append(Block(ob.name, tuple(float(x) for x in c),
+                             (extent, extent, WALL_THICKNESS),
+                             tuple(tuple(float(x) for x in row) for row in R), src))
+    return env
 
 
 def _surfaces(traj: Trajectory) -> list[tuple[np.ndarray, float, np.ndarray, list[str]]]:
@@ -98,13 +146,24 @@ def _surfaces(traj: Trajectory) -> list[tuple[np.ndarray, float, np.ndarray, lis
 
 
 def from_trajectory(traj: Trajectory, pad: float = PAD) -> Environment:
-    """The floor and one block per contact plane of ``traj`` (module docstring)."""
+    """The floor, the file's obstacles and one block per other contact plane of ``traj``
+    (module docstring).
+    """
+    from repro.dynamics import obstacles as obs
+
     env: Environment = []
     allt = np.vstack([np.atleast_2d(np.asarray(c["targets"], dtype=float))
                       for ph in traj.phases for c in ph["contacts"]])
     ctr = allt[:, :2].mean(0)
-    env.append(Floor(0.0, FLOOR_SIZE, (float(ctr[0]), float(ctr[1]))))
+    stated = list(getattr(traj, "environment", None) or [])
+    drawn = from_obstacles(stated, (float(ctr[0]), float(ctr[1])))
+    if not any(isinstance(e, Floor) for e in drawn):
+        env.append(Floor(0.0, FLOOR_SIZE, (float(ctr[0]), float(ctr[1]))))
+    env += drawn
+    faces = [f for d in stated for f in obs.from_dict(d).faces()]
     for n, off, tg, keys in _surfaces(traj):
+        if any(np.max(f.outside(tg)) <= FLOOR_TOL for f in faces):
+            continue  # on a stated obstacle's face: drawn with it
         R = z_to(n)  # columns: in-plane u, v, and n
         loc = tg @ R
         lo, hi = loc.min(0) - pad, loc.max(0) + pad
@@ -147,6 +206,10 @@ def environment_nodes(env: Environment, n_frames: int) -> list[Node]:
             poly = Polygon(FLOOR_COLOR, 1.0, ((cx - h, cy - h, z), (cx + h, cy - h, z),
                                               (cx + h, cy + h, z), (cx - h, cy + h, z)))
             nodes.append(Node("environment/floor", [(poly, np.eye(4))], group="floor"))
+        elif isinstance(e, Ball):
+            nodes.append(Node(f"environment/{e.name or i}",
+                              [(Sphere(e.color, 1.0, e.radius), placement(None, e.center))],
+                              group="environment"))
         else:
             R = np.asarray(e.rotation, dtype=float)
             nodes.append(Node(f"environment/{e.name or i}",
@@ -155,4 +218,5 @@ def environment_nodes(env: Environment, n_frames: int) -> list[Node]:
     return nodes
 
 
-__all__ = ["Block", "Environment", "Floor", "PAD", "environment_nodes", "from_trajectory"]
+__all__ = ["Ball", "Block", "Environment", "Floor", "PAD", "environment_nodes", "from_obstacles",
+           "from_trajectory"]
