@@ -94,8 +94,9 @@ Environment = list[Floor | Block | Ball]
 
 def from_obstacles(obstacles: list[dict], center: tuple[float, float] = (0.0, 0.0),
                    extent: float = FLOOR_SIZE) -> Environment:
-    """Drawings of a file's obstacles (module docstring); planes are drawn ``extent`` [m]
-    wide about ``center`` (x, y) [m].
+    """Drawings of a file's obstacles (module docstring).
+
+    Planes are drawn ``extent`` [m] wide about ``center`` (x, y) [m].
     """
     from repro.dynamics import obstacles as obs
 
@@ -146,8 +147,9 @@ def _surfaces(traj: Trajectory) -> list[tuple[np.ndarray, float, np.ndarray, lis
 
 
 def from_trajectory(traj: Trajectory, pad: float = PAD) -> Environment:
-    """The floor, the file's obstacles and one block per other contact plane of ``traj``
-    (module docstring).
+    """The floor, the file's obstacles and one block per other contact plane of ``traj``.
+
+    See the module docstring.
     """
     from repro.dynamics import obstacles as obs
 
