@@ -448,6 +448,25 @@ class EnvironmentPolynomials:
         return out
 
 
+def exact_distances(robot, obstacles: Sequence[obs.Obstacle], Q) -> tuple[np.ndarray, list]:
+    """Exact signed distances of every (obstacle, sphere) row, and the rows.
+
+    (M, n_rows) [m] at configurations Q (M, nq) (box: the Euclidean distance, not a face
+    row), rows in :func:`environment_rows` order; floats only, for checks and reports.
+    """
+    from repro.dynamics.collision import sphere_centres_batch
+
+    rows = environment_rows(robot, obstacles)
+    lay = _Layout(robot, obstacles, rows, getattr(robot, "base", "spatial") == "planar")
+    num = _NumericRows(robot, lay)
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    C, _ = sphere_centres_batch(num.m, num.d, num.jid, num.local, Q, False)
+    out = np.empty((Q.shape[0], len(rows)))
+    for r, (row, s) in enumerate(zip(rows, lay.sphere, strict=True)):
+        out[:, r] = obs.signed_distance(lay.by_name[row.obstacle], C[:, s], row.radius)
+    return out, rows
+
+
 def candidate_minima(env: EnvironmentPolynomials, P, T: np.ndarray) -> np.ndarray:
     """Smallest coefficient of every candidate.
 
@@ -490,4 +509,5 @@ def separating_faces(minima: np.ndarray, current: np.ndarray | None = None,
 
 
 __all__ = ["POLYNOMIALS", "EnvironmentPolynomials", "EnvironmentRow", "candidate_minima",
-           "default_frames", "environment_rows", "separating_faces", "sphere_joint"]
+           "default_frames", "environment_rows", "exact_distances", "separating_faces",
+           "sphere_joint"]

@@ -229,6 +229,8 @@ def test_polynomials_choice_and_jacobian_blocks(robot):
     imp = ep.imposed(Qs, np.arange(S))
     assert np.all(imp <= ex + 1e-12)
     assert np.allclose(imp[:, ~box_rows], ex[:, ~box_rows], atol=1e-12)
+    ex2, rows2 = env.exact_distances(robot, world, Qs)
+    assert rows2 == ep.rows and np.array_equal(ex2, ex)
 
 
 def test_curvature_matches_differences_of_the_gradient(hrp2):
