@@ -132,3 +132,33 @@ def test_a_surface_off_its_targets_is_named():
     with pytest.raises(ScenarioError, match=r"contacts.r_hand.surface: the targets are "
                                             r"0.02 m off table.top"):
         problem.build(_scenario("flexing-hrp2-table.toml", "chebyshev", env))
+
+
+def test_margin_quantity_encloses_the_rows(case):
+    """The taylor_model quantity of the environment rows: the imposed rows on each
+    interval, and rigorous bounds of (rows − their polynomial) that hold at dense times."""
+    from types import SimpleNamespace
+
+    from repro.motion import margins
+
+    prob = case
+    tr = _transcription(prob)
+    env = prob.environment
+    sol = SimpleNamespace(P=prob.x0, extras={"x": tr.x_of(prob.x0)})
+    q = next(q for q in margins.quantities(prob, tr) if q.family == "environment")
+    f = q.function(sol)
+    t = np.linspace(0.0, prob.scenario.duration, 97)
+    Q = np.asarray(prob.spline.evaluate(prob.x0, t))
+    iv = margins._interval_index(prob.edges, t)
+    assert np.allclose(f(t), env.imposed(Q, iv), atol=1e-12)
+    C = q.coefficients(sol)
+    lo, hi = margins.polynomial_margin(f, prob.edges, C, prob.order)
+    assert np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))
+    p = env.evaluate(C, t)
+    r = f(t) - p
+    assert np.all(r >= lo[iv] - 1e-12) and np.all(r <= hi[iv] + 1e-12)
+    assert np.max(hi - lo) < 1e-2  # the interpolation error: small, not vacuous
+    g, lower, upper = q.certificate(sol)
+    margin = np.array([row.margin for row in env.rows])
+    assert lower == 0.0 and upper is None
+    assert np.allclose(g(t), f(t) - margin, atol=1e-15)
