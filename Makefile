@@ -24,7 +24,7 @@ CONSTRAINTS = $(if $(wildcard $(LOCK)),-c $(LOCK))
 .PHONY: help venv lock all test test-fast lint clean check check-reference report ablations ablations-hrp2 paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
         bench-dynamics bench-motion 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d \
-        animations
+        animations flexing-table
 
 help: ## list every target with what it does
 	@grep -E '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -198,6 +198,12 @@ paper_results/forces_2d/run.json: experiments/forces_2d.py $(SCENARIOS) $(PKG) $
 flexing: paper_results/flexing/run.json ## Fig. 1: HRP-2/Talos flexing motion (3D, coarse spline), verified
 paper_results/flexing/run.json: experiments/flexing.py experiments/scenarios/flexing-hrp2.toml experiments/scenarios/flexing-talos.toml $(PKG) $(STAMP)
 	$(RUN) experiments/flexing.py
+
+# Issue 18 item 3: the flexing motion with the table as an obstacle, with and without the
+# robot-environment distance rows (two 3D solves; not in `make all`).
+flexing-table: paper_results/flexing_table/run.json ## flexing with a table obstacle: distance rows vs none
+paper_results/flexing_table/run.json: experiments/flexing_table.py experiments/scenarios/flexing-hrp2-table.toml $(PKG) $(STAMP)
+	$(RUN) experiments/flexing_table.py
 
 # The same with every method (hrp2) and on talos + the tractability table
 # (part of `make paper`; long).
