@@ -149,7 +149,7 @@ class _Layout:
         self.labels = []
         for r in rows:
             ob = self.by_name[r.obstacle]
-            names = [f.name for f in ob.faces(planar)] if isinstance(ob, obs.Box) else [""]
+            names = [n for n, _, _ in ob.halfspaces(planar)] if isinstance(ob, obs.Box) else [""]
             self.labels += [r.label + (f"/{n}" if n else "") for n in names]
 
     def description(self) -> dict[str, Any]:
@@ -161,7 +161,7 @@ class _Layout:
         """
         from repro.dynamics.codegen import source_fingerprint
 
-        src = source_fingerprint([obs.face_rows, obs.Box.faces, obs.Plane.faces,
+        src = source_fingerprint([obs.face_rows, obs.Box.halfspaces, obs.Plane.halfspaces,
                                   _Layout.function])
         return {"planar": self.planar, "row_source": src,
                 "obstacles": [self.by_name[n].to_dict() for n in dict.fromkeys(
@@ -216,11 +216,11 @@ class _NumericRows:
                 off.append(ob.radius + r.radius)
                 ctr.append(np.asarray(ob.center))
                 continue
-            for f in ob.faces(layout.planar):
+            for _, n, o in ob.halfspaces(layout.planar):
                 sph.append(s)
                 kind.append(0)
-                lin.append(np.asarray(f.normal))
-                off.append(f.offset + r.radius)
+                lin.append(np.asarray(n))
+                off.append(o + r.radius)
                 ctr.append(np.zeros(3))
         self.sph, self.kind = np.array(sph, dtype=int), np.array(kind, dtype=int)
         self.normal, self.off, self.ctr = np.array(lin), np.array(off), np.array(ctr)

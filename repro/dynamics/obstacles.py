@@ -19,16 +19,19 @@ Signed distance of a collision sphere (centre c, radius r), positive when clear 
 * box: d_B(c) − r with d_B the Euclidean signed distance to the box
   (:func:`signed_distance`, exact on floats) — continuous but **not smooth** (its
   gradient jumps between the regions of the faces, edges and corners and inside).  The
-  smooth substitute used by the motion rows is a *face distance*
+  smooth substitute used by the motion rows is the distance to a *supporting plane*
 
-      g_f(c) = n_f·c − o_f − r,
+      g_n(c) = n·c − h_B(n) − r,   h_B(n) = n·c_B + Σ_a (s_a / 2) |n·R_a|,
 
-  linear in c.  As the box lies in every face's half-space {x : n_f·x <= o_f},
-  d_B(c) >= n_f·c − o_f for every face f: a sphere on the free side of any one face
-  plane is clear of the box by at least g_f (conservative: a sphere may be clear of the
-  box with every g_f < 0, near an edge or a corner).  The maximum over the faces equals
-  d_B − r inside the box and wherever the nearest box point lies inside a face.  Which
-  face separates a sphere from a box on an interval is chosen by the motion's exchange
+  linear in c, for a fixed unit direction n (:meth:`Box.halfspaces`: the 6 face
+  normals, the 12 edge bisectors, the 8 corner diagonals).  As the box lies in every
+  supporting half-space {x : n·x <= h_B(n)}, d_B(c) >= n·c − h_B(n): a sphere on the
+  free side of any one supporting plane is clear of the box by at least g_n
+  (conservative).  The best face equals d_B − r inside the box and wherever the nearest
+  box point lies inside a face; near an edge the best bisector is within a factor
+  cos 22.5° of it (faces alone would prove nothing there: a sphere clear of an edge by
+  4 cm can have every face row negative, measured on the flexing table).  Which plane
+  separates a sphere from a box on an interval is chosen by the motion's exchange
   rounds (:mod:`repro.dynamics.environment`).
 
 A planar robot moves in the world x-z plane (y = 0): its obstacles are given in (x, z)
@@ -180,6 +183,10 @@ class Plane(_Obstacle):
         """The file dict (:func:`from_dict` reads it back)."""
         return {**self._common(), "point": list(self.point), "normal": list(self.normal)}
 
+    def halfspaces(self, planar: bool = False) -> list[tuple[str, tuple, float]]:
+        """The plane's own half-space ``[("", n, n·p)]`` (the solid side n·x <= n·p)."""
+        return [("", self.normal, float(np.dot(self.normal, self.point)))]
+
 
 @dataclass(frozen=True)
 class Sphere(_Obstacle):
@@ -257,8 +264,44 @@ class Box(_Obstacle):
         return {**self._common(), "center": list(self.center), "size": list(self.size),
                 "rotation": [list(r) for r in self.rotation]}
 
+    def halfspaces(self, planar: bool = False) -> list[tuple[str, tuple, float]]:
+        """The supporting half-spaces {x : n·x <= h_B(n)} of the separating rows.
+
+        ``(name, n, h_B(n))`` for the 6 faces (n = ±R_a, in :meth:`faces` order), the 12
+        edge bisectors (n = (±R_a ± R_b) / √2, named like ``+x+z``) and the 8 corner
+        diagonals (n = (±R_x ± R_y ± R_z) / √3); a planar robot's: the 4 faces and the 4
+        edges of the x-z section.  h_B(n) = n·c_B + Σ_a (s_a / 2) |n·R_a| is the box's
+        support function: every such plane supports the box, so n·c − h_B(n) is a lower
+        bound of its Euclidean distance, exact for the best face in a face region, within
+        a factor cos 22.5° = 0.92 of it in an edge region for the best bisector.
+        """
+        R, c, h = self.R, np.asarray(self.center), 0.5 * np.asarray(self.size)
+        axes = [0, 2] if planar else [0, 1, 2]
+        out = []
+        for k in (1, 2) if planar else (1, 2, 3):
+            for sub in _combinations(axes, k):
+                for signs in _sign_patterns(k):
+                    n = sum(sg * R[:, a] for sg, a in zip(signs, sub, strict=True)) / math.sqrt(k)
+                    name = "".join(f"{'+' if sg > 0 else '-'}{'xyz'[a]}"
+                                   for sg, a in zip(signs, sub, strict=True))
+                    off = float(n @ c + np.sum(h * np.abs(R.T @ n)))
+                    out.append((name, tuple(float(x) for x in n), off))
+        return out
+
 
 Obstacle = Plane | Sphere | Box
+
+
+def _combinations(axes: list[int], k: int) -> list[tuple[int, ...]]:
+    from itertools import combinations
+
+    return list(combinations(axes, k))
+
+
+def _sign_patterns(k: int) -> list[tuple[float, ...]]:
+    from itertools import product
+
+    return list(product((1.0, -1.0), repeat=k))
 
 
 def rotation_rpy(rpy: Sequence[float]) -> np.ndarray:
@@ -380,19 +423,18 @@ def face_rows(ob: Obstacle, C: Any, radius: Any, planar: bool = False) -> list[A
             np.linalg.norm(diff, axis=-1)
         return [nrm - (ob.radius + radius)]
     out = []
-    for f in ob.faces(planar):
-        n = f.normal
+    for _, n, off in ob.halfspaces(planar):
         acc = None
         for comp, nv in ((x, n[0]), (y, n[1]), (z, n[2])):
             if nv != 0.0:
                 acc = comp * nv if acc is None else acc + comp * nv
-        out.append(acc - (f.offset + radius))
+        out.append(acc - (off + radius))
     return out
 
 
 def n_rows(ob: Obstacle, planar: bool = False) -> int:
     """Number of :func:`face_rows` of one sphere against ``ob``."""
-    return 1 if not isinstance(ob, Box) else len(ob.faces(planar))
+    return 1 if isinstance(ob, Sphere) else len(ob.halfspaces(planar))
 
 
 @dataclass(frozen=True)

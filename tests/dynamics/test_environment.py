@@ -44,17 +44,31 @@ def test_signed_distances_match_an_independent_geometry():
     ref = np.array([_box_distance_scipy(box, x) for x in X]) - r
     assert np.max(np.abs(d - ref)) < 1e-7
     assert (d < 0).sum() > 10 and (d > 0).sum() > 10  # both sides exercised
-    # face rows: every one is a lower bound of the exact distance (conservative), the
-    # best one equals it inside the box and where the nearest point lies inside a face
+    # supporting-plane rows: every one is a lower bound of the exact distance
+    # (conservative); the best face equals it inside the box and where the nearest point
+    # lies inside a face; near edges and corners the bisectors and diagonals are within
+    # cos 22.5° (edges) / the corner's angle of it, where the faces alone prove less
     F = np.stack(obs.face_rows(box, X, r), axis=-1)
-    assert F.shape == (200, 6)
+    assert F.shape == (200, 26)
     assert np.all(F <= d[:, None] + 1e-12)
+    # each row's offset is the box's support function: attained at a corner
+    h = 0.5 * np.asarray(box.size)
+    corners = np.asarray(box.center) + np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1)
+                                                 for c in (-1, 1)]) * h @ box.R.T
+    for _, n, off in box.halfspaces():
+        assert np.max(corners @ np.asarray(n)) == pytest.approx(off, abs=1e-12)
     loc = (X - np.asarray(box.center)) @ box.R
-    n_out = np.sum(np.abs(loc) > 0.5 * np.asarray(box.size), axis=1)
+    n_out = np.sum(np.abs(loc) > h, axis=1)
     face_region = n_out <= 1
     assert face_region.sum() > 20
-    assert np.max(np.abs(F.max(axis=1) - d)[face_region]) < 1e-12
-    assert np.all(F.max(axis=1)[~face_region] < d[~face_region] - 1e-9)  # edges/corners
+    assert np.max(np.abs(F[:, :6].max(axis=1) - d)[face_region]) < 1e-12
+    out = ~face_region
+    dd = d[out] + r  # the point's distance to the box
+    assert np.all(F[out, :6].max(axis=1) < d[out] - 1e-9)  # faces: strictly conservative
+    assert np.all(F[out].max(axis=1) + r >= np.cos(np.arctan(np.sqrt(2))) * dd - 1e-12)
+    edge = n_out == 2
+    assert edge.sum() > 10
+    assert np.all(F[edge].max(axis=1) + r >= np.cos(np.pi / 8) * (d[edge] + r) - 1e-12)
     # plane and sphere: exact
     pl = obs.Plane("wall", 0.0, None, (0.8, 0.1, 0.0), (-2.0, 0.0, 0.0))
     assert pl.normal == (-1.0, 0.0, 0.0)
@@ -82,6 +96,8 @@ def test_faces_and_surfaces():
     with pytest.raises(NotFoundError):
         box.face("side")
     assert len(box.faces(planar=True)) == 4
+    assert [n for n, _, _ in box.halfspaces(planar=True)] == ["+x", "-x", "+z", "-z", "+x+z",
+                                                              "+x-z", "-x+z", "-x-z"]
     with pytest.raises(InputError, match="rotation"):
         obs.Box("b", 0.0, None, (0, 0, 0), (1, 1, 1), ((1, 0, 0), (0, 2, 0), (0, 0, 1)))
     with pytest.raises(InputError, match="size"):
@@ -157,8 +173,8 @@ def test_rows_values_and_jacobian(robot):
             fd[:, j] = (num.batch((Q[m] + e)[None], False)[0][0]
                         - num.batch((Q[m] - e)[None], False)[0][0]) / (2 * eps)
         assert np.max(np.abs(J[m] - fd)) < 1e-7 * max(1.0, np.max(np.abs(J[m])))
-    # a box gives one candidate per face (4 for a planar robot), the others one
-    assert lay.n_out == len(rows) // 3 * ((4 if planar else 6) + 2)
+    # a box gives one candidate per supporting plane (8 for a planar robot), the others one
+    assert lay.n_out == len(rows) // 3 * ((8 if planar else 26) + 2)
 
 
 def _spline_case(robot, n_ctrl=6, T=2.0, per_span=2, seed=6):
@@ -184,7 +200,7 @@ def test_polynomials_choice_and_jacobian_blocks(robot):
     # interpolants against the exact rows along the spline
     t = np.linspace(0, sp.duration, 301)
     Q = np.asarray(sp.evaluate(P, t))
-    assert np.max(np.abs(ep.inner.evaluate(Call, t) - ep.function(Q))) < 1e-4
+    assert np.max(np.abs(ep.inner.evaluate(Call, t) - ep.function(Q))) < 3e-4  # order 4
     # the separating-face rule at the guess: the face of largest lower bound
     from repro.bounds.bernstein import conversion_matrix
 
@@ -274,6 +290,6 @@ def test_bad_input_is_named(hrp2):
         env.EnvironmentPolynomials(hrp2, sp, edges, 3, [_box(("chest",))], "bernstein")
     ep = env.EnvironmentPolynomials(hrp2, sp, edges, 3, [_box(("chest",))])
     with pytest.raises(InputError, match="choice"):
-        ep.set_choice(np.full((ep.n_intervals, ep.n_rows), 6))
+        ep.set_choice(np.full((ep.n_intervals, ep.n_rows), 26))
     with pytest.raises(InputError, match="planar"):
         obs.from_planar("box", "t", center=[0, 0, 0], size=[1, 1])
