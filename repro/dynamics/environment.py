@@ -1,28 +1,30 @@
 """Robot–environment distance rows.
 
-Per-interval polynomials of the signed distances of
-a robot's collision spheres to the obstacles of the world (:mod:`repro.dynamics.obstacles`).
+Per-interval polynomials of the signed distances of a robot's collision spheres to the
+obstacles of the world (:mod:`repro.dynamics.obstacles`).
 
 Rows.  One row per (obstacle, collision sphere of a frame the obstacle keeps away):
 :class:`EnvironmentRow`.  Its value is a smooth function of q along the motion:
 
 * plane: d = n·(c(q) − p) − r; sphere: d = ‖c(q) − c_o‖ − r − r_o (exact distances);
-* box: the face distance g_f = n_f·c(q) − o_f − r of ONE face f, the row's *separating
-  face* on that interval (a sphere on the free side of one face plane of a convex box is
-  outside the box: g_f >= margin on an interval implies d_box >= margin there; conservative
-  near edges and corners, :mod:`repro.dynamics.obstacles`).
+* box: the distance g_n = n·c(q) − h_B(n) − r to ONE supporting plane of the box (a
+  face, an edge bisector or a corner diagonal, :meth:`repro.dynamics.obstacles.Box.
+  halfspaces`), the row's *separating plane* on that interval (a sphere on the free
+  side of one supporting plane of a convex box is outside the box: g_n >= margin on an
+  interval implies d_box >= margin there; conservative, :mod:`repro.dynamics.obstacles`).
 
-The candidates of a row are its single function (plane, sphere) or the faces of its box;
-:attr:`EnvironmentPolynomials.choice` holds, per (slot, row), the index of the candidate
-imposed.  **Rule for the separating face** (:func:`separating_faces`): on each slot the
-candidate whose smallest row coefficient (the Bernstein coefficients of the polynomial —
-a lower bound of it on the slot, Eq. 5 — or the sampled value for ``grid``) is largest:
-the face that proves the most clearance, or, for a sphere inside the box at the guess,
-the face of least penetration (the direction the sphere leaves the box by).  It is
-chosen at the initial guess like an active set and updated by the exchange rounds of
-:mod:`repro.motion.solve`: rows not imposed take the best face at every round; an imposed
-row changes face only when another face proves more than ``switch`` [m] more clearance
-(no cycling between two faces at equal clearance).
+The candidates of a row are its single function (plane, sphere) or the supporting planes
+of its box (26; 8 for a planar robot); :attr:`EnvironmentPolynomials.choice` holds, per
+(slot, row), the index of the candidate imposed.  **Rule for the separating plane**
+(:func:`separating_faces`): on each slot the candidate whose smallest row coefficient
+(the Bernstein coefficients of the polynomial — a lower bound of it on the slot, Eq. 5 —
+or the sampled value for ``grid``) is largest: the plane that proves the most clearance,
+or, for a sphere inside the box at the guess, the face of least penetration (the
+direction the sphere leaves the box by).  It is chosen at the initial guess like an
+active set and updated by the exchange rounds of :mod:`repro.motion.solve`: rows not
+imposed take the best plane at every round; an imposed row changes plane only when
+another proves more than ``switch`` [m] more clearance (no cycling between two planes
+at equal clearance).
 
 Evaluators (the layout of :class:`repro.dynamics.kinematic_polynomials.
 ConfigurationPolynomials`: values (S, order + 1, n_rows), Jacobian blocks over the

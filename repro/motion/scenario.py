@@ -57,8 +57,8 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # (repro.dynamics.environment) with the exchange rounds of the self-collision rows
         # (collision_activation, collision_rounds), all rows from the start, or none (the
         # obstacles are still written into the trajectory file and verified);
-        # environment_switch [m]: an imposed box row changes its separating face only
-        # when another face proves that much more clearance
+        # environment_switch [m]: an imposed box row changes its separating plane (a face,
+        # edge bisector or corner diagonal) only when another proves that much more clearance
         # contact = "bernstein" (drift bounds on the coefficients) | "edges" (equalities
         # at the interval edges) | "eq6" (the paper's Eq. 6 literally: over-determined,
         # refused at build with the numbers) | "none"
