@@ -780,6 +780,15 @@ def _forced_evaluator(robot, cm: ContactModel, spline, edges, order, phases, con
                             "CasADi Taylor jets; 'pinocchio' has no force input")
     if cm.n_wrench == 0:
         raise ScenarioError("constraints.forces: a fixed-base robot has no contact forces")
+    if cm.n_components != 2:
+        # the transcription would solve it, but the motion could not be verified: the
+        # force-polynomial file (repro.trajectory.forces) and its verification hold planar
+        # (F_t, F_n) forces only; refused before the solve instead of after it
+        raise ScenarioError(
+            f"constraints.forces: 'qp_forces' on a spatial robot ({cm.n_components} force "
+            "components per contact point) is not offered: the force-polynomial file and its "
+            "verification hold planar (F_t, F_n) forces only, so the motion could not be "
+            "saved and verified (use forces = 'closed_form', the paper's)")
     cols = list(cm.component_columns)
     fph = [ForcedPhase([robot.contact(contacts[k].frame) for k in ph.contacts],
                        ph.stance.rotations[:, :, cols], ph.intervals) for ph in phases]

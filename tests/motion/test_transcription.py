@@ -325,3 +325,10 @@ def test_exact_lagrangian_hessian_matches_differences(method):
             constraints={"method": "taylor"}, solver={"hessian": "exact"}))
         with pytest.raises(SE, match="too large"):
             Transcription(p3).check_exact_hessian()
+
+
+def test_qp_forces_on_a_spatial_robot_is_refused_before_the_solve():
+    sc = scenario.shipped("flexing-hrp2", quick=True).with_overrides(
+        constraints={"method": "taylor", "forces": "qp_forces"})
+    with pytest.raises(ScenarioError, match="planar .F_t, F_n. forces only"):
+        problem.build(sc)
