@@ -430,6 +430,17 @@ def _weights(r: Results) -> Evidence:
                     ["Qualitative claim (the paper gives no number)."])
 
 
+def _verdict_text(row) -> str:
+    """The verification's one verdict of a results row, or why there is none.
+
+    ("pass" / "fail: families"; none for a table written before the verdict existed.)
+    """
+    v = row.get("verdict") if hasattr(row, "get") else None
+    if v is None or (isinstance(v, float) and v != v):
+        return "verdict not recorded (table written before the one verdict)"
+    return f"verdict **{v}**"
+
+
 def _flexing_grid(r: Results) -> list[str]:
     """What the HRP-2 ablation grid says about the paper's rows on the flexing motion.
 
@@ -495,7 +506,7 @@ def _flexing(r: Results) -> Evidence:
             f"{g(row['viol_friction_N'])} N, drift {g(row['drift_m'])} m, closest sphere "
             f"pair {g(row.get('min_distance_m', float('nan')))} m; certificate "
             f"{row['certificate']}; dynamic ratio {g(row['dynamic_ratio'])}; active torque "
-            f"limits: {row['active_torque_limits']}")
+            f"limits: {row['active_torque_limits']}; {_verdict_text(row)}")
     solved = df[df["success"].astype(bool)]
     paper = solved[(solved["robot"] == "hrp2") & (solved["constraint_method"] == "taylor")]
     cav = ["The paper gives no number for this motion; the verdict says whether a motion "
@@ -517,6 +528,19 @@ def _flexing(r: Results) -> Evidence:
                    f"violation {g(row['viol_torque_Nm'])} N·m with active torque limits "
                    f"({row['active_torque_limits']}); its rows bound the Taylor polynomial, "
                    f"not the torque (Eq. 5).")
+    if "verdict" in df.columns:
+        failing = paper[paper["verdict"].astype(str) != "pass"]
+        for _, row in failing.iterrows():
+            cav.append(f"The paper-method motion on {row['robot']} ({row['source']}/, "
+                       f"{row.get('resolution', '?')} spline) does not pass the verification: "
+                       f"{row['verdict']} (every family within its tolerance on the dense "
+                       "samples and not violated by its certificate is required; the Taylor "
+                       "rows bound the polynomials, not the functions).")
+        passing = solved[solved["verdict"].astype(str) == "pass"]
+        cav.append(f"{len(passing)} of {len(df)} motions of `flexing*/` pass the verification"
+                   + (": " + ", ".join(f"{a} {b}" for a, b in zip(
+                       passing["robot"], passing["constraint_method"], strict=True))
+                      if len(passing) else "") + ".")
     cav += _flexing_grid(r)
     verdict = "reproduced with caveats" if len(solved) else "not reproduced"
     if len(solved) and not len(paper):
@@ -546,10 +570,14 @@ def _motion_2d(r: Results) -> Evidence:
              "1 kHz Pinocchio sampling and the rigorous certificate of the torque limits:"]
     for (src, sc, m), d in df.groupby(["source", "scenario", "constraint_method"], sort=False):
         ok = d[d.success.astype(bool)]
+        passed = (int((d["verdict"].astype(str) == "pass").sum()) if "verdict" in d.columns
+                  else None)
         lines.append(f"  - `{src}/` {sc}, {m}: {len(ok)}/{len(d)} solved"
                      + (f"; max verified torque violation {g(ok.viol_torque_Nm.max())} N·m; "
                         f"certificate {', '.join(sorted(set(ok.certificate.astype(str))))}"
-                        if len(ok) else ""))
+                        if len(ok) else "")
+                     + (f"; {passed}/{len(d)} pass the verification" if passed is not None
+                        else "; verdict not recorded"))
     solved = df[df.success.astype(bool)]
     certified = solved[solved.certificate.astype(str) == "proved"]
     paper = solved[solved.constraint_method == "taylor"]
