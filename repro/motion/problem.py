@@ -57,17 +57,22 @@ method          polynomial per interval           rows
                 ``grid_samples`` uniform times
 =============== ================================= ====================================
 
-The kinematic rows (drift, collision) use the same kind of polynomial by default
+The kinematic rows (drift, collision, environment) by default
 (``constraints.kinematic_polynomial = "auto"``): the Taylor polynomials of the generic
-kinematics (CasADi jets, :mod:`repro.dynamics.kinematic_taylor`) for ``taylor`` and
-``taylor_model`` — the paper approximates every quantity by its Taylor polynomial (§1,
-Eq. 2), as the planar stack before the one core did — the Chebyshev interpolants of the
-Pinocchio kinematics for ``chebyshev`` (and ``taylor_model`` with ``derivative_path =
-"pinocchio"``), the sampled values for ``grid``.  ``kinematic_polynomial = "chebyshev"``
-takes the Chebyshev interpolants for any polynomial method: the choice of the 3D stack
-before the one core (its quick Fig. 1 motion drifted 0.83 mm at a sole corner against
-1.91 mm with the Taylor rows; :mod:`repro.motion.escape` measures the rows' approximation
-error behind the difference); ``"taylor"`` forces the Taylor polynomials.
+kinematics (CasADi jets, :mod:`repro.dynamics.kinematic_taylor`) for the paper's
+``taylor`` — the paper approximates every quantity by its Taylor polynomial (§1, Eq. 2),
+as the planar stack before the one core did — the Chebyshev interpolants of the Pinocchio
+kinematics for ``chebyshev`` and ``taylor_model``, the sampled values for ``grid``.
+Why Chebyshev for ``taylor_model``: its margin loop tightens each row by a rigorous bound
+of |true − polynomial|, and the order-4 Taylor polynomial of a hand's pose residual is off
+by 1.47 mm on the quick Fig. 1 motion (:mod:`repro.motion.escape`), more than the 0.3 mm
+band (20 µm at the scenario's resolution): the loop ended ``margin_infeasible`` on the
+full-resolution HRP-2 flexing (3 solves, 117 iterations, measured when this default was
+chosen); the Chebyshev interpolant of the same residuals is ~100× closer.
+``kinematic_polynomial = "chebyshev"`` takes the Chebyshev interpolants for any
+polynomial method (the 3D stack's choice before the one core: its quick Fig. 1 motion
+drifted 0.83 mm at a sole corner against 1.91 mm with the Taylor rows); ``"taylor"``
+forces the Taylor polynomials.
 """
 
 from __future__ import annotations
@@ -123,7 +128,7 @@ def torque_path(method: str, derivative_path: str) -> tuple[str, str]:
     return "casadi", poly
 
 
-def kinematic_polynomial(poly: str, choice: str) -> str:
+def kinematic_polynomial(poly: str, choice: str, method: str = "taylor") -> str:
     """The polynomial of the kinematic rows (drift, collision).
 
     From the torque rows' polynomial ``poly`` (``taylor`` / ``chebyshev`` / ``samples``)
@@ -133,7 +138,7 @@ def kinematic_polynomial(poly: str, choice: str) -> str:
         ScenarioError: a polynomial for the kinematic rows of ``grid`` (sampled values).
     """
     if choice == "auto":
-        return poly
+        return "chebyshev" if method == "taylor_model" and poly == "taylor" else poly
     if poly == "samples":
         raise ScenarioError(
             f"constraints.kinematic_polynomial = {choice!r}: the grid method imposes sampled "
@@ -585,7 +590,7 @@ def build(scenario: Scenario) -> Problem:
     t0 = time.perf_counter()
     order = cons["order"]
     path, poly = torque_path(method, cons["derivative_path"])
-    kpoly = kinematic_polynomial(poly, cons["kinematic_polynomial"])
+    kpoly = kinematic_polynomial(poly, cons["kinematic_polynomial"], method)
     forced = None
     if cons["forces"] == "qp_forces":
         forced = _forced_evaluator(robot, cm, spline, edges, order, phases, contacts, method,

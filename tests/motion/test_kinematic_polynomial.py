@@ -30,6 +30,14 @@ def test_auto_follows_the_torque_rows_and_chebyshev_is_more_accurate():
     assert pose_row_error(coarse, coarse.x0).max_band_units > e_t
 
 
+def test_taylor_model_defaults_to_the_chebyshev_rows():
+    # its margins bound |true - polynomial|: the accurate interpolant keeps them small
+    tm = _build(method="taylor_model")
+    assert tm.pose.polynomial == "chebyshev"
+    forced = _build(method="taylor_model", kinematic_polynomial="taylor")
+    assert forced.pose.polynomial == "taylor"
+
+
 def test_bad_choices_are_named():
     with pytest.raises(ScenarioError, match="constraints.kinematic_polynomial"):
         _build(kinematic_polynomial="bezier")
