@@ -19,6 +19,7 @@ COMMANDS: dict[str, str] = {
     "animate": "animate",
     "solve": "solve",
     "new-scenario": "new_scenario",
+    "export": "export",
 }
 
 
