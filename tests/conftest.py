@@ -42,6 +42,9 @@ SLOW_FIXTURES = {
     ("tests/motion/test_motion_forces.py", "study"),    # forces-2d quick run
     ("tests/studies/test_flexing.py", "quick_run"),     # the 3D flexing quick run
     ("tests/studies/test_taylor_vs_grid.py", "tvg"),    # taylor-vs-grid quick run
+    ("tests/app/test_export.py", "planar"),             # 1 kHz samples of a 2D file
+    ("tests/app/test_export.py", "spatial"),            # 1 kHz samples of a 3D file
+    ("tests/studies/test_other_robots.py", "quick_run"),  # other-robots quick run
 }
 
 

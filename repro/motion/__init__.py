@@ -26,3 +26,17 @@ Data flow (one module per step, imports go down this list only):
 
 :func:`repro.motion.pipeline.run_scenario` does the whole chain.
 """
+
+import importlib as _importlib
+
+#: The public modules of the package, in data-flow order (loaded on first access, so that
+#: ``import repro.motion`` stays cheap and the lower layers' lazy imports see no cycle).
+__all__ = ["scenario", "problem", "families", "transcription", "ipopt", "solve", "pipeline",
+           "margins", "weights", "qp_forces"]
+
+
+def __getattr__(name: str):
+    """``repro.motion.<module>`` for the modules of :data:`__all__` (PEP 562)."""
+    if name in __all__:
+        return _importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

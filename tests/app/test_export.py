@@ -136,18 +136,22 @@ def _against_freeflyer(c: dict, every: int = 25) -> None:
         assert np.abs(n_w - sum_n).max() <= REL * wscale, (i, n_w - sum_n)  # [N·m], 1 m arm
 
 
+@pytest.mark.slow
 def test_planar_reloads(planar):
     _reloads(planar)
 
 
+@pytest.mark.slow
 def test_planar_torques_equal_the_verification(planar):
     _against_torque_function(planar)
 
 
+@pytest.mark.slow
 def test_planar_freeflyer_inverse_dynamics(planar):
     _against_freeflyer(planar)
 
 
+@pytest.mark.slow
 def test_planar_layout(planar):
     em = planar["npz"]
     tr = trajectory.load(FILES["2d"])
