@@ -23,7 +23,7 @@ CONSTRAINTS = $(if $(wildcard $(LOCK)),-c $(LOCK))
 # (replay targets: see the end of the file)
 .PHONY: help venv lock all test test-fast lint clean check check-reference report ablations ablations-hrp2 robustness paper \
         bspline-hull taylor-vs-grid bench-bounds models contact-forces bench-contact \
-        bench-dynamics bench-motion 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d \
+        bench-dynamics bench-motion 2d 2d-flexing 2d-sit-to-stand 2d-reach-wall motion-2d flexing flexing-full forces-2d other-robots \
         animations flexing-table
 
 help: ## list every target with what it does
@@ -199,6 +199,13 @@ paper_results/motion_2d/run.json: experiments/motion_2d.py $(SCENARIOS) $(PKG) $
 forces-2d: paper_results/forces_2d/run.json ## 2D cases: closed-form forces vs forces as NLP variables
 paper_results/forces_2d/run.json: experiments/forces_2d.py $(SCENARIOS) $(PKG) $(STAMP)
 	$(RUN) experiments/forces_2d.py
+
+# Beyond the paper (issue 18): flexing on g1 and icub, the go2 quadruped stepping on a
+# step, coarse [quick] spline of each file, every solution verified.
+# paper_results/other_robots/, figures/other_robots_joints.png.
+other-robots: paper_results/other_robots/run.json ## beyond the paper: g1 / icub flexing, go2 step (3D, coarse spline), verified
+paper_results/other_robots/run.json: experiments/other_robots.py experiments/scenarios/flexing-g1.toml experiments/scenarios/flexing-icub.toml experiments/scenarios/go2-step.toml $(PKG) $(STAMP)
+	$(RUN) experiments/other_robots.py
 
 # Fig. 1 / §3 (issue 9): HRP-2 (and Talos) lean both hands on a table and come back,
 # 3D transcription (repro.motion.nlp3d) with taylor / chebyshev / grid / taylor_model,

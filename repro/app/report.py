@@ -913,6 +913,43 @@ def physical_validation(r: Results) -> list[str]:
     return out
 
 
+# --------------------------------------------------------------------------- other robots
+# (issue 18 "done when"; its own block: repro.studies.other_robots writes the files it reads)
+
+def other_robots(r: Results) -> list[str]:
+    """The "beyond the paper: other robots" section, from ``paper_results/other_robots/``.
+
+    One line per scenario (status, verdict, iterations, time, cost, verified numbers);
+    a motion is called verified only when its verdict column says ``pass``.
+    """
+    df = r.csv("other_robots", "results.csv", "scenario", "robot", "status", "status_class",
+               "verdict", "iterations", "solve_time_s", "cost", "viol_torque_Nm",
+               "viol_friction_N", "drift_m", "certificate")
+    out = ["From `paper_results/other_robots/` (`make other-robots`): the paper's flexing "
+           "motion on robots it was not written for and a quadruped stepping on a step "
+           "(scenarios `experiments/scenarios/{flexing-g1,flexing-icub,go2-step}.toml`, "
+           "the coarse `[quick]` spline of each file), solved by the one motion core and "
+           "verified independently (1 kHz Pinocchio sampling with the closed-form forces, "
+           "torque certificate, SOCP balance).", ""]
+    for row in df.itertuples():
+        ok = str(row.verdict) == "pass"
+        fails = getattr(row, "failing", "")
+        fails = "" if not isinstance(fails, str) or not fails else f" ({fails})"
+        out.append(
+            f"- {row.scenario} ({row.robot}): IPOPT {row.status} ({row.status_class}) after "
+            f"{int(row.iterations)} iterations, {g(row.solve_time_s)} s, cost {g(row.cost)}; "
+            f"verified torque violation {g(row.viol_torque_Nm)} N·m, friction "
+            f"{g(row.viol_friction_N)} N, drift {g(row.drift_m)} m, certificate "
+            f"{row.certificate}: " + ("**verified** (verdict pass)" if ok else
+                                      f"**not verified** (verdict {row.verdict}{fails})") + ".")
+    n_ok = int((df["verdict"].astype(str) == "pass").sum())
+    out += ["", f"{n_ok} of {len(df)} motions pass."]
+    rel = r.figure("other_robots_joints.png")
+    if rel:
+        out += ["", f"![other robots: joints and torques against their limits]({rel})"]
+    return out
+
+
 # --------------------------------------------------------------------------- build
 
 def _header(r: Results) -> list[str]:
@@ -1086,6 +1123,11 @@ def build(root: Path | str) -> tuple[str, dict[str, Any]]:
         lines += physical_validation(r) + [""]
     except Missing as exc:
         lines += [f"Not yet run ({exc}).", ""]
+    lines += ["## Beyond the paper: other robots (issue 18)", ""]
+    try:
+        lines += other_robots(r) + [""]
+    except Missing as exc:
+        lines += [f"Not yet run ({exc}; `make other-robots`).", ""]
     lines += ["## Provenance of the results", ""] + _provenance(r) + [""]
     text = "\n".join(lines)
     summary["figures"] += re.findall(r"!\[[^\]]*\]\(([^)]+)\)", "\n".join(ablation_sections(r)))
