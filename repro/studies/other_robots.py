@@ -110,7 +110,11 @@ def run(ctx) -> dict:
         row["build_time_s"] = float(r.build_time)
         rows.append(row)
         results[name] = r
+        write_table(pd.DataFrame(rows), ctx.results_dir / "results_partial.csv",
+                    "other robots: rows so far (the run is not finished)", "partial")
     df = pd.DataFrame(rows)
+    for f in ("results_partial.csv", "results_partial.md"):
+        (ctx.results_dir / f).unlink(missing_ok=True)
     note = (
         "One row per scenario, solved on the coarse [quick] spline of its file by the one "
         "motion core (constraint method of the file), verified independently: maxima over "
