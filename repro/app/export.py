@@ -20,10 +20,11 @@ forces of Eq. 9 at the file's contact points) and writes, per sample:
 * ``forces`` [N]: each contact point's force of the environment on the robot, world
   axes (0 when the point is not in contact), named ``<contact>[j]``.
 
-The times are the verification's dense grid at ``rate`` (>= 1 kHz, the
-verification's rule) **plus the left side of every contact switch**: a switch time
-appears twice, first with the phase before the switch and then with the phase after
-it (the forces jump there; ``phase`` tells the two apart).
+The times are the verification's dense grid ``linspace(0, T, ceil(rate T) + 1)`` at
+``rate`` (>= 1 kHz, the verification's rule) **plus the left side of every contact
+switch**: each switch time is a sample with the phase before the switch; where the grid
+holds the switch time too it appears twice, the left side (earlier phase) first (the
+forces jump there; ``phase`` tells the two apart).  Samples are sorted by time.
 
 Files: ``npz`` (numpy, no pickle; arrays ``t``, ``phase``, ``q``, ``v``, ``a``,
 ``tau``, ``forces`` (m, n_points, 3), ``q_names``, ``v_names``, ``joint_names``,
