@@ -140,6 +140,12 @@ def sample(path: str | Path, rate: float = 1000.0) -> ExportedMotion:
     """
     rate = check_rate(rate)
     traj = trajectory.load(path)
+    if traj.contact_model.get("forces_file") or \
+            traj.contact_model.get("forces", "closed_form") != "closed_form":
+        raise InputError(f"contact_model.forces: {Path(path).name} is a "
+                         f"{traj.contact_model.get('forces')!r} motion (forces are NLP "
+                         "variables in its forces file); the export samples the closed-form "
+                         "forces of Eq. 9 only and would not give the plan's forces")
     T = float(traj.duration)
     if not np.isfinite(T) or T <= 0:
         raise InputError(f"duration: expected a positive number of seconds, got {T!r}")

@@ -213,3 +213,17 @@ def test_load_refuses_a_non_export(tmp_path):
         export.load(p)
     with pytest.raises(InputError, match="not found"):
         export.load(tmp_path / "none.csv")
+
+
+def test_refuses_a_qp_forces_motion(tmp_path):
+    import json
+
+    from repro.errors import InputError
+
+    d = json.loads(FILES["2d"].read_text())
+    d["contact_model"] = {**d["contact_model"], "forces": "qp_forces",
+                          "forces_file": "forces.json"}
+    p = tmp_path / "trajectory.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(InputError, match="closed-form forces of Eq. 9 only"):
+        export.sample(p)
