@@ -121,14 +121,12 @@ def _verified_samples(traj: trajectory.Trajectory, robot: models.RobotModel, rat
     from repro.verification import verify
 
     s = verify.sample(traj, rate)
-    if s.forces_world is not None:  # spatial robots carry them
-        return s, np.asarray(s.forces_world, dtype=float)
-    Fw = np.zeros((len(s.t), len(s.point_names), 3))
-    if s.forces.size:  # planar: local (t, n) -> world (x, z) with the phase's frames
-        A = verify._stances(traj, robot).A[s.phase]  # (m, n_pts, 2, 2)
-        f2 = np.einsum("mpab,mpb->mpa", A, s.forces)
-        Fw[..., 0], Fw[..., 2] = f2[..., 0], f2[..., 1]
-    return s, Fw
+    world = getattr(s, "world", None)  # every base (the unified samples)
+    if world is None:
+        world = s.forces_world
+    if world is None:
+        raise InputError(f"robot: the verification gives no world forces for {robot.name!r}")
+    return s, np.asarray(world, dtype=float)
 
 
 def sample(path: str | Path, rate: float = 1000.0) -> ExportedMotion:
