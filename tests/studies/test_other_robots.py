@@ -47,13 +47,18 @@ def test_quick_run_table_and_files(quick_run):
     for row in df.itertuples():
         tr = trajectory.load(ctx.results_dir / row.scenario / "trajectory.json")
         assert tr.robot == row.robot
-        v = verify.verify(tr, certificate=False)
+        v = verify.verify(tr)
         assert np.isclose(v.max_violation["torque"], row.viol_torque_Nm, rtol=1e-6, atol=1e-9)
         assert np.isclose(v.margins["drift"], row.drift_m, rtol=1e-6, atol=1e-12)
-        within = all(val <= verify.TOLERANCES.get(k, 0.0) for k, val in v.max_violation.items())
-        expect = "pass" if (bool(row.success) and within
-                            and str(row.certificate) != "violated") else "fail"
-        assert row.verdict == expect, (row.verdict, row.failing)
+        own = getattr(v, "verdict", None)
+        if isinstance(own, str):  # the verification's one verdict, recomputed from the file
+            assert row.verdict == own
+        else:  # the study's fallback rule (module docstring)
+            within = all(val <= verify.TOLERANCES.get(k, 0.0)
+                         for k, val in v.max_violation.items())
+            expect = "pass" if (bool(row.success) and within
+                                and str(row.certificate) != "violated") else "fail"
+            assert row.verdict == expect, row.verdict
         assert bool(row.success) == (row.status_class in ("succeeded", "acceptable"))
 
 
