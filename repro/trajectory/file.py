@@ -42,8 +42,13 @@ optional ``"margin": d_min`` [m] (default 0) and ``"frames": [...]`` (the robot 
 whose collision spheres are checked; default every frame with spheres).  For every
 sphere (centre c, radius r) of those frames the verified distance is ``n·(c − p) − r``
 (plane, ``n`` normalised) or ``‖c − c_o‖ − r − r_o`` (sphere), and the family requires
-``distance >= margin`` (tolerance ``tolerances.environment``) at every t.  Boxes are
-refused by name (their distance is not smooth; split them into planes).  Schema:
+``distance >= margin`` (tolerance ``tolerances.environment``) at every t.  A box is
+``{"kind": "box", "name", "center": [x, y, z], "size": [sx, sy, sz], "rotation": [[...],
+[...], [...]]}`` (edge lengths [m] along the columns of the rotation, given as three
+rows, orthonormal within 1e-9, default identity; :class:`repro.dynamics.obstacles.Box`);
+its verified distance is the exact Euclidean signed distance of the sphere centre to the
+box minus r (:func:`repro.dynamics.obstacles.signed_distance`; certified through the
+box's supporting planes, :mod:`repro.verification.families`).  Schema:
 ``$defs/obstacle`` of ``schema.json``; distances:
 :meth:`repro.trajectory.functions.MotionFunctions.environment_distances`.
 
@@ -80,8 +85,8 @@ import numpy as np
 from repro.curves.bspline import BSpline
 from repro.errors import InputError
 
-__all__ = ["BASE_DESCRIPTIONS", "FORMAT", "VERSION", "Trajectory", "check_phases", "from_solution",
-           "load", "robot_record"]
+__all__ = ["BASE_DESCRIPTIONS", "FORMAT", "VERSION", "Trajectory", "check_environment",
+           "check_phases", "from_solution", "load", "robot_record"]
 
 FORMAT = "repro-trajectory"
 VERSION = 2
@@ -319,6 +324,34 @@ def _check_consistency(d: dict[str, Any], where: str = "") -> None:
                 abs(e[0]) > tol or abs(e[-1] - T) > tol:
             raise InputError(f"{where}edges: expected strictly increasing times from 0 to "
                              f"the duration {T} s")
+    check_environment(d.get("environment") or [], where)
+
+
+def check_environment(obstacles: list[Any], where: str = "") -> None:
+    """Checks of the obstacles the schema cannot express (InputError naming the field).
+
+    Names unique; a box's ``rotation`` orthonormal with determinant +1 within 1e-9
+    (max |RᵀR − I|); every obstacle readable by :func:`repro.dynamics.obstacles.from_dict`.
+    """
+    from repro.dynamics import obstacles as obs
+
+    seen: set[str] = set()
+    for i, o in enumerate(obstacles):
+        at = f"{where}environment[{i}]"
+        name = str(o.get("name"))
+        if name in seen:
+            raise InputError(f"{at}.name: {name!r} is used by an earlier obstacle")
+        seen.add(name)
+        if o.get("kind") == "box" and "rotation" in o:
+            R = np.asarray(o["rotation"], dtype=float)
+            err = float(np.max(np.abs(R.T @ R - np.eye(3))))
+            if not err <= 1e-9 or np.linalg.det(R) < 0:
+                raise InputError(f"{at}.rotation: not a rotation matrix (max |RᵀR − I| = "
+                                 f"{err:.3g} > 1e-9, det = {np.linalg.det(R):.6g})")
+        try:
+            obs.from_dict(o)
+        except InputError as exc:
+            raise InputError(f"{at} ({name}): {exc}") from None
 
 
 # --------------------------------------------------------------------------- load

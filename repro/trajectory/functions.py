@@ -438,21 +438,23 @@ class MotionFunctions:
         """The robot-sphere × obstacle rows of the environment.
 
         (obstacle name, sphere frame, sphere index, margin [m]) of every
-        robot-sphere × obstacle row (planes and spheres).
+        robot-sphere × obstacle row (planes, spheres and boxes; ``frames`` absent: every
+        frame with collision spheres).
         """
         out = []
         spheres = getattr(self.robot, "collision_spheres", None) or {}
         for i, ob in enumerate(self.obstacles):
             kind = ob.get("kind")
-            need = {"plane": ("point", "normal"), "sphere": ("center", "radius")}.get(kind)
+            need = {"plane": ("point", "normal"), "sphere": ("center", "radius"),
+                    "box": ("center", "size")}.get(kind)
             if need is None:
-                raise InputError(f"environment[{i}].kind: {kind!r} is not verified (planes "
-                                 "and spheres are)")
+                raise InputError(f"environment[{i}].kind: {kind!r}; expected plane, sphere "
+                                 "or box")
             for k in need:
                 if k not in ob:
                     raise InputError(f"environment[{i}].{k}: missing")
-            frames = ob.get("frames") or sorted(spheres)
-            for fr in frames:
+            frames = ob.get("frames")
+            for fr in sorted(spheres) if frames is None else frames:
                 if fr not in spheres:
                     raise InputError(f"environment.{ob.get('name')}.frames: no collision "
                                      f"spheres on {fr!r}")
@@ -460,40 +462,102 @@ class MotionFunctions:
                     out.append((str(ob["name"]), fr, s, float(ob.get("margin", 0.0))))
         return out
 
-    def environment_distances(self, t: Any) -> Any:
-        """Signed distances of the robot's spheres to the obstacles [m].
+    def environment_obstacles(self) -> dict[str, Any]:
+        """name -> :class:`repro.dynamics.obstacles.Obstacle` of ``traj.environment``."""
+        from repro.dynamics import obstacles as obs
 
-        Signed distances (m, n_rows) [m] of robot collision spheres to the planes and
-        spheres of ``traj.environment`` (:meth:`environment_rows` order; positive apart):
-        plane ``n·(c − p) − r``, sphere ``‖c − c_o‖ − r − r_o``.
-        """
+        if getattr(self, "_obstacles", None) is None:
+            self._obstacles = {str(o["name"]): obs.from_dict(o) for o in self.obstacles}
+        return self._obstacles
+
+    def environment_box_rows(self) -> list[int]:
+        """Indices of the :meth:`environment_rows` whose obstacle is a box."""
+        kinds = {str(o["name"]): o.get("kind") for o in self.obstacles}
+        return [i for i, (n, _, _, _) in enumerate(self.environment_rows())
+                if kinds[n] == "box"]
+
+    def _sphere_centres(self, t: Any, sel: list[int]) -> tuple[Any, list[tuple]]:
         from repro.dynamics import ContactPoint, contact_point_positions
-        from repro.scalars import taylor as tl
 
         rows = self.environment_rows()
         if not rows:
-            raise InputError("environment: no plane or sphere obstacle")
+            raise InputError("environment: no obstacle rows")
         spheres = self.robot.collision_spheres
+        rs = [rows[i] for i in sel]
         pts = [ContactPoint(fr, np.asarray(spheres[fr][s][0], dtype=float))
-               for _, fr, s, _ in rows]
-        C = contact_point_positions(self.robot, self.configuration(t), pts)  # (m, n, 3)
-        obs = {str(o["name"]): o for o in self.obstacles}
+               for _, fr, s, _ in rs]
+        return contact_point_positions(self.robot, self.configuration(t), pts), rs
+
+    def environment_distances(self, t: Any, rows: list[int] | None = None) -> Any:
+        """Signed distances of the robot's spheres to the obstacles [m].
+
+        Signed distances (m, n_rows) [m] of robot collision spheres to the obstacles of
+        ``traj.environment`` (:meth:`environment_rows` order, or the indices ``rows``;
+        positive apart): plane ``n·(c − p) − r``, sphere ``‖c − c_o‖ − r − r_o``, box the
+        exact Euclidean signed distance minus r (:func:`repro.dynamics.obstacles.
+        signed_distance`; float times only: it is not smooth, a certificate uses
+        :meth:`environment_plane_rows`).
+        """
+        from repro.dynamics import obstacles as obs
+        from repro.scalars import taylor as tl
+
+        sel = list(range(len(self.environment_rows()))) if rows is None else list(rows)
+        C, rs = self._sphere_centres(t, sel)  # (m, n, 3)
+        spheres = self.robot.collision_spheres
+        by_name = self.environment_obstacles()
         out = []
-        for i, (name, fr, s, _) in enumerate(rows):
-            o = obs[name]
+        for i, (name, fr, s, _) in enumerate(rs):
+            o = by_name[name]
             r = float(spheres[fr][s][1])
             c = C[:, i, :]
-            if o["kind"] == "plane":
-                n = np.asarray(o["normal"], dtype=float)
-                n = n / np.linalg.norm(n)
-                d = sum((c[:, k] - float(o["point"][k])) * n[k] for k in range(3)) - r
+            if isinstance(o, obs.Box):
+                if _is_jet(c):
+                    raise InputError(f"environment.{name}: a box distance is not smooth; "
+                                     "enclose its supporting-plane rows "
+                                     "(environment_plane_rows)")
+                d = obs.signed_distance(o, c, r)
+            elif isinstance(o, obs.Plane):
+                n = np.asarray(o.normal, dtype=float)
+                d = sum((c[:, k] - float(o.point[k])) * n[k] for k in range(3)) - r
             else:
-                diff = c - np.asarray(o["center"], dtype=float)
+                diff = c - np.asarray(o.center, dtype=float)
                 d = (tl.norm(diff, axis=-1) if _is_jet(diff) else
-                     np.linalg.norm(diff, axis=-1)) - r - float(o["radius"])
+                     np.linalg.norm(diff, axis=-1)) - r - float(o.radius)
             out.append(d)
         return tl.stack(out, axis=-1) if any(_is_jet(x) for x in out) else \
             np.stack(out, axis=-1)
+
+    def environment_plane_rows(self, rows: list[int]) -> tuple[Any, int]:
+        """Supporting-plane rows of box rows (smooth lower bounds of their distances).
+
+        (f, K): f(t) -> (m, len(rows) · K) [m], row-major per environment row, the K
+        supporting-plane distances g_n = n·c − h_B(n) − r of each sphere to its box
+        (:func:`repro.dynamics.obstacles.face_rows`; K = 26, a planar robot's 8): linear
+        in the sphere centre c, so exact on jets, and each <= the Euclidean distance
+        d_B(c) − r (the box lies in {x : n·x <= h_B(n)}).
+        """
+        from repro.dynamics import obstacles as obs
+        from repro.scalars import taylor as tl
+
+        all_rows = self.environment_rows()
+        by_name = self.environment_obstacles()
+        rs = [all_rows[i] for i in rows]
+        if any(not isinstance(by_name[n], obs.Box) for n, _, _, _ in rs):
+            raise InputError("environment_plane_rows: rows of boxes only")
+        planar = self.base == "planar"
+        K = obs.n_rows(obs.Box("k"), planar)
+        spheres = self.robot.collision_spheres
+
+        def f(t: Any) -> Any:
+            C, _ = self._sphere_centres(t, list(rows))
+            out = []
+            for i, (name, fr, s, _) in enumerate(rs):
+                out += obs.face_rows(by_name[name], C[:, i, :], float(spheres[fr][s][1]),
+                                     planar)
+            return tl.stack(out, axis=-1) if any(_is_jet(x) for x in out) else \
+                np.stack(out, axis=-1)
+
+        return f, K
 
     # ------------------------------------------------------------------ qp_forces
     def _qp_setup(self, fp: Any) -> dict[str, Any]:

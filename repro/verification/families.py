@@ -441,14 +441,119 @@ def _distance_family(mf: Any, s: Any, name: str, tol: float, certify: bool, orde
             cert.note = (f"repro.bounds.certify (order {order}, <= {depth} bisections) of "
                          "‖c_a − c_b‖² − (r_a + r_b − tol)² >= 0, margin converted to m")
         else:
-            df = run(mf.environment_distances, mf.partition.edges, margins - tol, None,
-                     order=order, max_depth=depth)
+            boxes = mf.environment_box_rows()
+            smooth = [i for i in range(len(labels)) if i not in set(boxes)]
+            tabs = []
+            if smooth:
+                df = run(lambda t: mf.environment_distances(t, smooth), mf.partition.edges,
+                         margins[smooth] - tol, None, order=order, max_depth=depth)
+                df["dim"] = [smooth[int(d)] for d in df["dim"]]
+                tabs.append(df)
+            if boxes:
+                tabs.append(_box_certificate(mf, s, boxes, margins, tol, order, depth))
+            df = pd.concat(tabs, ignore_index=True)
             cert = _summarise(df, lambda r: labels[int(r.dim)],
                               lambda r: float(margins[int(r.dim)] - r.worst_value))
             cert.margin = float(df["margin"].min())
             cert.note = f"repro.bounds.certify (order {order}, <= {depth} bisections)"
+            if boxes:
+                cert.note += (f"; boxes: best of {mf.environment_plane_rows(boxes[:1])[1]} "
+                              "supporting planes per (sub-)interval, Taylor-model "
+                              "enclosures, bisected where undecided")
         cert.time_s = time.perf_counter() - t1
     return FamilyResult(name, "m", tol, limit, len(labels), dmax, dt, dw, cert, td)
+
+
+def _box_certificate(mf: Any, s: Any, rows: list[int], margins: np.ndarray, tol: float,
+                     order: int, depth: int) -> pd.DataFrame:
+    """Certificate of sphere–box rows: d_B(c(t)) − r >= margin − tol on every interval.
+
+    On each sub-interval J the Taylor-model enclosure (:func:`repro.bounds.enclosure.
+    enclose`, order ``order``) of every supporting-plane row g_n(t) = n·c(t) − h_B(n) − r
+    (:meth:`MotionFunctions.environment_plane_rows`) gives lo_n(J) <= inf_J g_n, and as
+    d_B(c) − r >= g_n(c) for every n (the box lies in n·x <= h_B(n)),
+
+        inf_J (d_B(c) − r) >= max_n lo_n(J).
+
+    A row is proved on J when max_n lo_n(J) >= margin − tol; otherwise J is halved (up to
+    ``depth`` times; each half picks its own best plane).  A row still open is
+    ``violated`` when a dense sample (Pinocchio placements, exact distance) or the float
+    exact distance at the midpoint of an open final sub-interval exceeds the tolerance
+    (margin − d > tol, a float evaluation, not an interval one), ``undecided`` otherwise.
+
+    Returns:
+        certify-like rows (interval, t_start, t_end, dim = environment row, verdict,
+        lower_bound = min over the final sub-intervals of max_n lo_n (a rigorous lower
+        bound of the distance), upper_bound NaN, margin = lower_bound − (margin − tol),
+        worst_time, worst_value = the distance there [m], depth).
+    """
+    from repro.bounds.enclosure import enclose
+
+    edges = mf.partition.edges
+    n_int, nb = len(edges) - 1, len(rows)
+    L = margins[rows] - tol
+    lb = np.full((n_int, nb), np.inf)
+    used = np.zeros((n_int, nb), dtype=int)
+    a, b, par = edges[:-1].copy(), edges[1:].copy(), np.arange(n_int)
+    open_ = np.ones((n_int, nb), dtype=bool)
+    final_mid: list[tuple[int, int, float]] = []  # (interval, row, t) of open final leaves
+    for level in range(depth + 1):
+        keep = open_.any(axis=1)
+        a, b, par, open_ = a[keep], b[keep], par[keep], open_[keep]
+        if not a.size:
+            break
+        cols = np.flatnonzero(open_.any(axis=0))
+        f, K = mf.environment_plane_rows([rows[j] for j in cols])
+        enc = enclose(f, a, b, order, "mid")
+        lo = np.where(enc.defined[:, None], enc.total.lo, -np.inf).reshape(
+            a.size, cols.size, K)
+        best = np.full(open_.shape, -np.inf)
+        best[:, cols] = np.nan_to_num(lo, nan=-np.inf).max(axis=2)
+        proved = open_ & (best >= L[None, :])
+        last = level == depth or 2 * a.size > 100_000  # (a leaf cap, as certify's)
+        rec = proved | (open_ & last)
+        for i, j in np.argwhere(rec):
+            lb[par[i], j] = min(lb[par[i], j], best[i, j])
+            used[par[i], j] = max(used[par[i], j], level)
+        open_ = open_ & ~proved
+        if last:
+            final_mid += [(int(par[i]), int(j), 0.5 * (a[i] + b[i])) for i, j in
+                          np.argwhere(open_)]
+            break
+        m = 0.5 * (a + b)
+        a, b = np.concatenate([a, m]), np.concatenate([m, b])
+        par, open_ = np.concatenate([par, par]), np.concatenate([open_, open_])
+    undecided = ~(lb >= L[None, :])
+    # violations: dense samples, then the exact float distance at the open leaves' midpoints
+    wt = np.full((n_int, nb), np.nan)
+    wv = np.full((n_int, nb), np.nan)
+    ex = np.full((n_int, nb), -np.inf)
+    k = np.clip(np.searchsorted(edges, s.t, side="right") - 1, 0, n_int - 1)
+    D = s.environment[:, rows]
+    for j in range(nb):
+        e = margins[rows[j]] - D[:, j]
+        for i in np.unique(k[undecided[k, j]]):
+            sel = np.flatnonzero(k == i)
+            q = sel[int(np.argmax(e[sel]))]
+            if e[q] > ex[i, j]:
+                ex[i, j], wt[i, j], wv[i, j] = e[q], s.t[q], D[q, j]
+    if final_mid:
+        ti = np.array([t for _, _, t in final_mid])
+        dd = mf.environment_distances(ti, rows)
+        for n_, (i, j, t) in enumerate(final_mid):
+            e = margins[rows[j]] - dd[n_, j]
+            if e > ex[i, j]:
+                ex[i, j], wt[i, j], wv[i, j] = e, t, dd[n_, j]
+    viol = undecided & (ex > tol)
+    verdict = np.where(viol, "violated", np.where(undecided, "undecided", "proved"))
+    ii, jj = np.meshgrid(np.arange(n_int), np.arange(nb), indexing="ij")
+    return pd.DataFrame({
+        "interval": ii.ravel(), "t_start": edges[:-1][ii.ravel()],
+        "t_end": edges[1:][ii.ravel()], "dim": np.asarray(rows)[jj.ravel()],
+        "verdict": verdict.ravel(), "lower_bound": lb.ravel(), "upper_bound": np.nan,
+        "lower": L[jj.ravel()], "upper": np.nan, "margin": (lb - L[None, :]).ravel(),
+        "worst_time": wt.ravel(), "worst_value": wv.ravel(),
+        "worst_excess": (ex - tol).ravel(), "depth": used.ravel()})
 
 
 # --------------------------------------------------------------------------- registry

@@ -421,14 +421,19 @@ def _environment(mf: Any, Rs: dict, ps: dict, spheres: dict, M: int
     rows = mf.environment_rows()
     if not rows:
         return None, []
+    from repro.dynamics.obstacles import Box, signed_distance
+
     obs = {str(o["name"]): o for o in mf.obstacles}
+    boxes = mf.environment_obstacles()
     out = np.empty((M, len(rows)))
     labels = []
     for i, (name, fr, s, _) in enumerate(rows):
         cl, r = spheres[fr][s]
         c = np.einsum("mab,b->ma", Rs[fr], np.asarray(cl, dtype=float)) + ps[fr]
         o = obs[name]
-        if o["kind"] == "plane":
+        if isinstance(boxes[name], Box):  # exact Euclidean signed distance (not smooth)
+            out[:, i] = signed_distance(boxes[name], c, float(r))
+        elif o["kind"] == "plane":
             n = np.asarray(o["normal"], dtype=float)
             n = n / np.linalg.norm(n)
             out[:, i] = (c - np.asarray(o["point"], dtype=float)) @ n - float(r)
