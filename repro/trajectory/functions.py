@@ -463,7 +463,7 @@ class MotionFunctions:
         return out
 
     def environment_obstacles(self) -> dict[str, Any]:
-        """name -> :class:`repro.dynamics.obstacles.Obstacle` of ``traj.environment``."""
+        """The obstacles of ``traj.environment`` by name (:mod:`repro.dynamics.obstacles`)."""
         from repro.dynamics import obstacles as obs
 
         if getattr(self, "_obstacles", None) is None:

@@ -19,8 +19,31 @@ friction        |F_t| − μ F_n (exact cone)              :meth:`MotionFunction
                                                         per phase (smooth cone form)
 drift           |r| per minimal coordinate [m]          certify of the drift rows per phase
 collision       −d per sphere pair                      certify of the sphere distances
-environment     margin − d per sphere × obstacle        certify of the obstacle distances
+environment     margin − d per sphere × obstacle        planes, spheres: certify of the
+                (box: d the exact Euclidean signed      distances; boxes: the best of the
+                distance of the centre, minus r)        supporting-plane lower bounds per
+                                                        bisected interval (below)
 =============== ======================================= =====================================
+
+Boxes.  The dense check uses the exact Euclidean signed distance of the sphere centre
+c(t) (Pinocchio frame placements) to the box, minus the radius
+(:func:`repro.dynamics.obstacles.signed_distance`; negative inside).  This distance is
+continuous, not smooth, so it is never enclosed itself: for every unit direction n the
+box lies in the half-space {x : n·x <= h_B(n)} (h_B its support function), so
+
+    d_B(c) − r >= g_n(c) = n·c − h_B(n) − r        for every n,
+
+and on an interval J, ``inf_J (d_B − r) >= max_n lo(g_n, J)`` with lo the Taylor-model
+lower bound of the (linear in c, hence smooth) row g_n over J.  The 26 directions of
+:meth:`repro.dynamics.obstacles.Box.halfspaces` (6 faces, 12 edge bisectors, 8 corner
+diagonals; 8 for a planar robot) are tried; a row is proved on J when the best reaches
+margin − tol, else J is halved (each half picks its own plane) up to the bisection
+depth.  A row still open is ``violated`` when a dense sample or the float exact distance
+at an open final sub-interval's midpoint is beyond the tolerance (a float evaluation,
+not an interval one), ``undecided`` otherwise.  The plane rows are tight for the best
+face where the nearest box point lies inside a face (and inside the box), within a
+factor cos 22.5° near an edge: a sphere grazing an edge or a corner within a few
+percent of its clearance stays undecided rather than being proved.
 
 Certificate verdicts: ``proved`` (e <= tolerance for every t: a guarantee, rounding
 included, for the piecewise-polynomial trajectory), ``violated`` (a time where
@@ -561,7 +584,7 @@ def applicable(mf: Any) -> list[str]:
     """The families that apply to a motion.
 
     The families of a motion (contact families only with contacts, collision only
-    with sphere pairs, environment only with plane / sphere obstacles).
+    with sphere pairs, environment only with obstacles: planes, spheres, boxes).
     """
     fams = ["position", "velocity", "torque"]
     if mf.stance.n_points and mf.base != "fixed":
@@ -582,7 +605,7 @@ FAMILY_CHECKS = {
     "friction": "dense |F_t| − μF_n; certify per phase (smooth exact cone)",
     "drift": "dense minimal coordinates (Pinocchio placements); certify per phase",
     "collision": "dense sphere distances (Pinocchio placements); certify",
-    "environment": "dense obstacle distances; certify",
+    "environment": "dense exact obstacle distances; certify (boxes: supporting planes)",
 }
 
 
