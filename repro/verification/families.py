@@ -535,9 +535,9 @@ def _box_certificate(mf: Any, s: Any, rows: list[int], margins: np.ndarray, tol:
         proved = open_ & (best >= L[None, :])
         last = level == depth or 2 * a.size > 100_000  # (a leaf cap, as certify's)
         rec = proved | (open_ & last)
-        for i, j in np.argwhere(rec):
-            lb[par[i], j] = min(lb[par[i], j], best[i, j])
-            used[par[i], j] = max(used[par[i], j], level)
+        i, j = np.nonzero(rec)
+        np.minimum.at(lb, (par[i], j), best[i, j])
+        np.maximum.at(used, (par[i], j), level)
         open_ = open_ & ~proved
         if last:
             final_mid += [(int(par[i]), int(j), 0.5 * (a[i] + b[i])) for i, j in

@@ -187,6 +187,23 @@ def test_a_jet_of_a_box_distance_is_refused(flex3d):
         mf.environment_distances(Jet.variable(Interval(t[:1], t[1:]), 2))
 
 
+def test_a_box_written_by_the_pipeline_round_trips_and_a_bad_one_is_refused(flex3d, tmp_path):
+    from repro.errors import InputError
+
+    tr, robot = flex3d
+    box = obs.Box("crate", margin=0.02, frames=("rk_link",), center=(0.4, -0.1, 0.2),
+                  size=(0.3, 0.2, 0.1), rotation=tuple(map(tuple, obs.rotation_rpy(
+                      (0.1, -0.2, 0.7)))))
+    out = _with(tr, [box.to_dict()])
+    out.tolerances = DEFAULTS.to_dict()
+    back = trajectory.load(out.save(tmp_path / "ok"))
+    assert obs.from_dict(back.environment[0]) == box
+    bad = box.to_dict()
+    bad["rotation"] = (np.asarray(bad["rotation"]) * (1 + 1e-8)).tolist()
+    with pytest.raises(InputError, match=r"environment\[0\]\.rotation"):
+        _with(out, [bad]).save(tmp_path / "bad")
+
+
 # --------------------------------------------------------------------------- CLI (2D)
 @pytest.fixture(scope="module")
 def base2d(tmp_path_factory):
