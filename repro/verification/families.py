@@ -40,7 +40,9 @@ diagonals; 8 for a planar robot) are tried; a row is proved on J when the best r
 margin − tol, else J is halved (each half picks its own plane) up to the bisection
 depth.  A row still open is ``violated`` when a dense sample or the float exact distance
 at an open final sub-interval's midpoint is beyond the tolerance (a float evaluation,
-not an interval one), ``undecided`` otherwise.  The plane rows are tight for the best
+not an interval one), ``undecided`` otherwise.  The directions n and offsets h_B(n)
+are floats (unit length and support value within a few ulps, ~1e-16 m at these sizes,
+far below the 1e-6 m tolerance; not enclosed).  The plane rows are tight for the best
 face where the nearest box point lies inside a face (and inside the box), within a
 factor cos 22.5° near an edge: a sphere grazing an edge or a corner within a few
 percent of its clearance stays undecided rather than being proved.
