@@ -164,6 +164,30 @@ def test_table_moved_away_is_proved_with_a_lower_bound_margin(flex3d):
     assert c.margin > 0.5 * dmin  # and not vacuous
 
 
+def test_a_corner_near_the_knee_is_undecided_unbisected_and_proved_by_bisection(flex3d):
+    """A 10 cm crate whose corner is 1 cm (along its diagonal) from the right knee sphere
+    in the middle of the motion; order-1 Taylor models so that one interval is too
+    coarse: undecided without bisection, proved with it (each half its own plane)."""
+    tr, robot = flex3d
+    q = verify.verify(tr, families=["position"], certificate=False, socp_every=1000
+                      ).samples.q
+    fr, c, r = next(x for x in robot.sphere_centers(q[len(q) // 2]) if x[0] == "rk_link")
+    corner = c + (r + 0.01) * np.ones(3) / np.sqrt(3)
+    box = {"kind": "box", "name": "crate", "center": (corner + 0.05).tolist(),
+           "size": [0.1, 0.1, 0.1], "frames": ["rk_link"]}
+    out = {}
+    for depth in (0, 6):
+        res = verify.verify(_with(tr, [box]), families=["environment"], socp_every=1000,
+                            certify_order=1, certify_max_depth=depth)
+        out[depth] = res.families["environment"]
+    dmin = -out[6].dense_max
+    assert 0 < dmin < 0.01
+    assert out[0].certificate.status == "undecided" and out[0].passed
+    c6 = out[6].certificate
+    assert c6.status == "proved" and c6.table["depth"].max() >= 1
+    assert 0 <= c6.margin <= out[6].tolerance + dmin
+
+
 def test_a_jet_of_a_box_distance_is_refused(flex3d):
     from repro.bounds.enclosure import enclose
     from repro.errors import InputError
