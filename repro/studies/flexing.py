@@ -53,11 +53,14 @@ DEFAULT_SEED = 0
 #: the coarse scenario variant (``[quick]``: 9 knot spans of 1/3 s): at the files' own
 #: resolution (15 spans) one hrp2 solve takes about 15 min here; ``flexing-full`` runs
 #: it once (``"resolution": "file"``) with the paper's method.
-#: ``make all`` (default): the paper's method on hrp2 (Fig. 1), to keep ``make all``
-#: under 30 min; ``make paper`` (experiment ``flexing-full``): every method on hrp2, the
-#: paper's on talos, and the tractability table; quick (CI): as default.
+#: ``make all`` (default): the paper's method on hrp2 (Fig. 1) and the rigorous
+#: ``taylor_model`` on the same problem (the motion whose every family the margin loop
+#: certifies: the one a user should take; issue 16); ``make paper`` (experiment
+#: ``flexing-full``): every method on hrp2, the paper's on talos, and the tractability
+#: table; quick (CI): the paper's method only.
 CONFIGURATIONS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("hrp2", {"method": "taylor"}),
+    ("hrp2", {"method": "taylor_model"}),
 )
 FULL_CONFIGURATIONS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("hrp2", {"method": "taylor", "resolution": "file"}),
