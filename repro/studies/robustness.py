@@ -110,23 +110,11 @@ def variant(case: str, factor: str, value: float):
 
 
 def _passes(row: dict[str, Any]) -> bool:
-    """The verification's verdict.
+    """The verification's one verdict: a solved motion whose ``verdict`` is ``pass``.
 
-    The verify helper's ``verdict`` column when present, else every verified violation
-    within the suite's tolerances.
+    A row without a verdict (a failed build, an error) does not pass.
     """
-    from repro.verification.verify import TOLERANCES
-
-    if "verdict" in row:
-        return bool(row["success"]) and str(row["verdict"]).lower() in ("verified", "pass",
-                                                                          "passed", "ok")
-    lim = {"viol_torque_Nm": TOLERANCES["torque"], "viol_position_rad": TOLERANCES["position"],
-           "viol_velocity_rad_s": TOLERANCES["velocity"],
-           "viol_friction_N": TOLERANCES["friction"],
-           "viol_unilaterality_N": TOLERANCES["unilaterality"], "drift_m": TOLERANCES["drift"]}
-    ok = all(float(row[k]) <= v for k, v in lim.items() if k in row
-             and not math.isnan(float(row[k])))
-    return bool(row["success"]) and ok
+    return bool(row.get("success")) and str(row.get("verdict", "")).strip().lower() == "pass"
 
 
 def _feasibility(pb) -> dict[str, Any]:

@@ -52,13 +52,12 @@ def test_duration_scales_every_time_and_mu_only_mu():
 
 
 def test_pass_rule_and_summary():
-    good = {"success": True, "viol_torque_Nm": 0.0, "viol_position_rad": 0.0,
-            "viol_velocity_rad_s": 0.0, "viol_friction_N": 0.0, "viol_unilaterality_N": 0.0,
-            "drift_m": 5e-5}
+    good = {"success": True, "verdict": "pass", "drift_m": 5e-5}
     assert rb._passes(good)
-    assert not rb._passes({**good, "drift_m": 2e-4})      # TOLERANCES["drift"] = 1e-4 m
-    assert not rb._passes({**good, "viol_friction_N": 0.01})
+    assert not rb._passes({**good, "verdict": "fail: drift"})
+    assert not rb._passes({**good, "verdict": "fail: friction, torque"})
     assert not rb._passes({**good, "success": False})
+    assert not rb._passes({"success": True})              # no verdict recorded
     df = pd.DataFrame([
         {"status": "ok", "case": "a", "factor": "mu", "value": 0.2, "feasible_lp": True,
          "passed": True, "recovered_by": "", "success": True, "diagnosis": "none"},
