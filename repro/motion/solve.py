@@ -374,7 +374,21 @@ def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool 
     if guess_table is not None:
         sol.extras["guess"] = guess_table
     if not sol.success and opts["recovery"]:
-        sol = recover(prob, opts, log_dir, show_progress, chain, x0, sol)
+        if _margin_failure(sol):
+            # the taylor_model margin loop failed: its margins, not the start, leave no room
+            # (or the loop ran out of rounds); another start cannot change the margins of
+            # the final rows, so the failure is reported as it is, without recovery stages
+            sol.extras["recovery"] = [{"stage": "none", "reason": (
+                "taylor_model margin loop failure (" + str(sol.status) + "): a new start "
+                "does not change the rigorous margins; refine the intervals or raise the "
+                "order")}]
+            sol.extras["recovered_by"] = None
+        else:
+            try:
+                sol = recover(prob, opts, log_dir, show_progress, chain, x0, sol)
+            except SolverError as exc:  # a stage that cannot be built: the failure stands
+                sol.extras["recovery"] = [{"stage": "error", "reason": str(exc)}]
+                sol.extras["recovered_by"] = None
     k = int(opts["multistart"])
     if k <= 0:
         return sol
@@ -409,6 +423,13 @@ def solve(prob: Problem, log_dir: str | Path | None = None, show_progress: bool 
     out.solve_time = float(sum(si.solve_time for si in sols))
     out.extras["t_construct"] = float(sum(si.extras.get("t_construct", 0.0) for si in sols))
     return out
+
+
+def _margin_failure(sol: ipopt.Solution) -> bool:
+    """Whether a failed solution is a ``taylor_model`` margin-loop failure: margins that
+    leave no room, or rounds exhausted without a certificate (not an IPOPT failure inside
+    the loop, which a new start may cure)."""
+    return sol.extras.get("margin_loop") in ("margin_infeasible", "not_certified")
 
 
 def slowed(sc, factor: float):

@@ -105,3 +105,16 @@ def test_qp_forces_solution_satisfies_its_rows_and_balances():
     # the optimiser's forces balance the true D2 up to the polynomial's remainder
     assert d["balance_force_N"] < 5.0
     assert d["max_violation_friction"] < 1.0
+
+
+@pytest.mark.slow
+def test_a_margin_loop_failure_is_reported_not_raised_and_not_recovered():
+    # one margin round: the quick taylor_model problem needs two to certify, so the loop
+    # ends not_certified; the failure is returned (no traceback) without recovery stages
+    sc = scenario.shipped("2d-flexing", quick=True).with_overrides(
+        constraints={"method": "taylor_model", "margin_rounds": 1})
+    sol = solve.solve(problem.build(sc))
+    assert not sol.success
+    assert sol.extras["margin_loop"] == "not_certified"
+    assert sol.extras["recovery"][0]["stage"] == "none"
+    assert sol.extras["recovered_by"] is None
