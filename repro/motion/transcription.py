@@ -544,7 +544,17 @@ class Transcription:
                 continue
             sl = self.slices[name]
             rowid = f.rowid
-            L = np.where(rowid >= 0, lam[sl][np.maximum(rowid, 0)], 0.0)  # (S, m, n_out)
+            # multipliers in the family's own row order: the rows the exchange method keeps
+            # (row_active) are a subset, the others have multiplier 0
+            sel = self._row_sel.get(name)
+            lam_f = np.zeros(int(f.n_rows))
+            if sel is None:
+                lam_f[:sl.stop - sl.start] = lam[sl]
+            else:
+                lam_f[sel] = lam[sl]
+            ok = (rowid >= 0) & (rowid < lam_f.size)
+            L = np.where(ok, lam_f[np.clip(rowid, 0, max(lam_f.size - 1, 0))]
+                         if lam_f.size else 0.0, 0.0)  # (S, m, n_out)
             if not np.any(L):
                 continue
             mu = np.einsum("imr,ikm->ikr", L, f.T) * f.scale_rows[None, None, :]
