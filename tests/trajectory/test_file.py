@@ -40,8 +40,14 @@ def test_the_schema_is_valid_draft_2020_12_and_shipped_as_package_data():
     assert "schema.json" in pyproject  # package data
 
 
+# committed files written before version 2 (pending regeneration: when they are regenerated,
+# pick another version-1 file, or keep a copy of one under tests/)
+V1_2D = (ROOT / "paper_results" / "motion_2d" / "trajectories"
+         / "2d-flexing_taylor_order4_intervals_per_span2" / "trajectory.json")
+
+
 def test_version_1_files_still_load():
-    for p in (FLEX2D, FLEX3D):
+    for p in (V1_2D, FLEX3D):
         tr = trajectory.load(p)
         assert tr.version == 1 and tr.base is None and tr.model is None
         assert tr.solve["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
