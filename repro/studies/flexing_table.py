@@ -67,7 +67,7 @@ def run(ctx) -> dict[str, Any]:
                "sphere": rows[k].label, "certificate": row.get("certificate"),
                "viol_torque_Nm": row.get("viol_torque_Nm"),
                "viol_friction_N": row.get("viol_friction_N"), "drift_m": row.get("drift_m"),
-               "min_self_distance_m": row.get("min_distance_m")}
+               "min_self_distance_m": row.get("min_distance_m"), "verdict": row.get("verdict")}
         recs.append(rec)
         curves[mode] = (t, worst.min(axis=1))
         for fr in dict.fromkeys(row_.frame for row_ in rows):
@@ -79,8 +79,8 @@ def run(ctx) -> dict[str, Any]:
             "differ only in constraints.environment. min_clearance_m: smallest exact "
             "Euclidean distance (minus the margin) of a kept collision sphere to the table "
             "box over the 1 kHz verification samples (negative: inside the table); the "
-            "other columns are repro.verification.verify's (it has no environment family "
-            "on this branch).")
+            "other columns are repro.verification.verify's (certificate: the torque "
+            "family's; verdict: every family's, environment included).")
     write_table(df, ctx.results_dir / "results.csv", "Flexing with a table obstacle", note)
     pf = pd.DataFrame([{"frame": fr, **{f"min_clearance_{m}_m": v.get(m) for m in MODES}}
                        for fr, v in per_frame.items()])

@@ -17,8 +17,7 @@ TOL = 1e-6
 @pytest.mark.slow
 def test_rows_keep_the_bodies_out_of_the_table(tmp_path):
     summary = studies.run("flexing-table", out=tmp_path, quick=True, show_progress=False)
-    res = summary["results"]
-    ex, none = res["exchange"], res["none"]
+    ex, none = summary["exchange"], summary["none"]
     assert ex["success"], ex["status"]
     assert ex["certificate"] == "proved"
     assert ex["environment_rows_imposed"] > 0
