@@ -17,6 +17,7 @@ from repro.errors import InputError
 from repro.scalars import taylor
 from repro.scalars.intervals import Interval
 from repro.scalars.taylor import Jet
+from tests.helpers import finite_differences as fdiff
 
 CONTACTS = ["r_sole", "l_sole", "r_hand", "l_hand"]
 
@@ -58,10 +59,7 @@ def test_jacobian_matches_differences_and_is_minimal(setup):
     q2 = q + 0.1 * rng.standard_normal(robot.nq)
     y, J = c3.pose_jacobian(robot, q2, tg)
     assert np.allclose(y, c3.pose_residuals(robot, q2, tg), atol=1e-14)
-    eps = 1e-6
-    Jfd = np.array([(c3.pose_residuals(robot, q2 + eps * e, tg)
-                     - c3.pose_residuals(robot, q2 - eps * e, tg)) / (2 * eps)
-                    for e in np.eye(robot.nq)]).T
+    Jfd = fdiff.jacobian(lambda z: c3.pose_residuals(robot, z, tg), q2)
     assert np.max(np.abs(J - Jfd)) < 1e-8
     # minimal coordinates: 18 rows of rank 18; the 10 contact points' 30 coordinates
     # (Eq. 6 on every point) have the same rank 18: 12 redundant rows
@@ -72,10 +70,7 @@ def test_jacobian_matches_differences_and_is_minimal(setup):
 
 
 def _point_jac(robot, q, contact):
-    eps = 1e-6
-    return np.array([(robot.contact_points(q + eps * e, contact)
-                      - robot.contact_points(q - eps * e, contact)).ravel() / (2 * eps)
-                     for e in np.eye(robot.nq)]).T
+    return fdiff.jacobian(lambda z: robot.contact_points(z, contact), q)
 
 
 def test_jets_on_every_backend(setup):

@@ -17,6 +17,7 @@ from repro.errors import InputError, NotFoundError
 from repro.scalars import taylor
 from repro.scalars.intervals import Interval
 from repro.scalars.taylor import Jet
+from tests.helpers import finite_differences as fdiff
 
 ORDER = 3
 
@@ -91,13 +92,7 @@ def test_jacobian_matches_central_differences(robot):
         q = _random_q(robot, rng)
         d, J = col.distance_jacobian(robot, q, pairs)
         assert np.max(np.abs(d - _reference(robot, q, pairs))) < 1e-12
-        eps = 1e-6
-        Jfd = np.empty_like(J)
-        for j in range(robot.nq):
-            e = np.zeros(robot.nq)
-            e[j] = eps
-            Jfd[:, j] = (col.distances(robot, q + e, pairs) - col.distances(robot, q - e, pairs)
-                         ) / (2 * eps)
+        Jfd = fdiff.jacobian(lambda z: col.distances(robot, z, pairs), q)
         assert np.max(np.abs(J - Jfd)) < 1e-7 * max(1.0, np.max(np.abs(J)))
         # distances between links are invariant under a rigid motion of the whole robot:
         # the base columns vanish, the joint columns do not
@@ -202,8 +197,7 @@ def test_distance_polynomials_chebyshev_values_and_jacobian(hrp2):
     assert np.max(np.abs(C2 - C)) < 1e-12
     rng = np.random.default_rng(7)
     dP = rng.standard_normal(P.shape)
-    eps = 1e-6
-    fd = (dp.values(P + eps * dP) - dp.values(P - eps * dP)).ravel() / (2 * eps)
+    fd = fdiff.directional(dp.values, P, dP)
     assert np.max(np.abs(J @ dP.ravel() - fd)) < 1e-6 * max(1.0, np.max(np.abs(fd)))
     # sparsity: control-point windows x the dofs of each pair, and nothing outside
     assert J.nnz == (len(edges) - 1) * 5 * (sp.degree + 1) * int(dp.support.sum())

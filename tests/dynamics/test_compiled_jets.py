@@ -21,6 +21,7 @@ from repro.dynamics.kinematic_taylor import KinematicTaylorPolynomials
 from repro.dynamics.paths import TorquePolynomials
 from repro.errors import GraphTooLargeError, InputError, NotFoundError
 from tests.dynamics.test_dynamics_jets import _phase_for, _setup
+from tests.helpers import finite_differences as fdiff
 
 
 @pytest.fixture(scope="module")
@@ -41,13 +42,7 @@ def _rel(a, b):
 
 
 def _fd_columns(values, P, cols, eps=1e-6):
-    flat = P.reshape(-1)
-    out = []
-    for c in cols:
-        d = np.zeros_like(flat)
-        d[c] = eps
-        out.append(((values(flat + d) - values(flat - d)) / (2 * eps)).reshape(-1))
-    return np.array(out).T
+    return fdiff.jacobian(values, P.reshape(-1), eps, cols)
 
 
 def _fd_curvature(grad, P, first, i, nq, d1, eps=1e-6):

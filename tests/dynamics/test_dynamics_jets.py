@@ -15,6 +15,7 @@ from repro.dynamics.compiled import expanded_model
 from repro.dynamics.paths import TorquePolynomials, spline_jets
 from repro.errors import InputError, NotFoundError
 from repro.scalars.taylor import Jet
+from tests.helpers import finite_differences as fdiff
 from tests.helpers.dynamics_models import custom_model, talos_composite
 
 ORDER = 4
@@ -189,10 +190,7 @@ def _fd_check(tp, P, cols, eps=1e-5):
     Jd = J.toarray()
     flat = P.reshape(-1)
     for c in cols:
-        dp = np.zeros_like(flat)
-        dp[c] = eps
-        fd = (tp.values(flat + dp).coefficients - tp.values(flat - dp).coefficients) / (2 * eps)
-        fd = fd.reshape(-1)
+        fd = fdiff.jacobian(lambda z: tp.values(z).coefficients, flat, eps, [c])[:, 0]
         # per-row scale: rows of degree k carry the 1/h^k of the interpolation
         scale = np.abs(vals.coefficients).reshape(-1) + np.max(np.abs(fd))
         assert np.all(np.abs(Jd[:, c] - fd) <= 1e-6 * scale + 1e-6 * np.abs(fd)), c

@@ -13,6 +13,7 @@ from repro.curves.bspline import BSpline
 from repro.dynamics import environment as env
 from repro.dynamics import obstacles as obs
 from repro.errors import InputError, NotFoundError
+from tests.helpers import finite_differences as fdiff
 
 
 def _box(frames=None, margin=0.0):
@@ -165,13 +166,7 @@ def test_rows_values_and_jacobian(robot):
         assert np.max(np.abs(Y[m] - ref)) < 1e-12
         # the generic (float) function gives the same
         assert np.max(np.abs(lay.function(robot)(Q[m]) - Y[m])) < 1e-12
-        eps = 1e-6
-        fd = np.empty_like(J[m])
-        for j in range(robot.nq):
-            e = np.zeros(robot.nq)
-            e[j] = eps
-            fd[:, j] = (num.batch((Q[m] + e)[None], False)[0][0]
-                        - num.batch((Q[m] - e)[None], False)[0][0]) / (2 * eps)
+        fd = fdiff.jacobian(lambda z: num.batch(z[None], False)[0][0], Q[m])
         assert np.max(np.abs(J[m] - fd)) < 1e-7 * max(1.0, np.max(np.abs(J[m])))
     # a box gives one candidate per supporting plane (8 for a planar robot), the others one
     assert lay.n_out == len(rows) // 3 * ((8 if planar else 26) + 2)
@@ -230,8 +225,7 @@ def test_polynomials_choice_and_jacobian_blocks(robot):
     sr, sq = ep.support_entries
     rng = np.random.default_rng(5)
     dP = rng.standard_normal(P.shape)
-    eps = 1e-6
-    fd = (ep.values(P + eps * dP) - ep.values(P - eps * dP)) / (2 * eps)
+    fd = fdiff.directional(ep.values, P, dP).reshape(C.shape)
     W = dP[ep.first_ctrl[:, None] + np.arange(sp.degree + 1)[None, :]]  # (S, d+1, nq)
     lin = np.zeros_like(C)
     np.add.at(lin.transpose(0, 2, 1), (slice(None), sr),
@@ -272,11 +266,9 @@ def test_curvature_matches_differences_of_the_gradient(hrp2):
         return g.ravel()
 
     v = rng.standard_normal((d, hrp2.nq))
-    eps = 1e-5
-    Pp, Pm = P.copy(), P.copy()
-    Pp[win] += eps * v
-    Pm[win] -= eps * v
-    fd = (grad(Pp) - grad(Pm)) / (2 * eps)
+    dP = np.zeros_like(P)
+    dP[win] = v
+    fd = fdiff.directional(grad, P, dP, 1e-5)
     assert np.max(np.abs(H[s] @ v.ravel() - fd)) < 1e-5 * max(1.0, np.max(np.abs(fd)))
 
 

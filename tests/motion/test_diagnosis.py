@@ -19,6 +19,7 @@ from repro.motion import diagnosis, problem, scenario, solve
 from repro.motion.transcription import Transcription
 from repro.units import GRAVITY
 from repro.verification import verify
+from tests.helpers import finite_differences as fdiff
 
 
 def _flexing(**tables):
@@ -63,13 +64,11 @@ def test_elastic_start_is_feasible_and_jacobian_matches_finite_differences(flexi
     rng = np.random.default_rng(0)
     cols = np.concatenate([rng.choice(el.nx_tr, 6, replace=False),
                            el.nx_tr + rng.choice(el.ns, 6, replace=False)])
-    h = 1e-6
     for c in cols:
-        e = np.zeros(el.nx)
-        e[c] = h
-        fd = (el.evaluate(z + e, False)["g"] - el.evaluate(z - e, False)["g"]) / (2 * h)
+        fd = fdiff.jacobian(lambda zz: el.evaluate(zz, False)["g"], z, columns=[c])[:, 0]
         assert np.allclose(J[:, c], fd, rtol=1e-4, atol=1e-6), c
-        gfd = (el.evaluate(z + e, False)["cost"] - el.evaluate(z - e, False)["cost"]) / (2 * h)
+        gfd = float(fdiff.jacobian(lambda zz: el.evaluate(zz, False)["cost"], z,
+                                   columns=[c])[0, 0])
         assert math.isclose(v["grad"][c], gfd, rel_tol=1e-4, abs_tol=1e-7)
 
 
@@ -94,11 +93,8 @@ def test_elastic_exact_hessian_matches_finite_differences(flexing_problem):
         return lam_f * v["grad"] + J.T @ lam
 
     H = el.lagrangian_hessian(z, lam_f, lam)
-    h = 1e-5
     for c in np.concatenate([rng.choice(el.nx_tr, 4, replace=False), [el.nx_tr]]):
-        e = np.zeros(el.nx)
-        e[c] = h
-        fd = (grad_l(z + e) - grad_l(z - e)) / (2 * h)
+        fd = fdiff.jacobian(grad_l, z, 1e-5, [c])[:, 0]
         assert np.allclose(H[:, c], fd, rtol=1e-3, atol=1e-5 * max(1.0, np.abs(fd).max())), c
     assert np.all(H[el.nx_tr:, :] == 0.0)
 

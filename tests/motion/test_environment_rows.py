@@ -14,6 +14,7 @@ from repro.dynamics.environment import separating_faces
 from repro.errors import ScenarioError
 from repro.motion import problem, scenario, solve, transcription
 from repro.units import DISTANCE_UNIT
+from tests.helpers import finite_differences as fdiff
 
 
 def _scenario(name, method, env, **cons):
@@ -76,10 +77,7 @@ def test_rows_jacobian_and_curvature(case):
     ref = np.einsum("ikm,ikr->imr", B, C) / DISTANCE_UNIT
     assert np.allclose(out["g"][sl], ref.ravel(), atol=1e-12)
     dx = rng.standard_normal(x.size)
-    eps = 1e-6
-    gp = tr.evaluate(x + eps * dx, False)["g"][sl]
-    gm = tr.evaluate(x - eps * dx, False)["g"][sl]
-    fd = (gp - gm) / (2 * eps)
+    fd = fdiff.directional(lambda z: tr.evaluate(z, False)["g"][sl], x, dx)
     assert np.max(np.abs((J @ dx)[sl] - fd)) < 1e-6 * max(1.0, np.max(np.abs(fd)))
     # curvature Σ λ ∇² g of the environment rows against differences of Jᵀ λ
     lam = np.zeros(tr.ng)

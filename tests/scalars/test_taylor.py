@@ -28,6 +28,7 @@ from repro.scalars.polynomials import (
     poly_mul,
 )
 from repro.scalars.taylor import Jet
+from tests.helpers import finite_differences as fdiff
 
 mpmath.mp.dps = 30
 
@@ -431,14 +432,8 @@ def test_casadi_backend_matches_numpy_and_jacobian():
         np.testing.assert_allclose(got, ref.coefficients, rtol=1e-13, atol=1e-14)
         # exact CasADi Jacobian vs central finite differences of the numpy backend
         Jn = np.asarray(J(xv))
-        h = 1e-6
-        Jfd = np.empty_like(Jn)
-        for i in range(xv.size):
-            e = np.zeros_like(xv)
-            e[i] = h
-            fp = _chain_fn(Jet((xv + e).reshape(order + 1, 3))).coefficients.reshape(-1)
-            fm = _chain_fn(Jet((xv - e).reshape(order + 1, 3))).coefficients.reshape(-1)
-            Jfd[:, i] = (fp - fm) / (2 * h)
+        Jfd = fdiff.jacobian(
+            lambda z: _chain_fn(Jet(z.reshape(order + 1, 3))).coefficients, xv)
         np.testing.assert_allclose(Jn, Jfd, rtol=1e-6, atol=1e-7)
 
 
@@ -740,11 +735,8 @@ def test_planar_chain_casadi_against_mpmath(capsys):
             ref = [float(c) for c in series]
             np.testing.assert_allclose(got[:, joint, coord], ref, rtol=1e-11, atol=1e-13)
     J = np.asarray(ca.Function("J", [x], [ca.jacobian(T.to_casadi(pos), x)])(xv))
-    h = 1e-6
     for i in (0, 7, 24):
-        e = np.zeros_like(xv)
-        e[i] = h
-        fd = (np.asarray(f(xv + e)) - np.asarray(f(xv - e))).ravel() / (2 * h)
+        fd = fdiff.jacobian(f, xv, columns=[i])[:, 0]
         np.testing.assert_allclose(J[:, i], fd, rtol=1e-6, atol=1e-8)
     with capsys.disabled():
         print(f"\n[taylor] planar 5-link chain, order {order}: {f.n_nodes()} SX nodes, "
