@@ -56,8 +56,12 @@ EXPERIMENTS := bspline-hull taylor-vs-grid bench-bounds models contact-forces be
 all: $(EXPERIMENTS) ## regenerate every figure and results table (default settings) and the report
 	$(MAKE) report
 
-test: $(STAMP) ## run the test suite (includes --quick runs of the experiments)
-	MPLBACKEND=Agg $(PY) -m pytest -q
+# The suite runs on TEST_JOBS worker processes (pytest-xdist; default: every core, each
+# worker single-threaded by repro.results.threads.pin_threads); TEST_JOBS=0 runs it in
+# this process.  worksteal: the long quick-run tests do not queue behind one worker.
+TEST_JOBS ?= $(shell nproc 2>/dev/null || echo 1)
+test: $(STAMP) ## run the test suite (includes --quick runs of the experiments; TEST_JOBS=N)
+	MPLBACKEND=Agg $(PY) -m pytest -q -n $(TEST_JOBS) --dist worksteal
 
 test-fast: $(STAMP) ## the tests without the slow ones (NLP solves, quick experiment runs, > 3 s)
 	MPLBACKEND=Agg $(PY) -m pytest -q -m "not slow"
