@@ -424,6 +424,108 @@ def spline_variables(scenario: Scenario, robot, spline: BSpline, post: dict
     return x0, lbx, ubx, fixed
 
 
+def check_free_variables(scenario: Scenario, spline: BSpline, fixed: np.ndarray) -> None:
+    """Some control point is free: the boundary postures do not pin them all.
+
+    Raises:
+        ScenarioError: ``spline.n_ctrl`` too small for the boundary conditions.
+    """
+    if fixed.size and fixed.all():
+        per_end = int(fixed[:, 0].sum()) // 2 or 1
+        raise ScenarioError(
+            f"spline.n_ctrl: the boundary conditions (boundary.rest = "
+            f"{scenario.boundary['rest']!r}: {per_end} control point(s) at each end) fix "
+            f"every one of the {spline.n_ctrl} control points: nothing is left to optimise "
+            f"(use n_ctrl >= {2 * per_end + 1})")
+
+
+def check_row_budget(scenario: Scenario, robot, cm: ContactModel, phases: list[Phase],
+                     contacts: dict[str, Contact], n_intervals: int) -> int:
+    """Estimate the polynomial rows and refuse a problem above ``solver.row_budget``.
+
+    Estimate: per interval, (order + 1) Bernstein coefficients of every actuated torque
+    (when ``constraints.torque_limits``) and of the cone rows of every active contact
+    point (the model's facets plus unilaterality).  The pose, collision and environment
+    rows come on top; the estimate is a lower bound of the rows the build would make.
+
+    Returns:
+        the estimate.
+
+    Raises:
+        ScenarioError: the estimate exceeds the budget (naming the fields that set it).
+    """
+    cons = scenario.constraints
+    robot_act = robot.n_actuated
+    per_point = {2: 3, 3: 5}.get(cm.n_components, 0)
+    n = 0
+    for ph in phases:
+        pts = sum(len(contacts[k].targets) for k in ph.contacts)
+        per_instant = (robot_act if cons["torque_limits"] else 0) + per_point * pts
+        n += len(ph.intervals) * (cons["order"] + 1) * per_instant
+    budget = scenario.solver["row_budget"]
+    if n > budget:
+        raise ScenarioError(
+            f"constraints.order: the problem would have at least {n:,} polynomial rows "
+            f"({n_intervals} intervals = spline.n_ctrl {scenario.spline['n_ctrl']} and "
+            f"constraints.intervals_per_span {cons['intervals_per_span']}; order "
+            f"{cons['order']}), above solver.row_budget = {budget:,}: lower them (or raise "
+            f"the budget knowing the build's memory grows with it)")
+    return n
+
+
+def check_rest_boundaries(scenario: Scenario, robot, cm: ContactModel, post: dict,
+                          interval_stance: list, phases: list[Phase],
+                          contacts: dict[str, Contact]) -> None:
+    """At a rest boundary the contact forces are fixed: they must satisfy the rows.
+
+    With ``boundary.rest = true`` the first (last) three control points are the boundary
+    posture, so q is that posture and q̇ = q̈ = 0 at t = 0 (t = T): the free-dynamics
+    wrench is the weight at the CoM and the closed-form forces (Eqs. 9-15, the first
+    (last) interval's stance map) are known before any solve.  If one violates F_n ≥ fmin
+    or the exact Coulomb cone ‖F_t‖ ≤ μ F_n (the NLP's pyramid is inside it), no motion is
+    feasible: refuse at build time instead of after the solver's iterations.
+
+    Raises:
+        ScenarioError: naming ``physics.fmin`` or ``physics.mu`` and the contact.
+    """
+    if scenario.boundary["rest"] is not True or scenario.constraints["forces"] != "closed_form":
+        return
+    from repro.contact.contact import weight_wrench
+
+    mu, fmin = scenario.physics["mu"], scenario.physics["fmin"]
+    friction = scenario.constraints["friction"]
+    rows = list(cm.wrench_rows)
+    nc = cm.n_components
+    for side, idx, t in (("start", 0, 0.0), ("end", -1, scenario.duration)):
+        key = scenario.boundary[side]
+        st = interval_stance[idx] if interval_stance else None
+        if key is None or st is None or not nc:
+            continue
+        q = post[key].q
+        d2 = weight_wrench(robot.total_mass, robot.com(q))
+        f = (st.K_local @ d2[rows]).reshape(-1, nc)
+        ph = phases[0 if idx == 0 else -1]
+        names = [k for k in ph.contacts for _ in range(len(contacts[k].targets))]
+        fn, ft = f[:, -1], np.linalg.norm(f[:, :-1], axis=1)
+        tol = 1e-9 * max(1.0, robot.total_mass * 9.81)
+        i = int(np.argmin(fn - fmin))
+        if fn[i] < fmin - tol:
+            raise ScenarioError(
+                f"physics.fmin: at t = {t:g} s the motion is at rest in posture {key!r} "
+                f"(boundary.{side}) and the closed-form normal force of contact "
+                f"{names[i]!r} is {fn[i]:.4g} N < fmin = {fmin:g} N (weight "
+                f"{robot.total_mass * 9.81:.4g} N over {len(fn)} point(s)): no motion "
+                f"satisfies the unilaterality rows")
+        if friction and mu is not None:
+            j = int(np.argmax(ft - mu * fn))
+            if ft[j] > mu * fn[j] + tol:
+                raise ScenarioError(
+                    f"physics.mu: at t = {t:g} s the motion is at rest in posture {key!r} "
+                    f"(boundary.{side}) and the closed-form force of contact {names[j]!r} "
+                    f"is outside the friction cone: |F_t| = {ft[j]:.4g} N > μ F_n = "
+                    f"{mu:g} x {fn[j]:.4g} N: no motion satisfies the friction rows")
+
+
 def check_switches(scenario: Scenario, edges: np.ndarray) -> None:
     """Every contact switch is an interval edge.
 
@@ -586,6 +688,12 @@ def build(scenario: Scenario) -> Problem:
                                             for k in ph.contacts],
                                     force_map=cache[key].K_world, intervals=ivs))
 
+    # fail fast, before the evaluators (minutes, gigabytes) are built
+    x0, lbx, ubx, fixed = spline_variables(scenario, robot, spline, post)
+    check_free_variables(scenario, spline, fixed)
+    check_row_budget(scenario, robot, cm, phases, contacts, N)
+    check_rest_boundaries(scenario, robot, cm, post, interval_stance, phases, contacts)
+
     # evaluators
     t0 = time.perf_counter()
     order = cons["order"]
@@ -689,7 +797,6 @@ def build(scenario: Scenario) -> Problem:
                 ts if kpoly == "samples" else None, _kin_backend(scenario), cons["expansion"])
         times["environment"] = time.perf_counter() - t0
 
-    x0, lbx, ubx, fixed = spline_variables(scenario, robot, spline, post)
     times["total"] = time.perf_counter() - t_all
     return Problem(scenario, robot, cm, spline, edges, interval_phase, points, contacts,
                    phases, interval_stance, post, x0, lbx, ubx, fixed, torque, pose,

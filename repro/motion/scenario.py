@@ -86,6 +86,10 @@ marked *required*; defaults in :data:`DEFAULTS`)::
         # solve fails (the elastic diagnosis, warm start from it when it reaches zero slack;
         # the contact guess; the motion slow_factor (1.5) times slower first, its control
         # points then the start of the requested duration); [] reports the failure only
+        # row_budget = 200000: largest estimated number of polynomial rows (torque,
+        # friction, unilaterality coefficients: intervals x (order + 1) x rows per
+        # instant); a larger problem is refused at build time with the estimate, before
+        # it takes the machine's memory (constraints.order is at most MAX_ORDER = 10)
     [verify]       rate = 1000.0; socp_every = 1; certify_order = 6; certify_max_depth = 6
     [tolerances]   torque = 1e-3; friction = 5e-3; ...   # verdict tolerances per family
         # (repro.trajectory.tolerances: defaults and why; position, velocity, torque,
@@ -138,6 +142,10 @@ EXCHANGE_FAMILIES = ("torque", "force")
 DERIVATIVE_PATHS = ("auto", "casadi", "pinocchio")
 DERIVATIVE_TESTS = ("none", "first-order", "second-order", "only-second-order")
 
+#: Largest Taylor / Chebyshev order of a motion's polynomial rows (``constraints.order``);
+#: see :func:`_validate_settings` for the measurements behind it.
+MAX_ORDER = 10
+
 DEFAULTS: dict[str, Any] = {
     "description": "",
     "spline": {"degree": 3, "n_ctrl": 12},
@@ -165,7 +173,8 @@ DEFAULTS: dict[str, Any] = {
                "multistart_scale": 0.05, "print_level": 5, "expand": True,
                "gauss_newton_damping": 1e-2, "casadi_parallel": "serial",
                "casadi_backend": "compiled", "guess": "interpolate",
-               "recovery": ["elastic", "contacts", "slow"], "slow_factor": 1.5},
+               "recovery": ["elastic", "contacts", "slow"], "slow_factor": 1.5,
+               "row_budget": 200_000},
     "verify": {"rate": 1000.0, "socp_every": 1, "certify_order": 6, "certify_max_depth": 6},
     # overrides of repro.trajectory.tolerances.DEFAULTS, family -> tolerance (validated by
     # _tolerances: any family but drift, which is constraints.drift_tolerance)
@@ -422,6 +431,11 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
     c = s["constraints"]
     c["method"] = _choice(c["method"], "constraints.method", METHODS)
     c["order"] = _int(c["order"], "constraints.order", 1)
+    if c["order"] > MAX_ORDER:
+        raise ScenarioError(f"constraints.order: {c['order']} is above the largest supported "
+                            f"order {MAX_ORDER} (the Taylor-jet graphs grow as (n + 1)²: "
+                            f"order 50 took 176 s to build on the planar robot and was killed "
+                            f"at 22.8 GB on HRP-2; no shipped study uses more than 6)")
     c["intervals_per_span"] = _int(c["intervals_per_span"], "constraints.intervals_per_span", 1)
     c["expansion"] = _choice(c["expansion"], "constraints.expansion", ("start", "mid"))
     c["kinematic_polynomial"] = _choice(c["kinematic_polynomial"],
@@ -488,6 +502,7 @@ def _validate_settings(raw: dict, duration: float) -> dict[str, dict]:
                             f"{', '.join(RECOVERY)} (or []), got {rec!r}")
     so["recovery"] = list(rec)
     so["slow_factor"] = _num(so["slow_factor"], "solver.slow_factor", positive=True)
+    so["row_budget"] = _int(so["row_budget"], "solver.row_budget", 1)
     if so["slow_factor"] <= 1.0:
         raise ScenarioError(f"solver.slow_factor: expected > 1 (the slower motion the "
                             f"'slow' stage solves first), got {so['slow_factor']!r}")
@@ -525,13 +540,26 @@ def from_dict(raw: dict[str, Any], source: str | None = None, quick: bool = Fals
     """Validate a parsed scenario (the TOML layout) into a :class:`Scenario`.
 
     With ``quick=True`` the ``[quick]`` table's sub-tables override the
-    corresponding fields (e.g. ``[quick.spline] n_ctrl = 6``).
+    corresponding fields (e.g. ``[quick.spline] n_ctrl = 6``); without it the
+    ``[quick]`` variant is validated too (its error prefixed ``quick:``).
 
     Raises:
         ScenarioError: naming the offending field.
     """
     if not isinstance(raw, dict):
         raise ScenarioError("scenario: expected a table at the top level")
+    sc = _from_dict(raw, source, quick)
+    if not quick and isinstance(raw.get("quick"), dict):
+        # the [quick] variant is validated with the full one (a typo in it must not wait
+        # for the first `--quick` run to surface)
+        try:
+            _from_dict(raw, source, True)
+        except ScenarioError as exc:
+            raise ScenarioError(f"quick: the [quick] variant is invalid: {exc}") from None
+    return sc
+
+
+def _from_dict(raw: dict[str, Any], source: str | None, quick: bool) -> Scenario:
     raw = copy.deepcopy(raw)
     q = raw.pop("quick", None)
     if quick and q is not None:

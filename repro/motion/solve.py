@@ -113,11 +113,15 @@ class _Chain:
                 if fam in tr.by_name:
                     tr.by_name[fam].tighten(lo, hi)
             tr.refresh_bounds()
-            bad = [f.name for f in tr.families if np.any(f.lb > f.ub)]
+            bad = {f.name: float(np.max(f.lb - f.ub)) for f in tr.families
+                   if np.any(f.lb > f.ub)}
             if bad:
-                raise SolverError(f"taylor_model: the margins leave no room between the "
-                                  f"limits of {', '.join(bad)}: refine the intervals or raise "
-                                  f"the order", "margin_infeasible")
+                exc = SolverError(
+                    "taylor_model: the margins leave no room between the limits of "
+                    + ", ".join(f"{k} (overlap {v:.3g} in row units)" for k, v in bad.items())
+                    + ": refine the intervals or raise the order", "margin_infeasible")
+                exc.families = bad  # type: ignore[attr-defined]
+                raise exc
         return tr
 
     def run(self, tr: Transcription, x: np.ndarray) -> ipopt.Solution:
@@ -275,6 +279,7 @@ class _Chain:
         qs = mg.quantities(prob, tr0)
         acc: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         rounds, sol, status = [], None, "not_certified"
+        blocked: dict[str, float] = {}
         for r in range(int(cons["margin_rounds"])):
             self.tightening = {k: v for k, v in acc.items()}
             try:
@@ -283,6 +288,10 @@ class _Chain:
                 if exc.status != "margin_infeasible":
                     raise
                 status = "margin_infeasible"
+                blocked = getattr(exc, "families", {})
+                rounds.append({"round": r, "solve": len(self.sols),
+                               "blocked": ", ".join(blocked),
+                               **{f"{k}_overlap": v for k, v in blocked.items()}})
                 break
             if not sol.success:
                 status = "solver_failed"
@@ -318,7 +327,8 @@ class _Chain:
                                     for k, v in acc.items()}
         if status != "certified":
             sol.success = False
-            sol.status = f"{sol.status}; margin loop {status}"
+            sol.status = f"{sol.status}; margin loop {status}" + (
+                f" ({', '.join(blocked)})" if blocked else "")
         return sol
 
     def _totals(self, sol: ipopt.Solution) -> ipopt.Solution:

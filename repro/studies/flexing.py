@@ -129,6 +129,11 @@ def run_tier(ctx, confs, coarse: bool, prefix: str, tractable: bool) -> dict:
         if s.rounds is not None and len(s.rounds):
             s.rounds.assign(robot=robot, constraint_method=conf["method"]).to_csv(
                 ctx.results_dir / tag / "solves.csv", index=False)
+        mr = s.extras.get("margin_rounds")
+        if mr is not None and len(mr):
+            # taylor_model: per round, each family's certificate and margin, and the
+            # families whose margins closed the band when the loop stopped
+            mr.to_csv(ctx.results_dir / tag / "margin_rounds.csv", index=False)
     df = pd.DataFrame(rows)
     for f in ("results_partial.csv", "results_partial.md"):
         (ctx.results_dir / f).unlink(missing_ok=True)
