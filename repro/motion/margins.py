@@ -53,15 +53,27 @@ def _interval_index(edges: np.ndarray, t: Any) -> np.ndarray:
     return np.clip(np.searchsorted(edges, lo + tol, side="right") - 1, 0, edges.size - 2)
 
 
-def polynomial_margin(f: Callable, edges, C: np.ndarray, order: int
+def polynomial_margin(f: Callable, edges, C: np.ndarray, order: int, depth: int = 3
                       ) -> tuple[np.ndarray, np.ndarray]:
     """Rigorous bounds of ``f − p`` per interval, p(τ) = Σ_k C[i, k] τ^k (τ = t − e_i).
+
+    Each interval is also cut into 2, 4, ... 2^depth equal pieces; on every piece f gets
+    its own Taylor model (about the piece's start) and p is re-expanded there (a Taylor
+    shift in interval arithmetic, so the bound stays rigorous); the bound of an interval
+    is the hull over its pieces, and the smallest of the depths' bounds is kept (each is
+    rigorous).  Why: the remainder of a Taylor model is an interval evaluation of the
+    (n + 1)-th Taylor coefficient over the whole piece, whose overestimation (the
+    wrapping of ~10^4 interval operations of a 30-dof RNEA) grows fast with the piece's
+    width: on the coarse HRP-2 flexing (1/6 s intervals) one enclosure per interval gave
+    torque margins of 2.9e6 N·m and drift margins of 8 cm, which no limit leaves room
+    for, where the true errors are below a newton-metre and 0.1 mm.
 
     Args:
         f: function of time (m,) -> (m, dim) on floats and (interval) jets.
         edges: (N + 1,) interval edges [s] (f smooth inside each).
         C: (N, k, dim) power coefficients of p about each interval start (any degree).
         order: Taylor-model order of the enclosure of f (>= k − 1 is sensible).
+        depth: the finest subdivision, 2^depth pieces per interval (0: one enclosure).
 
     Returns:
         (r_lo, r_hi), each (N, dim), r_lo <= 0 <= r_hi, with p + r_lo <= f <= p + r_hi on
@@ -72,20 +84,49 @@ def polynomial_margin(f: Callable, edges, C: np.ndarray, order: int
     N, k, dim = C.shape
     if N != e.size - 1:
         raise InputError(f"C: {N} intervals, edges give {e.size - 1}")
+    if int(depth) < 0:
+        raise InputError(f"depth must be >= 0, got {depth!r}")
     n = max(int(order), k - 1)
-    enc = enclose(f, e[:-1], e[1:], n, "start")
-    c = enc.coefficients  # Interval (N, dim, n + 1), about t0 = e_i
-    Cp = np.zeros((N, dim, n + 1))
-    Cp[:, :, :k] = np.moveaxis(C, 1, 2)
-    D = c - Interval(Cp)
-    lo_tau = (Interval(e[:-1]) - Interval(enc.t0)).lo
-    hi_tau = (Interval(e[1:]) - Interval(enc.t0)).hi
-    b = _bernstein_intervals(D, lo_tau, np.nextafter(hi_tau - lo_tau, np.inf))
-    rng = Interval(b.lo.min(axis=-1), b.hi.max(axis=-1)) + enc.remainder
-    bad = ~enc.defined
-    r_lo = np.where(bad[:, None], -np.inf, np.minimum(rng.lo, 0.0))
-    r_hi = np.where(bad[:, None], np.inf, np.maximum(rng.hi, 0.0))
+    r_lo = np.full((N, dim), -np.inf)
+    r_hi = np.full((N, dim), np.inf)
+    for d in range(int(depth) + 1):
+        lo, hi = _margin_on_pieces(f, e, C, n, 2 ** d)
+        r_lo, r_hi = np.maximum(r_lo, lo), np.minimum(r_hi, hi)
     return r_lo, r_hi
+
+
+def _margin_on_pieces(f: Callable, e: np.ndarray, C: np.ndarray, n: int, m: int
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`polynomial_margin` with every interval cut into ``m`` equal pieces."""
+    from math import comb
+
+    N, k, dim = C.shape
+    frac = np.arange(m + 1) / m
+    cuts = e[:-1, None] + frac[None, :] * (e[1:] - e[:-1])[:, None]   # (N, m + 1)
+    cuts[:, -1] = e[1:]
+    a, b = cuts[:, :-1].ravel(), cuts[:, 1:].ravel()                   # (N m,)
+    owner = np.repeat(np.arange(N), m)
+    enc = enclose(f, a, b, n, "start")
+    c = enc.coefficients                       # Interval (N m, dim, n + 1) about t0 = a
+    # p about the piece start a = e_i + δ: coefficient j = Σ_{l>=j} C_l binom(l, j) δ^(l−j)
+    delta = Interval(a) - Interval(e[:-1][owner])                      # (N m,), outward
+    Cp = Interval(np.zeros((N * m, dim, n + 1)))
+    Cs = np.moveaxis(C, 1, 2)[owner]                                   # (N m, dim, k)
+    for j in range(k):
+        acc = Interval(np.zeros((N * m, dim)))
+        for l_ in range(j, k):
+            acc = acc + Interval(Cs[:, :, l_]) * (float(comb(l_, j))
+                                                 * delta ** (l_ - j))[:, None]
+        Cp[:, :, j] = acc
+    D = c - Cp
+    lo_tau = (Interval(a) - Interval(enc.t0)).lo
+    hi_tau = (Interval(b) - Interval(enc.t0)).hi
+    bb = _bernstein_intervals(D, lo_tau, np.nextafter(hi_tau - lo_tau, np.inf))
+    rng = Interval(bb.lo.min(axis=-1), bb.hi.max(axis=-1)) + enc.remainder  # (N m, dim)
+    bad = ~enc.defined
+    plo = np.where(bad[:, None], -np.inf, np.minimum(rng.lo, 0.0)).reshape(N, m, dim)
+    phi = np.where(bad[:, None], np.inf, np.maximum(rng.hi, 0.0)).reshape(N, m, dim)
+    return plo.min(axis=1), phi.max(axis=1)
 
 
 @dataclass

@@ -265,11 +265,13 @@ class _Chain:
 
     # ------------------------------------------------------------------ taylor_model
     def _margin_loop(self, x: np.ndarray) -> ipopt.Solution:
-        """Every polynomial family (torque, closed-form force, drift, collision) tightened
-        by the rigorous margins of its polynomial (:mod:`repro.motion.margins`), re-solved
-        until the certificate of every family proves its limits at the solution, at most
+        """Every polynomial family (torque, closed-form force, drift, collision) that its
+        certificate does not prove tightened by the rigorous margins of its polynomial
+        (:mod:`repro.motion.margins`, on subdivided intervals), re-solved until the
+        certificate of every family proves its limits at the solution, at most
         ``constraints.margin_rounds`` solves.  Margins only grow (the elementwise maximum
-        of ``margin_inflate`` × the measured ones); round 0 is the plain rows."""
+        of ``margin_inflate`` × the measured ones); round 0 is the plain rows.  When the
+        margins close a family's band the loop stops ``margin_infeasible`` naming it."""
         from repro.motion import margins as mg
 
         prob, cons = self.prob, self.cons
@@ -310,7 +312,9 @@ class _Chain:
                 rounds.append(rec)
                 break
             for q in qs:
-                if cert[q.family]["summary"]["status"] == "proved" and q.family in acc:
+                # a proved family needs no (more) margin: tightening it could only take
+                # room from the others (its rows keep any margin of earlier rounds)
+                if cert[q.family]["summary"]["status"] == "proved":
                     continue
                 lo, hi = mg.polynomial_margin(q.function(sol), prob.edges, q.coefficients(sol),
                                               max(order, prob.order))

@@ -80,8 +80,11 @@ def cases(quick: bool) -> list[dict[str, Any]]:
     """
     base = _base_case()
     if quick:
+        # a smoke run: 3 iterations, reported as failed, without the recovery stages
+        # (their elastic diagnosis and re-solves took 8 of the run's 8 minutes in CI)
         return [{**base, "ablation": "derivative_path", "method": "chebyshev",
-                 "derivative_path": "casadi", "max_iter": 3, "run_certificate": False}]
+                 "derivative_path": "casadi", "max_iter": 3, "run_certificate": False,
+                 "recovery": "none"}]
     out = [{**base, "order": o, "intervals_per_span": k}
            for k in INTERVALS_PER_SPAN for o in ORDERS]
     for dp in FACTORS["derivative_path"]:
@@ -112,6 +115,8 @@ def scenario_of(p: dict[str, Any]):
         raw["contacts"][h]["beta"] = float(p["beta_hands"])
     if int(p["max_iter"]) > 0:
         raw["solver"]["max_iter"] = int(p["max_iter"])
+    if p.get("recovery") == "none":
+        raw["solver"]["recovery"] = []
     return scenario.from_dict(raw, source=sc.source)
 
 
