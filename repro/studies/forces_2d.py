@@ -67,6 +67,12 @@ def scenarios(ctx) -> list[tuple[str, str, Any]]:
         sc = case_scenario(case, ctx.quick)
         if ctx.quick:
             sc = sc.with_overrides(constraints=QUICK_CONSTRAINTS)
+        # both force models on the same Hessian: the scenarios' exact Lagrangian Hessian
+        # is not offered with forces as variables (the forced torque polynomials have no
+        # curvature graph), so both rows use the Gauss-Newton one (a change of the
+        # solver's path, not of the problem: the 2d-* case studies keep "exact")
+        if sc.solver["hessian"] == "exact":
+            sc = sc.with_overrides(solver={"hessian": "gauss-newton"})
         for f in FORCES:
             out.append((case, f, sc.with_overrides(constraints={"forces": f})))
     return out
@@ -98,7 +104,9 @@ def run(ctx) -> dict:
     df["cost_vs_closed_form"] = df.cost / df.scenario.map(ref)
     df = df[[c for c in COLUMNS if c in df.columns]]
     note = ("One row per (2D case, force model); both solves identical but for the force model "
-            "(the paper's Taylor order 4 method; full scenario settings). cost = ∫ΣΓ² dt of "
+            "(the paper's Taylor order 4 method; full scenario settings but the Hessian: "
+            "Gauss-Newton for both, as the exact one is not offered with forces as "
+            "variables). cost = ∫ΣΓ² dt of "
             "the optimiser's torques [N²·m²·s]; force_regularization = the added w_F ∫Σ‖F‖² "
             "dt (qp_forces only); cost_vs_closed_form = cost / the closed-form row's cost. "
             "viol_* / certificate / socp_*: repro.verification.verify, i.e. the CLOSED-FORM forces "
