@@ -701,6 +701,8 @@ CHECKS: list[Check] = [
         "not_above_reference", (1.0, 1e-6), "dense (1 kHz) contact drift [m]"),
     _mo("certificate", lambda o: str(_motion(o, "certificate")), "equal", None,
         "certificate verdict of the torque limits (repro.bounds.certify)"),
+    _mo("verdict", lambda o: str(_motion(o, "verdict")), "equal", None,
+        "the one verdict of the motion (pass, or fail: the failing families; issue 16)"),
     # ---- the 3D flexing motion (issue 9, paper Fig. 1): the make-flexing configuration
     _fx("solve-succeeds", lambda o: bool(_motion(o, "success")), "is_true", None,
         "quick hrp2 flexing solve (taylor, coarse spline) reports success"),
@@ -718,6 +720,8 @@ CHECKS: list[Check] = [
         "closest sphere pair over the dense samples [m] (negative = penetration)"),
     _fx("certificate", lambda o: str(_motion(o, "certificate")), "equal", None,
         "certificate verdict of the torque limits (repro.bounds.certify)"),
+    _fx("verdict", lambda o: str(_motion(o, "verdict")), "equal", None,
+        "the one verdict of the motion (pass, or fail: the failing families; issue 16)"),
     # ---- robustness (issue 17): the quick grid (2d-flexing base, mu 0.2, mu 0.8)
     Check("robustness/passed-by-variant", "robustness", lambda o: o.get("passed_by_variant"),
           "equal", None, "solved and verified (suite tolerances) per perturbed variant",
