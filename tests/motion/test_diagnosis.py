@@ -15,6 +15,7 @@ import pytest
 from scipy.optimize import linprog
 
 from repro import trajectory
+from repro.errors import ScenarioError
 from repro.motion import diagnosis, problem, scenario, solve
 from repro.motion.transcription import Transcription
 from repro.units import GRAVITY
@@ -167,14 +168,19 @@ def test_unreachable_target_is_named_with_its_cause():
 
 
 @pytest.mark.slow
-def test_normal_forces_above_the_weight_need_the_physical_least_violation():
+def test_normal_forces_above_the_weight_need_the_physical_least_violation(monkeypatch):
     """fmin = 400 N on each of the two foot points cannot hold at rest (the normal forces
-    then sum to m g exactly): the boundary posture at rest is named as certainly
-    infeasible, and the least violation the elastic problem finds on the first interval is
-    at least 2 fmin - m g in total on the normal-force rows."""
+    then sum to m g exactly).  The build refuses it (physics.fmin, the boundary check);
+    with that check switched off here, the diagnosis after the failed solve names the
+    boundary posture at rest as certainly infeasible, and the least violation the elastic
+    problem finds on the first interval is at least 2 fmin - m g in total on the
+    normal-force rows."""
     fmin = 400.0
-    pb = problem.build(_flexing(physics={"fmin": fmin}, solver={"max_iter": 100,
-                                                                 "recovery": []}))
+    sc = _flexing(physics={"fmin": fmin}, solver={"max_iter": 100, "recovery": []})
+    with pytest.raises(ScenarioError, match=r"physics\.fmin: at t = 0 s"):
+        problem.build(sc)
+    monkeypatch.setattr(problem, "check_rest_boundaries", lambda *a, **k: None)
+    pb = problem.build(sc)
     W = pb.robot.total_mass * GRAVITY
     assert 2 * fmin > W
     sol = solve.solve(pb)

@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from repro.errors import ScenarioError
 from repro.motion import ipopt, problem, scenario, solve
 from repro.motion.transcription import Transcription
 
@@ -72,10 +73,16 @@ def test_multistart_seeds_give_different_starts_and_record_the_spread(quick_prob
 
 
 @pytest.mark.slow
-def test_infeasible_scenario_reports_failure():
+def test_infeasible_scenario_reports_failure(monkeypatch):
+    """An infeasible problem (fmin = 2000 N per foot point) ends as a failed solve, not an
+    exception.  The build refuses this one at its rest boundary (physics.fmin); that check
+    is switched off here so that the solver meets the infeasibility."""
     sc = scenario.shipped("2d-flexing", quick=True).with_overrides(
         physics={"fmin": 2000.0}, solver={"max_iter": 150},
         constraints={"method": "chebyshev", "intervals_per_span": 1})
+    with pytest.raises(ScenarioError, match=r"physics\.fmin"):
+        problem.build(sc)
+    monkeypatch.setattr(problem, "check_rest_boundaries", lambda *a, **k: None)
     sol = solve.solve(problem.build(sc))
     assert not sol.success and sol.status_class == "failed"
     assert sol.status in ("Infeasible_Problem_Detected", "Maximum_Iterations_Exceeded",
