@@ -40,14 +40,15 @@ def test_the_schema_is_valid_draft_2020_12_and_shipped_as_package_data():
     assert "schema.json" in pyproject  # package data
 
 
-# committed files written before version 2 (pending regeneration: when they are regenerated,
-# pick another version-1 file, or keep a copy of one under tests/)
-V1_2D = (ROOT / "paper_results" / "motion_2d" / "trajectories"
-         / "2d-flexing_taylor_order4_intervals_per_span2" / "trajectory.json")
+# version-1 files (copies of committed results written before version 2, taken from the
+# history when their results were regenerated as version 2: tests/data/trajectory_v1/)
+V1 = ROOT / "tests" / "data" / "trajectory_v1"
+V1_2D = V1 / "2d_flexing_taylor" / "trajectory.json"
+V1_3D = V1 / "flexing_hrp2_taylor" / "trajectory.json"
 
 
 def test_version_1_files_still_load():
-    for p in (V1_2D, FLEX3D):
+    for p in (V1_2D, V1_3D):
         tr = trajectory.load(p)
         assert tr.version == 1 and tr.base is None and tr.model is None
         assert tr.solve["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")

@@ -1,10 +1,11 @@
 """One verdict, exit codes and tampering (issue 16, "Done when").
 
-The base motion is a real solve: the committed 2d-flexing ``taylor_model`` motion of
-``paper_results/motion_2d`` (a version-1 file), written as version 2 with a stated drift
-tolerance of 0.1 mm (the rigorous method's margin loop bounds the torques only; its
-contacts drift 68 µm, more than the scenario's 20 µm band: see
-``test_the_scenarios_band_fails_the_drift``).  Every tampered file is built from it by
+The base motion is a real solve: the 2d-flexing ``taylor_model`` motion that
+``paper_results/motion_2d`` held before the subdivided margin loop (a version-1 file, kept
+in ``tests/data/trajectory_v1/``), written as version 2 with a stated drift tolerance of
+0.1 mm (that loop bounded the torques only; its contacts drift 68 µm, more than the
+scenario's 20 µm band: see ``test_the_scenarios_band_fails_the_drift``; the regenerated
+motion passes that band).  Every tampered file is built from it by
 editing the file, and ``repro verify`` (in process) must exit 1 naming the family — or 2
 when ``--scenario`` refuses a file planned with other physics or another model.
 """
@@ -23,8 +24,7 @@ from repro.trajectory.tolerances import DEFAULTS
 from repro.verification import verify
 
 ROOT = Path(__file__).resolve().parents[2]
-BASE = ROOT / "paper_results" / "motion_2d" / "trajectories" / \
-    "2d-flexing_taylor_model_order4_intervals_per_span2"
+BASE = ROOT / "tests" / "data" / "trajectory_v1" / "2d_flexing_taylor_model"
 SCENARIO = ROOT / "experiments" / "scenarios" / "2d-flexing.toml"
 
 
