@@ -16,6 +16,7 @@ import pytest
 from repro import models
 from repro.errors import ScenarioError
 from repro.motion import problem, scenario
+from repro.units import GRAVITY
 
 
 def _build(name: str, **overrides):
@@ -59,11 +60,11 @@ def test_all_control_points_pinned_is_refused():
 def test_fmin_above_the_static_force_is_refused(name):
     sc = scenario.shipped(name)
     rm = models.load(sc.robot)
-    weight = rm.total_mass * 9.81
+    weight = rm.total_mass * GRAVITY
     # pinocchio's total mass as the independent reference of the message's weight
     pm = rm.model if hasattr(rm, "model") else None
     if pm is not None:
-        assert abs(pin.computeTotalMass(pm) * 9.81 - weight) < 1e-9 * weight
+        assert abs(pin.computeTotalMass(pm) * GRAVITY - weight) < 1e-9 * weight
     with pytest.raises(ScenarioError, match=r"physics\.fmin: at t = 0 s .*rest") as ei:
         _build(name, physics={"fmin": weight})
     assert f"{weight:.4g} N" in str(ei.value)
@@ -81,7 +82,7 @@ def test_rest_forces_balance_the_weight():
     d2 = weight_wrench(p.robot.total_mass, p.robot.com(q))
     st = p.interval_stance[0]
     F = (st.K_world @ d2).reshape(-1, 3)
-    assert np.allclose(F.sum(axis=0), [0.0, 0.0, p.robot.total_mass * 9.81], rtol=1e-9)
+    assert np.allclose(F.sum(axis=0), [0.0, 0.0, p.robot.total_mass * GRAVITY], rtol=1e-9)
 
 
 def test_friction_cone_at_rest_is_checked_with_the_scenario_mu():
